@@ -1,0 +1,105 @@
+//! The library's typed errors. Each variant carries the offending key or value and says
+//! what would be valid; `Error::exit_code` maps them to the CLI's exit codes.
+
+use thiserror::Error;
+
+/// A bad parameter, config file or override.
+#[derive(Debug, Error)]
+pub enum ParamError {
+    #[error("unknown key `{key}`; did you mean `{suggestion}`?")]
+    UnknownKey { key: String, suggestion: String },
+    #[error("invalid value {value} for `{key}`: expected {valid}")]
+    Invalid {
+        key: String,
+        value: String,
+        valid: String,
+    },
+    #[error("`{key}` = {value} is not allowed here: need {valid}")]
+    Relation {
+        key: String,
+        value: String,
+        valid: String,
+    },
+    #[error("malformed TOML in {origin}: {message}")]
+    Toml { origin: String, message: String },
+    #[error("malformed override `{text}`: expected key=value, e.g. car.load=0.5")]
+    MalformedSet { text: String },
+    #[error("unknown preset `{name}`; valid presets: {valid}")]
+    UnknownPreset { name: String, valid: String },
+    #[error("cannot read {path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// A model that cannot be analysed (should not happen for validated parameters).
+#[derive(Debug, Error)]
+pub enum ModelError {
+    #[error("the mass matrix is not positive definite (check masses and inertias)")]
+    MassNotPositiveDefinite,
+    #[error("expected exactly one rigid (zero-frequency) mode, found {found}")]
+    RigidModes { found: usize },
+    #[error("the damped modal decomposition failed: {reason}")]
+    ComplexModes { reason: String },
+}
+
+/// A simulation request that cannot be run as asked.
+#[derive(Debug, Error)]
+pub enum SimError {
+    #[error("sim.dt = {dt} s is outside the RK4 stability region of this model; the largest stable step is {max_stable:.6e} s (or use sim.dt = \"auto\")")]
+    UnstableDt { dt: f64, max_stable: f64 },
+    #[error("no excitation is enabled: enable one of excitation.eccentric.enabled, excitation.braking.enabled, excitation.rail.enabled or pass --scenario")]
+    NoExcitation,
+    #[error("unknown scenario `{name}`; valid: {valid}")]
+    UnknownScenario { name: String, valid: String },
+    #[error("the run needs {steps} steps (duration {duration} s at dt {dt:.3e} s); the limit is {limit}: raise sim.dt, set sim.f_cut, or shorten sim.duration")]
+    TooManySteps {
+        steps: u64,
+        duration: f64,
+        dt: f64,
+        limit: u64,
+    },
+}
+
+/// Anything the library can fail with.
+#[derive(Debug, Error)]
+pub enum Error {
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error("{0}")]
+    Usage(String),
+    #[error("{context}: {source}")]
+    Io {
+        context: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{0}")]
+    Gpu(String),
+}
+
+impl Error {
+    /// 2 for bad input (the user can fix it), 1 for everything else.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Error::Io { .. } | Error::Gpu(_) => 1,
+            Error::Param(_) | Error::Sim(_) | Error::Usage(_) => 2,
+            Error::Model(_) => 2,
+        }
+    }
+
+    pub fn io(context: impl Into<String>, source: std::io::Error) -> Error {
+        Error::Io {
+            context: context.into(),
+            source,
+        }
+    }
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,259 @@
+//! The excitations of MODEL.md section 4 as scalar input signals u_i(t) on fixed spatial
+//! force vectors: F(t) = sum_i u_i(t) f_i. The same formulas are mirrored in
+//! `shaders/rk4.wgsl`; [`Excitation::signals`] is the reference implementation.
+
+use nalgebra::DVector;
+
+use crate::model::dofs::Dof;
+use crate::model::Model;
+use crate::params::{Params, PulseShape};
+
+/// Number of scalar input channels (fixed, so the packed layout is fixed).
+pub const INPUTS: usize = 4;
+
+/// The input channels, in packed order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Input {
+    /// k2 u_ecc + c2 u_ecc' on g = (1/2 on sheave.car, -1/2 on sheave.cwt, -1 on machine).
+    Eccentric = 0,
+    /// Braking torque M_b on -(dir / r1) (1/2 on sheave.car, 1/2 on sheave.cwt).
+    Braking = 1,
+    /// k3 u_r + c3 u_r' on car.cabin.
+    RailCabin = 2,
+    /// k4 u_r + c4 u_r' on car.frame.
+    RailFrame = 3,
+}
+
+impl Input {
+    pub const ALL: [Input; INPUTS] = [
+        Input::Eccentric,
+        Input::Braking,
+        Input::RailCabin,
+        Input::RailFrame,
+    ];
+}
+
+/// The scenarios a run or a sweep can ask for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scenario {
+    Eccentric,
+    Braking,
+    Rail,
+    Combined,
+    /// An upward (or downward) trip with time-varying rope lengths, eccentricity on.
+    Travel,
+}
+
+impl Scenario {
+    pub const NAMES: &'static [&'static str] =
+        &["eccentric", "braking", "rail", "combined", "travel"];
+
+    pub fn parse(s: &str) -> Option<Scenario> {
+        Some(match s {
+            "eccentric" => Scenario::Eccentric,
+            "braking" => Scenario::Braking,
+            "rail" => Scenario::Rail,
+            "combined" => Scenario::Combined,
+            "travel" => Scenario::Travel,
+            _ => return None,
+        })
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Scenario::Eccentric => "eccentric",
+            Scenario::Braking => "braking",
+            Scenario::Rail => "rail",
+            Scenario::Combined => "combined",
+            Scenario::Travel => "travel",
+        }
+    }
+
+    /// Switches on exactly this scenario's excitations, whatever the `enabled` flags said.
+    pub fn apply(self, p: &mut Params) {
+        let e = &mut p.excitation;
+        let (ecc, brk, rail) = match self {
+            Scenario::Eccentric | Scenario::Travel => (true, false, false),
+            Scenario::Braking => (false, true, false),
+            Scenario::Rail => (false, false, true),
+            Scenario::Combined => (true, true, true),
+        };
+        e.eccentric.enabled = ecc;
+        e.braking.enabled = brk;
+        e.rail.enabled = rail;
+    }
+}
+
+/// Evaluated excitation constants of one variant (times absolute, from t = 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Excitation {
+    pub eccentric: bool,
+    /// k2 e, N.
+    pub ecc_k: f64,
+    /// c2 e Omega, N.
+    pub ecc_c: f64,
+    /// Omega = v / r1, rad/s.
+    pub omega: f64,
+    pub phase: f64,
+    pub braking: bool,
+    pub torque_max: f64,
+    /// Absolute braking start, s.
+    pub brake_start: f64,
+    pub rise: f64,
+    pub hold_end: f64,
+    pub end: f64,
+    pub decay: f64,
+    pub rail: bool,
+    pub step: f64,
+    /// Absolute time of the first joint, s.
+    pub rail_start: f64,
+    /// L_r / v, s.
+    pub period: f64,
+    /// l_j / v, s.
+    pub pulse: f64,
+    pub rectangular: bool,
+    pub k3: f64,
+    pub c3: f64,
+    pub k4: f64,
+    pub c4: f64,
+}
+
+impl Excitation {
+    pub fn new(p: &Params) -> Excitation {
+        let x = &p.excitation;
+        let v = p.run.speed;
+        let omega = v / p.sheave.radius;
+        Excitation {
+            eccentric: x.eccentric.enabled,
+            ecc_k: p.machine.rubber_upper_k * x.eccentric.eccentricity,
+            ecc_c: p.machine.rubber_upper_c * x.eccentric.eccentricity * omega,
+            omega,
+            phase: x.eccentric.phase,
+            braking: x.braking.enabled,
+            torque_max: x.braking.torque_max,
+            brake_start: p.sim.settle + x.braking.start,
+            rise: x.braking.rise,
+            hold_end: x.braking.hold_end,
+            end: x.braking.end,
+            decay: x.braking.decay,
+            rail: x.rail.enabled,
+            step: x.rail.step,
+            rail_start: p.sim.settle + x.rail.first_joint,
+            period: x.rail.rail_length / v,
+            pulse: x.rail.joint_length / v,
+            rectangular: x.rail.shape == PulseShape::Rectangular,
+            k3: p.car.hitch_k,
+            c3: p.car.hitch_c,
+            k4: p.car.floor_k,
+            c4: p.car.floor_c,
+        }
+    }
+
+    /// Which input channels can be non-zero.
+    pub fn active(&self) -> [bool; INPUTS] {
+        [self.eccentric, self.braking, self.rail, self.rail]
+    }
+
+    pub fn any(&self) -> bool {
+        self.eccentric || self.braking || self.rail
+    }
+
+    /// Eccentric displacement u_ecc(t), m.
+    pub fn eccentric_displacement(&self, t: f64, e: f64) -> f64 {
+        e * (self.omega * t + self.phase).cos()
+    }
+
+    /// Braking torque M_b(t), N m (rise / hold / decay / zero).
+    pub fn torque(&self, t: f64) -> f64 {
+        let tau = t - self.brake_start;
+        if tau < 0.0 {
+            0.0
+        } else if tau < self.rise {
+            self.torque_max * tau / self.rise
+        } else if tau < self.hold_end {
+            self.torque_max
+        } else if tau < self.end {
+            self.torque_max * (-(tau - self.hold_end) / self.decay).exp()
+        } else {
+            0.0
+        }
+    }
+
+    /// Rail displacement and velocity (u_r, u_r') at time t.
+    pub fn rail_motion(&self, t: f64) -> (f64, f64) {
+        let tau = t - self.rail_start;
+        if tau < 0.0 {
+            return (0.0, 0.0);
+        }
+        let phase = tau - (tau / self.period).floor() * self.period;
+        if phase >= self.pulse {
+            return (0.0, 0.0);
+        }
+        if self.rectangular {
+            // The step pair's derivative is a pair of impulses; they are dropped (the paper's
+            // c u' term is then zero), the k u term carries the pulse.
+            (self.step, 0.0)
+        } else {
+            let w = 2.0 * std::f64::consts::PI / self.pulse;
+            (
+                0.5 * self.step * (1.0 - (w * phase).cos()),
+                0.5 * self.step * w * (w * phase).sin(),
+            )
+        }
+    }
+
+    /// The scalar input signals u_i(t) (see [`Input`]).
+    #[inline]
+    pub fn signals(&self, t: f64) -> [f64; INPUTS] {
+        let mut u = [0.0; INPUTS];
+        if self.eccentric {
+            let a = self.omega * t + self.phase;
+            u[0] = self.ecc_k * a.cos() - self.ecc_c * a.sin();
+        }
+        if self.braking {
+            u[1] = self.torque(t);
+        }
+        if self.rail {
+            let (d, v) = self.rail_motion(t);
+            u[2] = self.k3 * d + self.c3 * v;
+            u[3] = self.k4 * d + self.c4 * v;
+        }
+        u
+    }
+
+    /// Time at which the excitation that sets the vibration duration starts (see metrics).
+    pub fn onset(&self) -> f64 {
+        if self.braking {
+            self.brake_start
+        } else {
+            self.rail_start
+        }
+    }
+}
+
+/// The spatial force vector of each input channel on the model's DOFs.
+pub fn input_vectors(model: &Model) -> [DVector<f64>; INPUTS] {
+    let n = model.n();
+    let p = &model.params;
+    let mut f = [
+        DVector::zeros(n),
+        DVector::zeros(n),
+        DVector::zeros(n),
+        DVector::zeros(n),
+    ];
+    let (x2, x3, x1) = (
+        model.index(Dof::SheaveCar),
+        model.index(Dof::SheaveCwt),
+        model.index(Dof::Machine),
+    );
+    f[0][x2] = 0.5;
+    f[0][x3] = -0.5;
+    f[0][x1] = -1.0;
+    let b = -p.run.direction.sign() / p.sheave.radius;
+    f[1][x2] = 0.5 * b;
+    f[1][x3] = 0.5 * b;
+    f[2][model.index(Dof::CarCabin)] = 1.0;
+    f[3][model.index(Dof::CarFrame)] = 1.0;
+    f
+}

@@ -1,0 +1,269 @@
+//! Ride and rope metrics accumulated on the fly over the analysis window (no full time
+//! history is kept, only the window's cabin acceleration for the spectrum and duration),
+//! and their JSON / CSV names. Signal processing (Wk, P-P, FFT) lives in [`signal`].
+
+pub mod signal;
+
+use serde::Serialize;
+
+use crate::model::dofs::RopeSection;
+use crate::reduced::layout::{OUT_CABIN, OUT_STRESS};
+use signal::{dominant_frequency_with, vibration_duration, FftScratch, HalfCyclePp, WkFilter};
+
+/// Stress figures of one rope section, MPa.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SectionStress {
+    pub section: RopeSection,
+    pub stress_max_mpa: f64,
+    pub stress_min_mpa: f64,
+    pub stress_dyn_pp_mpa: f64,
+}
+
+/// The metrics of one run (names are the public JSON / CSV interface).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Metrics {
+    /// max |a| of the cabin, m/s^2.
+    pub acc_peak: f64,
+    /// max a - min a, m/s^2.
+    pub acc_pp: f64,
+    pub acc_rms: f64,
+    /// Largest Wk-weighted peak-to-peak between zero crossings (ISO 18738-1 style), m/s^2.
+    pub acc_wk_max_pp: f64,
+    /// 95th percentile of those peak-to-peak values, m/s^2.
+    pub acc_wk_a95_pp: f64,
+    /// Frequency of the largest spectral peak of the window (Hann), Hz.
+    pub dominant_freq_hz: Option<f64>,
+    /// Time from the excitation onset until |a - final| stays below 10 % of its peak, s;
+    /// `None` for a periodic (eccentric) excitation.
+    pub vib_duration_s: Option<f64>,
+    /// Static + dynamic stress extremes over all segments and the window, MPa.
+    pub stress_max_mpa: f64,
+    pub stress_min_mpa: f64,
+    /// Largest dynamic stress range of any segment, MPa.
+    pub stress_dyn_pp_mpa: f64,
+    /// Hoist rope breaking strength / hoist stress_max.
+    pub safety_factor_min: f64,
+    pub dt: f64,
+    pub steps: u64,
+    /// Per rope section (JSON only).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub sections: Vec<SectionStress>,
+}
+
+impl Metrics {
+    /// Scalar metric names in CSV order (the per-section list is not a column).
+    pub const NAMES: &'static [&'static str] = &[
+        "acc_peak",
+        "acc_pp",
+        "acc_rms",
+        "acc_wk_max_pp",
+        "acc_wk_a95_pp",
+        "dominant_freq_hz",
+        "vib_duration_s",
+        "stress_max_mpa",
+        "stress_min_mpa",
+        "stress_dyn_pp_mpa",
+        "safety_factor_min",
+        "dt",
+        "steps",
+    ];
+
+    /// The scalar metrics in [`Metrics::NAMES`] order (`None` for a missing value).
+    pub fn values(&self) -> [Option<f64>; 13] {
+        [
+            Some(self.acc_peak),
+            Some(self.acc_pp),
+            Some(self.acc_rms),
+            Some(self.acc_wk_max_pp),
+            Some(self.acc_wk_a95_pp),
+            self.dominant_freq_hz,
+            self.vib_duration_s,
+            Some(self.stress_max_mpa),
+            Some(self.stress_min_mpa),
+            Some(self.stress_dyn_pp_mpa),
+            Some(self.safety_factor_min),
+            Some(self.dt),
+            Some(self.steps as f64),
+        ]
+    }
+}
+
+/// What the accumulator needs to know about the variant.
+#[derive(Debug, Clone, Copy)]
+pub struct WindowSpec {
+    pub dt: f64,
+    pub steps: u64,
+    pub window_start: u64,
+    pub segments: usize,
+    /// Periodic excitation present (no vibration duration).
+    pub periodic: bool,
+    /// Absolute onset time of the transient excitation, s.
+    pub onset: f64,
+    /// For a rail-only run the duration is measured within the first joint interval.
+    pub rail_period: Option<f64>,
+    pub breaking_strength: f64,
+}
+
+/// Running extremes; reused across variants by one worker (allocation only on growth).
+pub struct Accumulator {
+    spec: Option<WindowSpec>,
+    wk: Option<WkFilter>,
+    pp: HalfCyclePp,
+    acc_max: f64,
+    acc_min: f64,
+    acc_sq: f64,
+    count: u64,
+    dyn_max: Vec<f64>,
+    dyn_min: Vec<f64>,
+    /// Cabin acceleration over the window (for the spectrum and the duration).
+    history: Vec<f64>,
+    fft: FftScratch,
+}
+
+impl Default for Accumulator {
+    fn default() -> Self {
+        Accumulator::new()
+    }
+}
+
+impl Accumulator {
+    pub fn new() -> Accumulator {
+        Accumulator {
+            spec: None,
+            wk: None,
+            pp: HalfCyclePp::new(),
+            acc_max: f64::NEG_INFINITY,
+            acc_min: f64::INFINITY,
+            acc_sq: 0.0,
+            count: 0,
+            dyn_max: Vec::new(),
+            dyn_min: Vec::new(),
+            history: Vec::new(),
+            fft: FftScratch::new(),
+        }
+    }
+
+    /// Prepares for a new variant.
+    pub fn reset(&mut self, spec: WindowSpec) {
+        self.wk = WkFilter::new(spec.dt);
+        self.pp.reset();
+        self.acc_max = f64::NEG_INFINITY;
+        self.acc_min = f64::INFINITY;
+        self.acc_sq = 0.0;
+        self.count = 0;
+        let stresses = 4 * spec.segments;
+        self.dyn_max.clear();
+        self.dyn_max.resize(stresses, f64::NEG_INFINITY);
+        self.dyn_min.clear();
+        self.dyn_min.resize(stresses, f64::INFINITY);
+        self.history.clear();
+        self.history
+            .reserve((spec.steps.saturating_sub(spec.window_start) + 1) as usize);
+        self.spec = Some(spec);
+    }
+
+    /// Records the outputs after step `step` (1-based).
+    #[inline(always)]
+    pub fn observe(&mut self, step: u64, y: &[f64]) {
+        let a = y[OUT_CABIN];
+        let weighted = match &mut self.wk {
+            Some(f) => f.step(a),
+            None => a,
+        };
+        let Some(spec) = &self.spec else { return };
+        if step < spec.window_start {
+            return;
+        }
+        self.acc_max = self.acc_max.max(a);
+        self.acc_min = self.acc_min.min(a);
+        self.acc_sq += a * a;
+        self.count += 1;
+        self.pp.push(weighted);
+        self.history.push(a);
+        let stresses = &y[OUT_STRESS..OUT_STRESS + self.dyn_max.len()];
+        for ((mx, mn), &s) in self
+            .dyn_max
+            .iter_mut()
+            .zip(self.dyn_min.iter_mut())
+            .zip(stresses)
+        {
+            *mx = mx.max(s);
+            *mn = mn.min(s);
+        }
+    }
+
+    /// Final metrics; `static_top` / `static_bottom` are the segments' static stresses, Pa.
+    pub fn finish(&mut self, static_top: &[f64], static_bottom: &[f64]) -> Metrics {
+        let spec = self.spec.unwrap_or(WindowSpec {
+            dt: 0.0,
+            steps: 0,
+            window_start: 0,
+            segments: 0,
+            periodic: true,
+            onset: 0.0,
+            rail_period: None,
+            breaking_strength: f64::NAN,
+        });
+        let pp = self.pp.finish();
+        let n = spec.segments;
+        let mpa = 1e-6;
+        let mut sections = Vec::with_capacity(4);
+        let mut hoist_max = f64::NEG_INFINITY;
+        for (si, section) in RopeSection::ALL.into_iter().enumerate() {
+            let r = si * n..(si + 1) * n;
+            let mut smax = f64::NEG_INFINITY;
+            let mut smin = f64::INFINITY;
+            let mut dpp = 0.0_f64;
+            for k in r {
+                smax = smax.max(static_top[k] + self.dyn_max[k]);
+                smin = smin.min(static_bottom[k] + self.dyn_min[k]);
+                dpp = dpp.max(self.dyn_max[k] - self.dyn_min[k]);
+            }
+            if section.is_hoist() {
+                hoist_max = hoist_max.max(smax);
+            }
+            sections.push(SectionStress {
+                section,
+                stress_max_mpa: smax * mpa,
+                stress_min_mpa: smin * mpa,
+                stress_dyn_pp_mpa: dpp * mpa,
+            });
+        }
+        let fold = |f: fn(&SectionStress) -> f64, init: f64, pick: fn(f64, f64) -> f64| {
+            sections.iter().map(f).fold(init, pick)
+        };
+        let window_t0 = spec.window_start as f64 * spec.dt;
+        let vib_duration_s = if spec.periodic {
+            None
+        } else {
+            let onset_index = ((spec.onset - window_t0) / spec.dt).round().max(0.0) as usize;
+            let end = match spec.rail_period {
+                Some(period) => {
+                    (onset_index + (period / spec.dt).floor() as usize).min(self.history.len())
+                }
+                None => self.history.len(),
+            };
+            // Transient excitations decay to zero force, so the final level is exactly 0.
+            self.history
+                .get(..end)
+                .and_then(|h| vibration_duration(h, spec.dt, onset_index, 0.0, 0.1))
+        };
+        let count = self.count.max(1) as f64;
+        Metrics {
+            acc_peak: self.acc_max.abs().max(self.acc_min.abs()),
+            acc_pp: self.acc_max - self.acc_min,
+            acc_rms: (self.acc_sq / count).sqrt(),
+            acc_wk_max_pp: pp.max_pp,
+            acc_wk_a95_pp: pp.a95_pp,
+            dominant_freq_hz: dominant_frequency_with(&mut self.fft, &self.history, spec.dt),
+            vib_duration_s,
+            stress_max_mpa: fold(|s| s.stress_max_mpa, f64::NEG_INFINITY, f64::max),
+            stress_min_mpa: fold(|s| s.stress_min_mpa, f64::INFINITY, f64::min),
+            stress_dyn_pp_mpa: fold(|s| s.stress_dyn_pp_mpa, 0.0, f64::max),
+            safety_factor_min: spec.breaking_strength / hoist_max,
+            dt: spec.dt,
+            steps: spec.steps,
+            sections,
+        }
+    }
+}

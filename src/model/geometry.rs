@@ -1,0 +1,20 @@
+//! Rope lengths from the hoistway geometry (MODEL.md section 3).
+
+use super::dofs::RopeSection;
+use crate::params::Params;
+
+/// Length of one rope section at car position `z`, m.
+pub fn rope_length_at(p: &Params, section: RopeSection, z: f64) -> f64 {
+    let h = &p.hoistway;
+    match section {
+        RopeSection::HoistCar => h.hoist_car_offset + (h.travel - z),
+        RopeSection::HoistCwt => h.hoist_cwt_offset + z,
+        RopeSection::CompCar => h.comp_car_offset + z,
+        RopeSection::CompCwt => h.comp_cwt_offset + (h.travel - z),
+    }
+}
+
+/// All four section lengths at the configured position, in loop order.
+pub fn rope_lengths(p: &Params) -> [(&'static str, f64); 4] {
+    RopeSection::ALL.map(|s| (s.name(), rope_length_at(p, s, p.hoistway.position)))
+}

@@ -1,0 +1,929 @@
+//! The registry of public parameter keys (`section.key`, MODEL.md section 6): one entry per
+//! key with its unit, doc, valid range and accessors. Configs, `--set`, sweep axes and CSV
+//! columns all go through this table, so a key is spelled in exactly one place.
+
+use super::{Direction, Params, PulseShape};
+use crate::error::ParamError;
+
+/// A bound of a numeric range.
+#[derive(Debug, Clone, Copy)]
+pub enum Bound {
+    None,
+    /// value >= x
+    Incl(f64),
+    /// value > x
+    Excl(f64),
+}
+
+/// How a key's value is typed, read and written.
+#[derive(Clone, Copy)]
+pub enum Access {
+    Real {
+        min: Bound,
+        max: Bound,
+        get: fn(&Params) -> f64,
+        set: fn(&mut Params, f64),
+    },
+    Int {
+        min: u64,
+        max: u64,
+        get: fn(&Params) -> u64,
+        set: fn(&mut Params, u64),
+    },
+    Bool {
+        get: fn(&Params) -> bool,
+        set: fn(&mut Params, bool),
+    },
+    Choice {
+        options: &'static [&'static str],
+        get: fn(&Params) -> usize,
+        set: fn(&mut Params, usize),
+    },
+    /// A positive real or a word meaning "none" (`auto` for dt, `none` for f_cut).
+    OptReal {
+        word: &'static str,
+        get: fn(&Params) -> Option<f64>,
+        set: fn(&mut Params, Option<f64>),
+    },
+}
+
+/// One public parameter.
+#[derive(Clone, Copy)]
+pub struct ParamSpec {
+    pub key: &'static str,
+    pub unit: &'static str,
+    pub doc: &'static str,
+    pub access: Access,
+}
+
+/// A parsed value before it is applied to a key.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Int(i64),
+    Bool(bool),
+    Text(String),
+}
+
+impl std::fmt::Display for Value {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Value::Real(x) => write!(f, "{x}"),
+            Value::Int(x) => write!(f, "{x}"),
+            Value::Bool(x) => write!(f, "{x}"),
+            Value::Text(s) => write!(f, "{s:?}"),
+        }
+    }
+}
+
+impl Value {
+    /// Reads a `--set` right-hand side: numbers, booleans, otherwise text.
+    pub fn parse_cli(s: &str) -> Value {
+        let t = s.trim();
+        if let Ok(i) = t.parse::<i64>() {
+            return Value::Int(i);
+        }
+        if let Ok(x) = t.parse::<f64>() {
+            return Value::Real(x);
+        }
+        match t {
+            "true" => Value::Bool(true),
+            "false" => Value::Bool(false),
+            _ => Value::Text(t.trim_matches('"').to_string()),
+        }
+    }
+}
+
+fn range_text(min: Bound, max: Bound) -> String {
+    let lo = match min {
+        Bound::None => String::new(),
+        Bound::Incl(x) => format!(">= {x}"),
+        Bound::Excl(x) => format!("> {x}"),
+    };
+    let hi = match max {
+        Bound::None => String::new(),
+        Bound::Incl(x) => format!("<= {x}"),
+        Bound::Excl(x) => format!("< {x}"),
+    };
+    match (lo.is_empty(), hi.is_empty()) {
+        (true, true) => "a finite number".into(),
+        (false, true) => format!("a finite number {lo}"),
+        (true, false) => format!("a finite number {hi}"),
+        (false, false) => format!("a finite number {lo} and {hi}"),
+    }
+}
+
+fn in_range(x: f64, min: Bound, max: Bound) -> bool {
+    let lo = match min {
+        Bound::None => true,
+        Bound::Incl(m) => x >= m,
+        Bound::Excl(m) => x > m,
+    };
+    let hi = match max {
+        Bound::None => true,
+        Bound::Incl(m) => x <= m,
+        Bound::Excl(m) => x < m,
+    };
+    x.is_finite() && lo && hi
+}
+
+impl ParamSpec {
+    /// What a valid value looks like, for error messages and `elevib params`.
+    pub fn valid_text(&self) -> String {
+        match self.access {
+            Access::Real { min, max, .. } => range_text(min, max),
+            Access::Int { min, max, .. } => format!("an integer from {min} to {max}"),
+            Access::Bool { .. } => "true or false".into(),
+            Access::Choice { options, .. } => format!("one of {}", options.join(", ")),
+            Access::OptReal { word, .. } => format!("\"{word}\" or a finite number > 0"),
+        }
+    }
+
+    /// The current value as text (CSV cells, `elevib params`).
+    pub fn display(&self, p: &Params) -> String {
+        match self.access {
+            Access::Real { get, .. } => format!("{}", get(p)),
+            Access::Int { get, .. } => format!("{}", get(p)),
+            Access::Bool { get, .. } => format!("{}", get(p)),
+            Access::Choice { options, get, .. } => options.get(get(p)).unwrap_or(&"?").to_string(),
+            Access::OptReal { word, get, .. } => match get(p) {
+                Some(x) => format!("{x}"),
+                None => word.to_string(),
+            },
+        }
+    }
+
+    /// The current value as a number, where the key is numeric (sweep axes).
+    pub fn numeric(&self, p: &Params) -> Option<f64> {
+        match self.access {
+            Access::Real { get, .. } => Some(get(p)),
+            Access::Int { get, .. } => Some(get(p) as f64),
+            Access::OptReal { get, .. } => get(p),
+            _ => None,
+        }
+    }
+
+    /// Whether a sweep axis may vary this key.
+    pub fn is_numeric(&self) -> bool {
+        matches!(
+            self.access,
+            Access::Real { .. } | Access::Int { .. } | Access::OptReal { .. }
+        )
+    }
+
+    fn bad(&self, value: &Value) -> ParamError {
+        ParamError::Invalid {
+            key: self.key.to_string(),
+            value: value.to_string(),
+            valid: self.valid_text(),
+        }
+    }
+
+    /// Sets the key from a parsed value, checking its type and range (never clamps).
+    pub fn apply(&self, p: &mut Params, value: &Value) -> Result<(), ParamError> {
+        match self.access {
+            Access::Real { min, max, set, .. } => {
+                let x = match value {
+                    Value::Real(x) => *x,
+                    Value::Int(i) => *i as f64,
+                    _ => return Err(self.bad(value)),
+                };
+                if !in_range(x, min, max) {
+                    return Err(self.bad(value));
+                }
+                set(p, x);
+            }
+            Access::Int { min, max, set, .. } => {
+                let i = match value {
+                    Value::Int(i) => *i,
+                    // Sweep axes carry f64; accept exact integers only.
+                    Value::Real(x) if x.fract() == 0.0 && x.is_finite() => *x as i64,
+                    _ => return Err(self.bad(value)),
+                };
+                if i < 0 || (i as u64) < min || (i as u64) > max {
+                    return Err(self.bad(value));
+                }
+                set(p, i as u64);
+            }
+            Access::Bool { set, .. } => match value {
+                Value::Bool(b) => set(p, *b),
+                _ => return Err(self.bad(value)),
+            },
+            Access::Choice { options, set, .. } => match value {
+                Value::Text(s) => match options.iter().position(|o| o == s) {
+                    Some(i) => set(p, i),
+                    None => return Err(self.bad(value)),
+                },
+                _ => return Err(self.bad(value)),
+            },
+            Access::OptReal { word, set, .. } => match value {
+                Value::Text(s) if s == word => set(p, None),
+                Value::Real(_) | Value::Int(_) => {
+                    let x = match value {
+                        Value::Real(x) => *x,
+                        Value::Int(i) => *i as f64,
+                        _ => f64::NAN,
+                    };
+                    if !(x.is_finite() && x > 0.0) {
+                        return Err(self.bad(value));
+                    }
+                    set(p, Some(x));
+                }
+                _ => return Err(self.bad(value)),
+            },
+        }
+        Ok(())
+    }
+
+    /// Re-checks the key's current value (a `Params` built in code bypasses `apply`).
+    pub fn check_current(&self, p: &Params) -> Result<(), ParamError> {
+        match self.access {
+            Access::Real { min, max, get, .. } => {
+                let x = get(p);
+                if !in_range(x, min, max) {
+                    return Err(self.bad(&Value::Real(x)));
+                }
+            }
+            Access::Int { min, max, get, .. } => {
+                let i = get(p);
+                if i < min || i > max {
+                    return Err(self.bad(&Value::Int(i as i64)));
+                }
+            }
+            Access::OptReal { get, .. } => {
+                if let Some(x) = get(p) {
+                    if !(x.is_finite() && x > 0.0) {
+                        return Err(self.bad(&Value::Real(x)));
+                    }
+                }
+            }
+            Access::Bool { .. } | Access::Choice { .. } => {}
+        }
+        Ok(())
+    }
+}
+
+const POS: Bound = Bound::Excl(0.0);
+const NONNEG: Bound = Bound::Incl(0.0);
+const NOMAX: Bound = Bound::None;
+
+macro_rules! real {
+    ($key:literal, $unit:literal, $min:expr, $max:expr, $doc:literal, $($f:ident).+) => {
+        ParamSpec {
+            key: $key,
+            unit: $unit,
+            doc: $doc,
+            access: Access::Real {
+                min: $min,
+                max: $max,
+                get: |p: &Params| p.$($f).+,
+                set: |p: &mut Params, v: f64| p.$($f).+ = v,
+            },
+        }
+    };
+}
+
+macro_rules! int {
+    ($key:literal, $unit:literal, $min:expr, $max:expr, $doc:literal, $($f:ident).+) => {
+        ParamSpec {
+            key: $key,
+            unit: $unit,
+            doc: $doc,
+            access: Access::Int {
+                min: $min,
+                max: $max,
+                get: |p: &Params| p.$($f).+ as u64,
+                // The range check in `apply` keeps the value inside u32.
+                set: |p: &mut Params, v: u64| p.$($f).+ = v as u32,
+            },
+        }
+    };
+}
+
+macro_rules! flag {
+    ($key:literal, $doc:literal, $($f:ident).+) => {
+        ParamSpec {
+            key: $key,
+            unit: "",
+            doc: $doc,
+            access: Access::Bool {
+                get: |p: &Params| p.$($f).+,
+                set: |p: &mut Params, v: bool| p.$($f).+ = v,
+            },
+        }
+    };
+}
+
+/// Largest segment count accepted: 10 + 4(n-1) DOFs; beyond this the dense eigen
+/// solution per variant stops being cheap.
+pub const MAX_SEGMENTS: u64 = 100;
+
+static REGISTRY: &[ParamSpec] = &[
+    real!(
+        "machine.mass",
+        "kg",
+        POS,
+        NOMAX,
+        "m1, traction machine + bedplate (paper: 2835)",
+        machine.mass
+    ),
+    real!(
+        "machine.rubber_lower_k",
+        "N/m",
+        POS,
+        NOMAX,
+        "k1, lower isolation rubber (paper: 4 x 2.7e7)",
+        machine.rubber_lower_k
+    ),
+    real!(
+        "machine.rubber_lower_c",
+        "N s/m",
+        NONNEG,
+        NOMAX,
+        "c1, lower rubber damping (assumed: 5.0e4)",
+        machine.rubber_lower_c
+    ),
+    real!(
+        "machine.rubber_upper_k",
+        "N/m",
+        POS,
+        NOMAX,
+        "k2, upper isolation rubber (paper: 4 x 1.6e7)",
+        machine.rubber_upper_k
+    ),
+    real!(
+        "machine.rubber_upper_c",
+        "N s/m",
+        NONNEG,
+        NOMAX,
+        "c2, upper rubber damping (assumed: 3.0e4)",
+        machine.rubber_upper_c
+    ),
+    real!(
+        "sheave.mass",
+        "kg",
+        POS,
+        NOMAX,
+        "m2, traction sheave assembly (paper's racking girder: 198.45)",
+        sheave.mass
+    ),
+    real!(
+        "sheave.inertia",
+        "kg m^2",
+        POS,
+        NOMAX,
+        "I1, traction sheave inertia (paper: 50)",
+        sheave.inertia
+    ),
+    real!(
+        "sheave.radius",
+        "m",
+        POS,
+        NOMAX,
+        "r1, traction sheave radius (paper: 0.3)",
+        sheave.radius
+    ),
+    real!(
+        "car.frame_mass",
+        "kg",
+        POS,
+        NOMAX,
+        "m3, car frame / sling (paper's car mass: 1805)",
+        car.frame_mass
+    ),
+    real!(
+        "car.cabin_mass",
+        "kg",
+        POS,
+        NOMAX,
+        "m4, empty cabin (paper's carriage: 2282)",
+        car.cabin_mass
+    ),
+    real!(
+        "car.rated_load",
+        "kg",
+        NONNEG,
+        NOMAX,
+        "Q, rated load (inferred from m5 = m3 + m4 + Q/2: 1600)",
+        car.rated_load
+    ),
+    real!(
+        "car.load",
+        "",
+        NONNEG,
+        Bound::Incl(1.25),
+        "load ratio: payload = load x Q (0 empty, 1 rated, up to the 1.25 overload test)",
+        car.load
+    ),
+    real!(
+        "car.hitch_k",
+        "N/m",
+        POS,
+        NOMAX,
+        "k3, car-side rope hitch springs (paper: 15 x 2.72e5)",
+        car.hitch_k
+    ),
+    real!(
+        "car.hitch_c",
+        "N s/m",
+        NONNEG,
+        NOMAX,
+        "c3, car hitch damping (assumed: 1.0e4)",
+        car.hitch_c
+    ),
+    real!(
+        "car.floor_k",
+        "N/m",
+        POS,
+        NOMAX,
+        "k4, cabin floor rubber (paper: 6 x 9.8e5)",
+        car.floor_k
+    ),
+    real!(
+        "car.floor_c",
+        "N s/m",
+        NONNEG,
+        NOMAX,
+        "c4, floor rubber damping (assumed: 2.0e4)",
+        car.floor_c
+    ),
+    real!(
+        "counterweight.mass",
+        "kg",
+        POS,
+        NOMAX,
+        "m5, counterweight (paper: 4887.4)",
+        counterweight.mass
+    ),
+    real!(
+        "counterweight.hitch_k",
+        "N/m",
+        POS,
+        NOMAX,
+        "k5, cwt-side rope hitch springs (paper: 15 x 2.72e5)",
+        counterweight.hitch_k
+    ),
+    real!(
+        "counterweight.hitch_c",
+        "N s/m",
+        NONNEG,
+        NOMAX,
+        "c5, cwt hitch damping (assumed: 1.0e4)",
+        counterweight.hitch_c
+    ),
+    real!(
+        "tension_sheave.mass",
+        "kg",
+        POS,
+        NOMAX,
+        "m6, tension sheave + frame (paper's compensation system: 1260)",
+        tension_sheave.mass
+    ),
+    real!(
+        "tension_sheave.inertia",
+        "kg m^2",
+        POS,
+        NOMAX,
+        "I3, tension sheave inertia (paper: 51.5)",
+        tension_sheave.inertia
+    ),
+    real!(
+        "tension_sheave.radius",
+        "m",
+        POS,
+        NOMAX,
+        "r2, tension sheave radius (assumed: 0.3)",
+        tension_sheave.radius
+    ),
+    real!(
+        "tension_sheave.damping",
+        "N s/m",
+        NONNEG,
+        NOMAX,
+        "c8, damper on the tension sheave's vertical motion (assumed: 1.0e3)",
+        tension_sheave.damping
+    ),
+    int!(
+        "hoist_rope.count",
+        "",
+        1,
+        1000,
+        "N, parallel hoist ropes (paper: 15)",
+        hoist_rope.count
+    ),
+    real!(
+        "hoist_rope.density",
+        "kg/m",
+        POS,
+        NOMAX,
+        "rho, mass per metre of one hoist rope (paper: 0.494)",
+        hoist_rope.density
+    ),
+    real!(
+        "hoist_rope.area",
+        "m^2",
+        POS,
+        NOMAX,
+        "A, metallic area of one hoist rope (paper: 1.2e-5)",
+        hoist_rope.area
+    ),
+    real!(
+        "hoist_rope.modulus",
+        "Pa",
+        POS,
+        NOMAX,
+        "E, hoist rope modulus (paper: 1.176e11)",
+        hoist_rope.modulus
+    ),
+    real!(
+        "hoist_rope.breaking_strength",
+        "Pa",
+        POS,
+        NOMAX,
+        "nominal strength of the hoist rope wire (paper: grade 1770, 1770e6)",
+        hoist_rope.breaking_strength
+    ),
+    real!(
+        "hoist_rope.damping_beta",
+        "s",
+        NONNEG,
+        NOMAX,
+        "beta, Kelvin-Voigt rope damping c_s = beta k_s (assumed: 0.004)",
+        hoist_rope.damping_beta
+    ),
+    int!(
+        "comp_rope.count",
+        "",
+        1,
+        1000,
+        "parallel compensation ropes (paper: 7)",
+        comp_rope.count
+    ),
+    real!(
+        "comp_rope.density",
+        "kg/m",
+        POS,
+        NOMAX,
+        "mass per metre of one compensation rope (paper: 0.878)",
+        comp_rope.density
+    ),
+    real!(
+        "comp_rope.area",
+        "m^2",
+        POS,
+        NOMAX,
+        "area of one compensation rope (paper: 1.6e-5)",
+        comp_rope.area
+    ),
+    real!(
+        "comp_rope.modulus",
+        "Pa",
+        POS,
+        NOMAX,
+        "compensation rope modulus (paper: 9.8e10)",
+        comp_rope.modulus
+    ),
+    real!(
+        "comp_rope.damping_beta",
+        "s",
+        NONNEG,
+        NOMAX,
+        "compensation rope damping beta (assumed: 0.004)",
+        comp_rope.damping_beta
+    ),
+    real!(
+        "hoistway.travel",
+        "m",
+        POS,
+        NOMAX,
+        "H, travel height (assumed: 100)",
+        hoistway.travel
+    ),
+    real!(
+        "hoistway.position",
+        "m",
+        NONNEG,
+        NOMAX,
+        "z, car floor height above the bottom landing, 0..travel (assumed: 50)",
+        hoistway.position
+    ),
+    real!(
+        "hoistway.hoist_car_offset",
+        "m",
+        NONNEG,
+        NOMAX,
+        "l_hc, car-side hoist rope length with the car at the top (assumed: 5)",
+        hoistway.hoist_car_offset
+    ),
+    real!(
+        "hoistway.hoist_cwt_offset",
+        "m",
+        NONNEG,
+        NOMAX,
+        "l_hw, cwt-side hoist rope length with the car at the bottom (assumed: 5)",
+        hoistway.hoist_cwt_offset
+    ),
+    real!(
+        "hoistway.comp_car_offset",
+        "m",
+        NONNEG,
+        NOMAX,
+        "l_cc, car-side compensation rope length with the car at the bottom (assumed: 3)",
+        hoistway.comp_car_offset
+    ),
+    real!(
+        "hoistway.comp_cwt_offset",
+        "m",
+        NONNEG,
+        NOMAX,
+        "l_cw, cwt-side compensation rope length with the car at the top (assumed: 3)",
+        hoistway.comp_cwt_offset
+    ),
+    int!(
+        "hoistway.segments",
+        "",
+        1,
+        MAX_SEGMENTS,
+        "n, lumped segments per rope section (paper: 5)",
+        hoistway.segments
+    ),
+    real!(
+        "run.speed",
+        "m/s",
+        POS,
+        NOMAX,
+        "v, rated speed (paper: 6)",
+        run.speed
+    ),
+    ParamSpec {
+        key: "run.direction",
+        unit: "",
+        doc: "travel direction: up or down (sign of the braking force; paper: up)",
+        access: Access::Choice {
+            options: &["up", "down"],
+            get: |p: &Params| match p.run.direction {
+                Direction::Up => 0,
+                Direction::Down => 1,
+            },
+            set: |p: &mut Params, i: usize| {
+                p.run.direction = if i == 0 {
+                    Direction::Up
+                } else {
+                    Direction::Down
+                }
+            },
+        },
+    },
+    real!(
+        "run.accel",
+        "m/s^2",
+        POS,
+        NOMAX,
+        "rated acceleration of the travel profile (assumed: 1.0)",
+        run.accel
+    ),
+    real!(
+        "run.jerk",
+        "m/s^3",
+        POS,
+        NOMAX,
+        "jerk limit of the travel profile (assumed: 1.5)",
+        run.jerk
+    ),
+    real!(
+        "run.start_height",
+        "m",
+        NONNEG,
+        NOMAX,
+        "car floor height where the travel scenario starts (assumed: 0)",
+        run.start_height
+    ),
+    real!(
+        "run.end_height",
+        "m",
+        NONNEG,
+        NOMAX,
+        "car floor height where the travel scenario ends (assumed: 100)",
+        run.end_height
+    ),
+    flag!(
+        "excitation.eccentric.enabled",
+        "sheave eccentricity on (simulate without --scenario)",
+        excitation.eccentric.enabled
+    ),
+    real!(
+        "excitation.eccentric.eccentricity",
+        "m",
+        NONNEG,
+        NOMAX,
+        "e, sheave eccentricity (paper: 0.003)",
+        excitation.eccentric.eccentricity
+    ),
+    real!(
+        "excitation.eccentric.phase",
+        "rad",
+        Bound::None,
+        NOMAX,
+        "phi0, phase of u = e cos(v/r1 t + phi0) (0)",
+        excitation.eccentric.phase
+    ),
+    flag!(
+        "excitation.braking.enabled",
+        "reverse braking torque on (simulate without --scenario)",
+        excitation.braking.enabled
+    ),
+    real!(
+        "excitation.braking.torque_max",
+        "N m",
+        NONNEG,
+        NOMAX,
+        "M_max, peak braking torque (assumed: 1600)",
+        excitation.braking.torque_max
+    ),
+    real!(
+        "excitation.braking.rise",
+        "s",
+        POS,
+        NOMAX,
+        "t1, end of the linear rise (assumed: 0.2)",
+        excitation.braking.rise
+    ),
+    real!(
+        "excitation.braking.hold_end",
+        "s",
+        POS,
+        NOMAX,
+        "t2, end of the hold at M_max (assumed: 2.0)",
+        excitation.braking.hold_end
+    ),
+    real!(
+        "excitation.braking.end",
+        "s",
+        POS,
+        NOMAX,
+        "t3, end of the exponential decay, torque 0 after (assumed: 4.0)",
+        excitation.braking.end
+    ),
+    real!(
+        "excitation.braking.decay",
+        "s",
+        POS,
+        NOMAX,
+        "eps, decay time constant (assumed: 1.0)",
+        excitation.braking.decay
+    ),
+    real!(
+        "excitation.braking.start",
+        "s",
+        NONNEG,
+        NOMAX,
+        "braking start, s after the analysis window opens at sim.settle (0)",
+        excitation.braking.start
+    ),
+    flag!(
+        "excitation.rail.enabled",
+        "guide-rail joint pulses on (simulate without --scenario)",
+        excitation.rail.enabled
+    ),
+    real!(
+        "excitation.rail.step",
+        "m",
+        NONNEG,
+        NOMAX,
+        "dh, joint step height (assumed: 3e-4)",
+        excitation.rail.step
+    ),
+    real!(
+        "excitation.rail.rail_length",
+        "m",
+        POS,
+        NOMAX,
+        "L_r, rail length between joints (assumed: 5.0)",
+        excitation.rail.rail_length
+    ),
+    real!(
+        "excitation.rail.joint_length",
+        "m",
+        POS,
+        NOMAX,
+        "l_j, joint contact length; pulse lasts l_j / v (assumed: 0.05)",
+        excitation.rail.joint_length
+    ),
+    ParamSpec {
+        key: "excitation.rail.shape",
+        unit: "",
+        doc: "joint pulse shape: haversine (default) or rectangular (the paper's step pair)",
+        access: Access::Choice {
+            options: &["haversine", "rectangular"],
+            get: |p: &Params| match p.excitation.rail.shape {
+                PulseShape::Haversine => 0,
+                PulseShape::Rectangular => 1,
+            },
+            set: |p: &mut Params, i: usize| {
+                p.excitation.rail.shape = if i == 0 {
+                    PulseShape::Haversine
+                } else {
+                    PulseShape::Rectangular
+                }
+            },
+        },
+    },
+    real!(
+        "excitation.rail.first_joint",
+        "s",
+        NONNEG,
+        NOMAX,
+        "first joint passage, s after the analysis window opens (0)",
+        excitation.rail.first_joint
+    ),
+    real!(
+        "sim.duration",
+        "s",
+        POS,
+        NOMAX,
+        "simulated time (10)",
+        sim.duration
+    ),
+    real!(
+        "sim.settle",
+        "s",
+        NONNEG,
+        NOMAX,
+        "start of the analysis window; metrics ignore earlier times (2)",
+        sim.settle
+    ),
+    ParamSpec {
+        key: "sim.dt",
+        unit: "s",
+        doc: "RK4 step: auto (from the fastest retained eigenvalue and the excitation) or a number",
+        access: Access::OptReal {
+            word: "auto",
+            get: |p: &Params| p.sim.dt,
+            set: |p: &mut Params, v: Option<f64>| p.sim.dt = v,
+        },
+    },
+    ParamSpec {
+        key: "sim.f_cut",
+        unit: "Hz",
+        doc: "modal cut-off: elastic modes above it are kept statically only (none = keep all)",
+        access: Access::OptReal {
+            word: "none",
+            get: |p: &Params| p.sim.f_cut,
+            set: |p: &mut Params, v: Option<f64>| p.sim.f_cut = v,
+        },
+    },
+    int!(
+        "sim.output_every",
+        "",
+        1,
+        1_000_000,
+        "write every k-th step to a time-history file (1)",
+        sim.output_every
+    ),
+];
+
+/// Every public key, in documentation order.
+pub fn registry() -> &'static [ParamSpec] {
+    REGISTRY
+}
+
+/// The spec of one key, or an error suggesting the nearest valid key.
+pub fn lookup(key: &str) -> Result<&'static ParamSpec, ParamError> {
+    REGISTRY
+        .iter()
+        .find(|s| s.key == key)
+        .ok_or_else(|| ParamError::UnknownKey {
+            key: key.to_string(),
+            suggestion: nearest_key(key).to_string(),
+        })
+}
+
+/// The registered key closest to `key` (edit distance, ties to the first).
+pub fn nearest_key(key: &str) -> &'static str {
+    REGISTRY
+        .iter()
+        .map(|s| {
+            // Compare the whole key and the part after the section, so `car.lod` and `lod`
+            // both find `car.load`.
+            let whole = strsim::levenshtein(key, s.key);
+            let tail = s.key.rsplit('.').next().unwrap_or(s.key);
+            let part = strsim::levenshtein(key.rsplit('.').next().unwrap_or(key), tail) + 1;
+            (whole.min(part + usize::from(key.contains('.')) * 2), s.key)
+        })
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, k)| k)
+        .unwrap_or("car.load")
+}
+
+impl Params {
+    /// Sets one key from a parsed value (type and range checked; cross-key checks are in
+    /// [`Params::validate`]).
+    pub fn set(&mut self, key: &str, value: &Value) -> Result<(), ParamError> {
+        lookup(key)?.apply(self, value)
+    }
+
+    /// Sets a numeric key from a sweep axis value.
+    pub fn set_f64(&mut self, key: &str, value: f64) -> Result<(), ParamError> {
+        self.set(key, &Value::Real(value))
+    }
+}

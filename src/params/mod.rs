@@ -1,0 +1,446 @@
+//! The typed parameter set of the elevator model (MODEL.md section 6).
+//! Owns the `Params` value, its built-in `paper` preset and cross-key validation;
+//! the `section.key` registry lives in [`keys`], TOML / `--set` loading in [`config`].
+
+pub mod config;
+pub mod keys;
+
+use crate::error::ParamError;
+
+/// Travel direction of the car (sets the sign of the braking force).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    Up,
+    Down,
+}
+
+impl Direction {
+    /// +1 for upward travel, -1 for downward.
+    pub fn sign(self) -> f64 {
+        match self {
+            Direction::Up => 1.0,
+            Direction::Down => -1.0,
+        }
+    }
+}
+
+/// Shape of one guide-rail joint pulse.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PulseShape {
+    /// dh (1 - cos(2 pi tau / dt_j)) / 2: finite velocity, the default.
+    Haversine,
+    /// The paper's step minus delayed step.
+    Rectangular,
+}
+
+/// Traction machine on its isolation rubbers [m1, k1, c1, k2, c2].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Machine {
+    /// m1, kg (paper 2835).
+    pub mass: f64,
+    /// k1, N/m: lower rubber, 4 x 2.7e7 (paper).
+    pub rubber_lower_k: f64,
+    /// c1, N s/m: 5.0e4 (assumed).
+    pub rubber_lower_c: f64,
+    /// k2, N/m: upper rubber, 4 x 1.6e7 (paper).
+    pub rubber_upper_k: f64,
+    /// c2, N s/m: 3.0e4 (assumed).
+    pub rubber_upper_c: f64,
+}
+
+/// Traction sheave [m2, I1, r1].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sheave {
+    /// m2, kg (paper's "racking girder", 198.45).
+    pub mass: f64,
+    /// I1, kg m^2 (paper 50).
+    pub inertia: f64,
+    /// r1, m (paper 0.3).
+    pub radius: f64,
+}
+
+/// Car frame and cabin [m3, m4, Q, k3, c3, k4, c4].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Car {
+    /// m3, kg (paper "car mass" 1805).
+    pub frame_mass: f64,
+    /// m4, kg (paper "carriage" 2282).
+    pub cabin_mass: f64,
+    /// Q, kg (inferred 1600).
+    pub rated_load: f64,
+    /// Load ratio, 0..1.25 (0 = empty, 1 = rated load).
+    pub load: f64,
+    /// k3, N/m: 15 x 2.72e5 (paper).
+    pub hitch_k: f64,
+    /// c3, N s/m: 1.0e4 (assumed).
+    pub hitch_c: f64,
+    /// k4, N/m: 6 x 9.8e5 (paper).
+    pub floor_k: f64,
+    /// c4, N s/m: 2.0e4 (assumed).
+    pub floor_c: f64,
+}
+
+/// Counterweight [m5, k5, c5].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Counterweight {
+    /// m5, kg (paper 4887.4).
+    pub mass: f64,
+    /// k5, N/m: 15 x 2.72e5 (paper).
+    pub hitch_k: f64,
+    /// c5, N s/m: 1.0e4 (assumed).
+    pub hitch_c: f64,
+}
+
+/// Tension (compensation) sheave [m6, I3, r2, c8].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TensionSheave {
+    /// m6, kg (paper "compensation system" 1260).
+    pub mass: f64,
+    /// I3, kg m^2 (paper 51.5).
+    pub inertia: f64,
+    /// r2, m (assumed 0.3).
+    pub radius: f64,
+    /// c8, N s/m on the sheave's vertical motion (assumed 1.0e3).
+    pub damping: f64,
+}
+
+/// One group of parallel ropes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rope {
+    /// N, number of parallel ropes.
+    pub count: u32,
+    /// rho, kg/m per rope.
+    pub density: f64,
+    /// A, m^2 per rope.
+    pub area: f64,
+    /// E, Pa.
+    pub modulus: f64,
+    /// Kelvin-Voigt damping: c_s = beta k_s, s.
+    pub damping_beta: f64,
+    /// Nominal breaking strength, Pa (used for the hoist ropes' safety factor).
+    pub breaking_strength: f64,
+}
+
+/// Hoistway geometry (MODEL.md section 3) and rope discretisation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hoistway {
+    /// H, m (assumed 100).
+    pub travel: f64,
+    /// z, car floor height above the bottom landing, m (assumed 50).
+    pub position: f64,
+    /// l_hc, m: car-side hoist rope length with the car at the top.
+    pub hoist_car_offset: f64,
+    /// l_hw, m: cwt-side hoist rope length with the car at the bottom.
+    pub hoist_cwt_offset: f64,
+    /// l_cc, m: car-side compensation rope length with the car at the bottom.
+    pub comp_car_offset: f64,
+    /// l_cw, m: cwt-side compensation rope length with the car at the top.
+    pub comp_cwt_offset: f64,
+    /// n, lumped segments per rope section (paper 5).
+    pub segments: u32,
+}
+
+/// Operating point and motion profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Run {
+    /// v, rated speed, m/s (paper 6).
+    pub speed: f64,
+    /// Travel direction.
+    pub direction: Direction,
+    /// Rated acceleration of the travel profile, m/s^2.
+    pub accel: f64,
+    /// Jerk limit of the travel profile, m/s^3.
+    pub jerk: f64,
+    /// Car floor height where an upward/downward trip starts, m.
+    pub start_height: f64,
+    /// Car floor height where the trip ends, m.
+    pub end_height: f64,
+}
+
+/// Sheave eccentricity u = e cos(v/r1 t + phi0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Eccentric {
+    pub enabled: bool,
+    /// e, m (paper 3 mm).
+    pub eccentricity: f64,
+    /// phi0, rad.
+    pub phase: f64,
+}
+
+/// Reverse braking torque: rise / hold / exponential decay.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Braking {
+    pub enabled: bool,
+    /// M_max, N m.
+    pub torque_max: f64,
+    /// t1, s: end of the linear rise.
+    pub rise: f64,
+    /// t2, s: end of the hold.
+    pub hold_end: f64,
+    /// t3, s: end of the decay (torque zero after).
+    pub end: f64,
+    /// eps, s: decay time constant.
+    pub decay: f64,
+    /// Braking start, s after the start of the analysis window (`sim.settle`).
+    pub start: f64,
+}
+
+/// Guide-rail joint pulses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rail {
+    pub enabled: bool,
+    /// dh, m: joint step height.
+    pub step: f64,
+    /// L_r, m: rail length between joints.
+    pub rail_length: f64,
+    /// l_j, m: contact length of a joint (pulse length l_j / v).
+    pub joint_length: f64,
+    /// Pulse shape.
+    pub shape: PulseShape,
+    /// First joint passage, s after the start of the analysis window (`sim.settle`).
+    pub first_joint: f64,
+}
+
+/// The three excitations of the paper's section 3.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Excitation {
+    pub eccentric: Eccentric,
+    pub braking: Braking,
+    pub rail: Rail,
+}
+
+/// Time integration settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sim {
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Start of the analysis window, s: metrics ignore t < settle.
+    pub settle: f64,
+    /// Fixed RK4 step, s; `None` = auto.
+    pub dt: Option<f64>,
+    /// Modal cut-off, Hz: elastic modes above it are kept only statically; `None` = keep all.
+    pub f_cut: Option<f64>,
+    /// Write every k-th step to a time-history file.
+    pub output_every: u32,
+}
+
+/// Every parameter of one model variant. A plain `Copy` value: a sweep builds thousands.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Params {
+    pub machine: Machine,
+    pub sheave: Sheave,
+    pub car: Car,
+    pub counterweight: Counterweight,
+    pub tension_sheave: TensionSheave,
+    pub hoist_rope: Rope,
+    pub comp_rope: Rope,
+    pub hoistway: Hoistway,
+    pub run: Run,
+    pub excitation: Excitation,
+    pub sim: Sim,
+}
+
+/// Standard gravity, m/s^2.
+pub const GRAVITY: f64 = 9.80665;
+
+impl Params {
+    /// The `paper` preset: Table 2 of Tian et al. (2026) plus the assumed values of MODEL.md.
+    pub fn paper() -> Params {
+        Params {
+            machine: Machine {
+                mass: 2835.0,
+                rubber_lower_k: 4.0 * 2.7e7,
+                rubber_lower_c: 5.0e4,
+                rubber_upper_k: 4.0 * 1.6e7,
+                rubber_upper_c: 3.0e4,
+            },
+            sheave: Sheave {
+                mass: 198.45,
+                inertia: 50.0,
+                radius: 0.3,
+            },
+            car: Car {
+                frame_mass: 1805.0,
+                cabin_mass: 2282.0,
+                rated_load: 1600.0,
+                load: 0.0,
+                hitch_k: 15.0 * 2.72e5,
+                hitch_c: 1.0e4,
+                floor_k: 6.0 * 9.8e5,
+                floor_c: 2.0e4,
+            },
+            counterweight: Counterweight {
+                mass: 4887.4,
+                hitch_k: 15.0 * 2.72e5,
+                hitch_c: 1.0e4,
+            },
+            tension_sheave: TensionSheave {
+                mass: 1260.0,
+                inertia: 51.5,
+                radius: 0.3,
+                damping: 1.0e3,
+            },
+            hoist_rope: Rope {
+                count: 15,
+                density: 0.494,
+                area: 1.2e-5,
+                modulus: 1.176e11,
+                damping_beta: 0.004,
+                breaking_strength: 1770e6,
+            },
+            comp_rope: Rope {
+                count: 7,
+                density: 0.878,
+                area: 1.6e-5,
+                modulus: 9.8e10,
+                damping_beta: 0.004,
+                breaking_strength: 1770e6,
+            },
+            hoistway: Hoistway {
+                travel: 100.0,
+                position: 50.0,
+                hoist_car_offset: 5.0,
+                hoist_cwt_offset: 5.0,
+                comp_car_offset: 3.0,
+                comp_cwt_offset: 3.0,
+                segments: 5,
+            },
+            run: Run {
+                speed: 6.0,
+                direction: Direction::Up,
+                accel: 1.0,
+                jerk: 1.5,
+                start_height: 0.0,
+                end_height: 100.0,
+            },
+            excitation: Excitation {
+                eccentric: Eccentric {
+                    enabled: true,
+                    eccentricity: 0.003,
+                    phase: 0.0,
+                },
+                braking: Braking {
+                    enabled: false,
+                    torque_max: 1600.0,
+                    rise: 0.2,
+                    hold_end: 2.0,
+                    end: 4.0,
+                    decay: 1.0,
+                    start: 0.0,
+                },
+                rail: Rail {
+                    enabled: false,
+                    step: 3e-4,
+                    rail_length: 5.0,
+                    joint_length: 0.05,
+                    shape: PulseShape::Haversine,
+                    first_joint: 0.0,
+                },
+            },
+            sim: Sim {
+                duration: 10.0,
+                settle: 2.0,
+                dt: None,
+                f_cut: None,
+                output_every: 1,
+            },
+        }
+    }
+
+    /// Names of the built-in presets.
+    pub const PRESETS: &'static [&'static str] = &["paper"];
+
+    /// A built-in preset by name.
+    pub fn preset(name: &str) -> Result<Params, ParamError> {
+        match name {
+            "paper" => Ok(Params::paper()),
+            other => Err(ParamError::UnknownPreset {
+                name: other.to_string(),
+                valid: Params::PRESETS.join(", "),
+            }),
+        }
+    }
+
+    /// Total cabin mass including payload, kg.
+    pub fn cabin_total_mass(&self) -> f64 {
+        self.car.cabin_mass + self.car.load * self.car.rated_load
+    }
+
+    /// Checks that involve more than one key (single keys are checked when set).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for spec in keys::registry() {
+            spec.check_current(self)?;
+        }
+        let h = &self.hoistway;
+        if h.position > h.travel {
+            return Err(ParamError::Relation {
+                key: "hoistway.position".into(),
+                value: h.position.to_string(),
+                valid: format!("0 <= position <= hoistway.travel = {}", h.travel),
+            });
+        }
+        for (name, len) in crate::model::geometry::rope_lengths(self) {
+            if len <= 0.0 {
+                return Err(ParamError::Relation {
+                    key: "hoistway.position".into(),
+                    value: h.position.to_string(),
+                    valid: format!(
+                        "a position where every rope is longer than 0 (the {name} rope would be {len} m)"
+                    ),
+                });
+            }
+        }
+        let s = &self.sim;
+        if s.settle >= s.duration {
+            return Err(ParamError::Relation {
+                key: "sim.settle".into(),
+                value: s.settle.to_string(),
+                valid: format!("0 <= settle < sim.duration = {}", s.duration),
+            });
+        }
+        let b = &self.excitation.braking;
+        if !(b.rise <= b.hold_end && b.hold_end <= b.end) {
+            return Err(ParamError::Relation {
+                key: "excitation.braking.hold_end".into(),
+                value: b.hold_end.to_string(),
+                valid: format!(
+                    "rise ({}) <= hold_end <= end ({}), times from the braking start",
+                    b.rise, b.end
+                ),
+            });
+        }
+        let r = &self.excitation.rail;
+        if r.joint_length >= r.rail_length {
+            return Err(ParamError::Relation {
+                key: "excitation.rail.joint_length".into(),
+                value: r.joint_length.to_string(),
+                valid: format!(
+                    "0 < joint_length < excitation.rail.rail_length = {}",
+                    r.rail_length
+                ),
+            });
+        }
+        let run = &self.run;
+        for (key, v) in [
+            ("run.start_height", run.start_height),
+            ("run.end_height", run.end_height),
+        ] {
+            if v > h.travel {
+                return Err(ParamError::Relation {
+                    key: key.into(),
+                    value: v.to_string(),
+                    valid: format!("0 <= height <= hoistway.travel = {}", h.travel),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params::paper()
+    }
+}

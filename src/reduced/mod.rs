@@ -1,0 +1,431 @@
+//! The reduced state-space model of one variant (issue "time-domain response"):
+//! mass-normalised elastic modes (all, or those below `sim.f_cut`), the rigid loop mode
+//! kept apart as exact feedthrough, damping projected (C_r = Phi^T C Phi, full), then
+//! diagonalised into complex modes so one RK4 step is O(modes) per state and
+//! O(modes x outputs) for the outputs. Dropped modes keep their static contribution
+//! (mode-acceleration / static correction). [`Reduced::pack`] writes the shared layout.
+
+pub mod complex_modes;
+pub mod layout;
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{Error, ModelError, SimError};
+use crate::excitation::{input_vectors, Excitation, INPUTS};
+use crate::modal::{self, Modes, Solver};
+use crate::model::dofs::RopeSection;
+use crate::model::Model;
+use complex_modes::{complex_modes, ComplexMode, C64};
+use layout::{h, Layout, Weight, LAYOUT_VERSION, OUT_CABIN, OUT_FRAME, OUT_STRESS};
+
+/// The continuous-time reduced model (independent of dt).
+#[derive(Debug, Clone)]
+pub struct Reduced {
+    /// Complex modes (one per conjugate pair or real eigenvalue).
+    pub modes: Vec<ComplexMode>,
+    /// b[j][i] = v_j^T Phi_e^T f_i / a_j.
+    pub b: Vec<[C64; INPUTS]>,
+    /// cz[j][k]: output k = Re(sum_j cz[j][k] z_j) + feedthrough.
+    pub cz: Vec<Vec<C64>>,
+    /// d[i][k]: feedthrough of input i to output k (rigid mode, direct force, static
+    /// correction of dropped modes).
+    pub d: [Vec<f64>; INPUTS],
+    /// Static stress per stress output (upper end, lower end of its segment), Pa.
+    pub static_top: Vec<f64>,
+    pub static_bottom: Vec<f64>,
+    pub segments: usize,
+    pub excitation: Excitation,
+    pub breaking_strength: f64,
+    /// Rigid-mode modal mass m_eq, kg.
+    pub rigid_mass: f64,
+    /// Elastic modes kept dynamically / kept statically.
+    pub retained: usize,
+    pub dropped: usize,
+    /// Largest RK4-stable step over the retained eigenvalues, s.
+    pub max_stable_dt: f64,
+}
+
+/// Largest s >= 0 with |P(s e^{i theta})| <= 1, P the RK4 stability polynomial.
+fn rk4_stable_radius(dir: C64) -> f64 {
+    let p = |s: f64| {
+        let x = dir * s;
+        (C64::new(1.0, 0.0) + x + x * x / 2.0 + x * x * x / 6.0 + x * x * x * x / 24.0).norm()
+    };
+    // The boundary lies in (0, 3] along every ray; scan then bisect.
+    let mut lo = 0.0;
+    let mut hi = 3.2;
+    let mut s = 0.0;
+    while s < 3.2 {
+        s += 0.01;
+        if p(s) > 1.0 + 1e-12 {
+            hi = s;
+            break;
+        }
+        lo = s;
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if p(mid) > 1.0 + 1e-12 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    lo
+}
+
+/// Output rows (physical coordinates): cabin, frame, then E / (L/n) (x_a - x_b) per segment.
+fn output_rows(model: &Model) -> Vec<DVector<f64>> {
+    use crate::model::dofs::Dof;
+    let n = model.n();
+    let unit = |i: usize| {
+        let mut v = DVector::zeros(n);
+        v[i] = 1.0;
+        v
+    };
+    let mut rows = vec![
+        unit(model.index(Dof::CarCabin)),
+        unit(model.index(Dof::CarFrame)),
+    ];
+    for s in RopeSection::ALL {
+        let rope = model.rope(s);
+        let nodes = model.dofs.rope_nodes(s);
+        let factor = rope.modulus / rope.segment_length();
+        for w in nodes.windows(2) {
+            let mut v = DVector::zeros(n);
+            v[w[0]] += factor;
+            v[w[1]] -= factor;
+            rows.push(v);
+        }
+    }
+    rows
+}
+
+impl Reduced {
+    /// Builds the reduced model of `model` from its undamped modes.
+    pub fn new(model: &Model, modes: &Modes) -> Result<Reduced, ModelError> {
+        let p = &model.params;
+        let f_cut = p.sim.f_cut;
+        let freqs = modes.frequencies_hz();
+        let keep: Vec<usize> = (0..modes.count())
+            .filter(|&j| f_cut.is_none_or(|fc| freqs[j] <= fc))
+            .collect();
+        let drop: Vec<usize> = (0..modes.count()).filter(|j| !keep.contains(j)).collect();
+        let phi = modes.shapes.select_columns(&keep);
+        let omega2: Vec<f64> = keep.iter().map(|&j| modes.omega2[j]).collect();
+        let cr = phi.transpose() * &model.c * &phi;
+        let cr = (&cr + cr.transpose()) * 0.5;
+        let cmodes = complex_modes(&omega2, &cr)?;
+
+        let forces = input_vectors(model);
+        let g: Vec<DVector<f64>> = forces.iter().map(|f| phi.transpose() * f).collect();
+        let rigid_force: Vec<f64> = forces.iter().map(|f| modes.rigid.dot(f)).collect();
+        let rows = output_rows(model);
+        let outputs = rows.len();
+        let c_modal: Vec<DVector<f64>> = rows.iter().map(|r| phi.transpose() * r).collect();
+
+        let to_c = |v: &DVector<f64>| v.map(|x| C64::new(x, 0.0));
+        let gc: Vec<DVector<C64>> = g.iter().map(to_c).collect();
+        let cc: Vec<DVector<C64>> = c_modal.iter().map(to_c).collect();
+        let dotc = |a: &DVector<C64>, b: &DVector<C64>| -> C64 {
+            a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
+        };
+
+        let mut b = Vec::with_capacity(cmodes.len());
+        let mut cz = Vec::with_capacity(cmodes.len());
+        for m in &cmodes {
+            let mut bj = [C64::new(0.0, 0.0); INPUTS];
+            for i in 0..INPUTS {
+                bj[i] = dotc(&m.v, &gc[i]) / m.a;
+            }
+            b.push(bj);
+            let row: Vec<C64> = (0..outputs)
+                .map(|k| {
+                    let cv = dotc(&cc[k], &m.v) * m.weight;
+                    if k == OUT_CABIN || k == OUT_FRAME {
+                        cv * m.lambda * m.lambda
+                    } else {
+                        cv
+                    }
+                })
+                .collect();
+            cz.push(row);
+        }
+
+        // Completeness: the modal expansion of every input direction must reproduce
+        // A^-1 [g; 0] = [0; g]; this is what makes the modal model exact for the inputs.
+        for i in 0..INPUTS {
+            let gn = g[i].norm();
+            if gn == 0.0 {
+                continue;
+            }
+            let mut upper = DVector::<f64>::zeros(omega2.len());
+            let mut lower = DVector::<f64>::zeros(omega2.len());
+            for (m, bj) in cmodes.iter().zip(&b) {
+                let vb = &m.v * bj[i];
+                upper += vb.map(|x| x.re * m.weight);
+                lower += vb.map(|x| (x * m.lambda).re * m.weight);
+            }
+            let err = upper.norm().max((lower - &g[i]).norm()) / gn;
+            if !(err < 1e-7) {
+                return Err(ModelError::ComplexModes {
+                    reason: format!(
+                        "modal expansion of input {i} is incomplete (relative residual {err:.2e})"
+                    ),
+                });
+            }
+        }
+
+        let mut d: [Vec<f64>; INPUTS] = std::array::from_fn(|_| vec![0.0; outputs]);
+        for i in 0..INPUTS {
+            for k in [OUT_CABIN, OUT_FRAME] {
+                // Direct force term of q'' plus the rigid mode's exact acceleration.
+                d[i][k] = c_modal[k].dot(&g[i]) + rows[k].dot(&modes.rigid) * rigid_force[i];
+            }
+            // Static correction: dropped modes respond quasi-statically, x = phi phi^T f / w^2.
+            for &j in &drop {
+                let col = modes.shapes.column(j);
+                let modal_force = col.dot(&forces[i]) / modes.omega2[j];
+                for (k, row) in rows.iter().enumerate().skip(OUT_STRESS) {
+                    d[i][k] += row.dot(&col) * modal_force;
+                }
+            }
+        }
+
+        let mut static_top = Vec::with_capacity(outputs - OUT_STRESS);
+        let mut static_bottom = Vec::with_capacity(outputs - OUT_STRESS);
+        for s in RopeSection::ALL {
+            for (top, bottom) in model.static_stress(s).segments {
+                static_top.push(top);
+                static_bottom.push(bottom);
+            }
+        }
+        let max_stable_dt = cmodes
+            .iter()
+            .map(|m| rk4_stable_radius(m.lambda / m.lambda.norm()) / m.lambda.norm())
+            .fold(f64::INFINITY, f64::min);
+        Ok(Reduced {
+            modes: cmodes,
+            b,
+            cz,
+            d,
+            static_top,
+            static_bottom,
+            segments: p.hoistway.segments as usize,
+            excitation: Excitation::new(p),
+            breaking_strength: p.hoist_rope.breaking_strength,
+            rigid_mass: modes.rigid_mass,
+            retained: keep.len(),
+            dropped: drop.len(),
+            max_stable_dt,
+        })
+    }
+
+    /// Model -> modes (threshold Jacobi) -> reduced model.
+    pub fn from_model(model: &Model) -> Result<Reduced, ModelError> {
+        let modes = modal::solve(model, Solver::Jacobi)?;
+        Reduced::new(model, &modes)
+    }
+
+    pub fn slots(&self) -> usize {
+        self.modes.len()
+    }
+
+    pub fn outputs(&self) -> usize {
+        self.cz
+            .first()
+            .map_or(OUT_STRESS + 4 * self.segments, |r| r.len())
+    }
+
+    pub fn layout(&self) -> Layout {
+        Layout::new(self.slots(), self.outputs())
+    }
+
+    /// Fastest retained eigenvalue magnitude, 1/s.
+    pub fn fastest_rate(&self) -> f64 {
+        self.modes.iter().fold(0.0, |m, c| m.max(c.lambda.norm()))
+    }
+}
+
+/// Step choice for one run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeGrid {
+    pub dt: f64,
+    pub steps: u64,
+    /// First step (1-based) whose state lies inside the analysis window.
+    pub window_start: u64,
+}
+
+/// Most steps one run may take (a 10 s run at 1 us).
+pub const MAX_STEPS: u64 = 10_000_000;
+/// Upper bound on the auto step: keeps peaks of 10 Hz content sampled to < 0.05 %.
+pub const AUTO_DT_CAP: f64 = 1e-3;
+/// Fraction of the stability limit the auto step uses (accuracy of the fastest modes).
+pub const AUTO_DT_STABILITY_FRACTION: f64 = 0.5;
+
+impl TimeGrid {
+    /// `sim.dt` as given (checked against RK4 stability) or auto.
+    pub fn choose(reduced: &Reduced, sim: &crate::params::Sim) -> Result<TimeGrid, Error> {
+        let exc = &reduced.excitation;
+        let dt = match sim.dt {
+            Some(dt) => {
+                if dt > reduced.max_stable_dt {
+                    return Err(SimError::UnstableDt {
+                        dt,
+                        max_stable: reduced.max_stable_dt,
+                    }
+                    .into());
+                }
+                dt
+            }
+            None => {
+                let mut dt = AUTO_DT_CAP.min(AUTO_DT_STABILITY_FRACTION * reduced.max_stable_dt);
+                if exc.eccentric {
+                    // >= 100 steps per eccentric period.
+                    dt = dt.min(2.0 * std::f64::consts::PI / exc.omega / 100.0);
+                }
+                if exc.rail {
+                    // >= 20 steps per joint pulse.
+                    dt = dt.min(exc.pulse / 20.0);
+                }
+                if exc.braking {
+                    dt = dt.min(exc.rise / 50.0);
+                }
+                // Land exactly on the duration.
+                let steps = (sim.duration / dt).ceil();
+                sim.duration / steps
+            }
+        };
+        let steps_f = (sim.duration / dt).round();
+        if steps_f > MAX_STEPS as f64 {
+            return Err(SimError::TooManySteps {
+                steps: steps_f as u64,
+                duration: sim.duration,
+                dt,
+                limit: MAX_STEPS,
+            }
+            .into());
+        }
+        let steps = (steps_f as u64).max(1);
+        let window_start = ((sim.settle / dt).ceil() as u64).max(1);
+        Ok(TimeGrid {
+            dt,
+            steps,
+            window_start,
+        })
+    }
+}
+
+/// RK4 weights of z' = lambda z + f(t) for one step of length dt:
+/// z+ = P z + dt/6 [(1 + x + x^2/2 + x^3/4) f0 + (4 + 2x + x^2/2) fh + f1], x = dt lambda.
+/// Identical (in exact arithmetic) to classical RK4 on the untransformed system, since RK4
+/// commutes with linear changes of state variables.
+pub fn rk4_weights(lambda: C64, dt: f64) -> (C64, [C64; 3]) {
+    let one = C64::new(1.0, 0.0);
+    let x = lambda * dt;
+    let x2 = x * x;
+    let x3 = x2 * x;
+    let p = one + x + x2 / 2.0 + x3 / 6.0 + x2 * x2 / 24.0;
+    let w0 = (one + x + x2 / 2.0 + x3 / 4.0) * (dt / 6.0);
+    let wh = (C64::new(4.0, 0.0) + x * 2.0 + x2 / 2.0) * (dt / 6.0);
+    let w1 = one * (dt / 6.0);
+    (p, [w0, wh, w1])
+}
+
+impl Reduced {
+    /// Packs the variant for a time grid into the shared layout (f64).
+    pub fn pack(&self, grid: &TimeGrid) -> Vec<f64> {
+        let l = self.layout();
+        let mut out = vec![0.0; l.len()];
+        let e = &self.excitation;
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        out[h::VERSION] = LAYOUT_VERSION as f64;
+        out[h::SLOTS] = l.slots as f64;
+        out[h::OUTPUTS] = l.outputs as f64;
+        out[h::SEGMENTS] = self.segments as f64;
+        out[h::DT] = grid.dt;
+        out[h::STEPS] = grid.steps as f64;
+        out[h::WINDOW_START] = grid.window_start as f64;
+        out[h::BREAKING] = self.breaking_strength;
+        out[h::ECC_ON] = flag(e.eccentric);
+        out[h::ECC_K] = e.ecc_k;
+        out[h::ECC_C] = e.ecc_c;
+        out[h::OMEGA] = e.omega;
+        out[h::PHASE] = e.phase;
+        out[h::BRK_ON] = flag(e.braking);
+        out[h::TORQUE] = e.torque_max;
+        out[h::BRK_START] = e.brake_start;
+        out[h::RISE] = e.rise;
+        out[h::HOLD] = e.hold_end;
+        out[h::END] = e.end;
+        out[h::DECAY] = e.decay;
+        out[h::RAIL_ON] = flag(e.rail);
+        out[h::STEP] = e.step;
+        out[h::RAIL_START] = e.rail_start;
+        out[h::PERIOD] = e.period;
+        out[h::PULSE] = e.pulse;
+        out[h::RECT] = flag(e.rectangular);
+        out[h::K3] = e.k3;
+        out[h::C3] = e.c3;
+        out[h::K4] = e.k4;
+        out[h::C4] = e.c4;
+        out[h::OFF_P_RE] = l.p_re() as f64;
+        out[h::OFF_P_IM] = l.p_im() as f64;
+        out[h::OFF_A] = l.a(Weight::Start, 0, false) as f64;
+        out[h::OFF_CZ_RE] = l.cz_re() as f64;
+        out[h::OFF_CZ_IM] = l.cz_im() as f64;
+        out[h::OFF_D] = l.d() as f64;
+        out[h::OFF_ST_TOP] = l.static_top() as f64;
+        out[h::OFF_ST_BOT] = l.static_bottom() as f64;
+        for (j, m) in self.modes.iter().enumerate() {
+            let (p, w) = rk4_weights(m.lambda, grid.dt);
+            out[l.p_re() + j] = p.re;
+            out[l.p_im() + j] = p.im;
+            for i in 0..INPUTS {
+                for (wi, which) in [Weight::Start, Weight::Half, Weight::End]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let c = w[wi] * self.b[j][i];
+                    out[l.a(which, i, false) + j] = c.re;
+                    out[l.a(which, i, true) + j] = c.im;
+                }
+            }
+            for k in 0..l.outputs {
+                out[l.cz_re() + j * l.outputs + k] = self.cz[j][k].re;
+                out[l.cz_im() + j * l.outputs + k] = self.cz[j][k].im;
+            }
+        }
+        for i in 0..INPUTS {
+            for k in 0..l.outputs {
+                out[l.d() + i * l.outputs + k] = self.d[i][k];
+            }
+        }
+        out[l.static_top()..l.static_top() + l.stresses()].copy_from_slice(&self.static_top);
+        out[l.static_bottom()..l.static_bottom() + l.stresses()]
+            .copy_from_slice(&self.static_bottom);
+        out
+    }
+}
+
+/// Dense physical-coordinate first-order matrices (for tests and exact references):
+/// x' = A x + B u with x = [q_phys; q_phys'].
+pub fn physical_state_space(model: &Model) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+    let n = model.n();
+    let minv = model.m.clone().try_inverse()?;
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    a.view_mut((0, n), (n, n)).fill_with_identity();
+    a.view_mut((n, 0), (n, n)).copy_from(&(-&minv * &model.k));
+    a.view_mut((n, n), (n, n)).copy_from(&(-&minv * &model.c));
+    let f = input_vectors(model);
+    let mut b = DMatrix::zeros(2 * n, INPUTS);
+    for i in 0..INPUTS {
+        b.view_mut((n, i), (n, 1)).copy_from(&(&minv * &f[i]));
+    }
+    Some((a, b))
+}
+
+/// Physical output rows (same order as the packed outputs) for the dense reference.
+pub fn physical_output_rows(model: &Model) -> Vec<DVector<f64>> {
+    output_rows(model)
+}

@@ -1,0 +1,173 @@
+//! One run of one variant: parameters -> model -> modes -> reduced model -> time grid ->
+//! packed layout -> RK4 with metrics (and optionally a time history). The sweeper and the
+//! GPU path reuse [`Prepared`].
+
+use serde::Serialize;
+
+use crate::error::{Error, SimError};
+use crate::excitation::{Scenario, INPUTS};
+use crate::integrate::{self, Observer, Scratch};
+use crate::metrics::{Accumulator, Metrics, WindowSpec};
+use crate::model::Model;
+use crate::params::Params;
+use crate::reduced::layout::{OUT_CABIN, OUT_FRAME, OUT_STRESS};
+use crate::reduced::{Reduced, TimeGrid};
+
+/// A variant ready to integrate.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    pub params: Params,
+    pub reduced: Reduced,
+    pub grid: TimeGrid,
+    pub packed: Vec<f64>,
+}
+
+impl Prepared {
+    /// Builds everything a run needs. `params` must already carry the scenario's flags.
+    pub fn new(params: &Params) -> Result<Prepared, Error> {
+        let model = Model::new(params)?;
+        let reduced = Reduced::from_model(&model)?;
+        if !reduced.excitation.any() {
+            return Err(SimError::NoExcitation.into());
+        }
+        let grid = TimeGrid::choose(&reduced, &params.sim)?;
+        let packed = reduced.pack(&grid);
+        Ok(Prepared {
+            params: *params,
+            reduced,
+            grid,
+            packed,
+        })
+    }
+
+    /// What the metrics accumulator needs about this variant.
+    pub fn window(&self) -> WindowSpec {
+        let e = &self.reduced.excitation;
+        WindowSpec {
+            dt: self.grid.dt,
+            steps: self.grid.steps,
+            window_start: self.grid.window_start,
+            segments: self.reduced.segments,
+            periodic: e.eccentric,
+            onset: e.onset(),
+            rail_period: (!e.braking && e.rail).then_some(e.period),
+            breaking_strength: self.reduced.breaking_strength,
+        }
+    }
+
+    /// Integrates with a caller-owned accumulator and scratch (the sweeper's inner loop).
+    pub fn run_with(&self, acc: &mut Accumulator, scratch: &mut Scratch) -> Metrics {
+        acc.reset(self.window());
+        // The packing was produced by `Reduced::pack` just above, so it is well formed.
+        let _ = integrate::run(&self.packed, scratch, acc);
+        acc.finish(&self.reduced.static_top, &self.reduced.static_bottom)
+    }
+
+    pub fn run(&self) -> Metrics {
+        self.run_with(&mut Accumulator::new(), &mut Scratch::default())
+    }
+}
+
+/// Applies a scenario (if any) to a copy of the parameters.
+pub fn with_scenario(params: &Params, scenario: Option<Scenario>) -> Params {
+    let mut p = *params;
+    if let Some(s) = scenario {
+        s.apply(&mut p);
+    }
+    p
+}
+
+/// One row of a time history.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct HistoryRow {
+    pub t: f64,
+    pub cabin_acc: f64,
+    pub frame_acc: f64,
+    /// Largest total stress of each section at this instant, MPa (loop order).
+    pub stress_mpa: [f64; 4],
+    /// The input signals at t (see `excitation::Input`).
+    pub inputs: [f64; INPUTS],
+}
+
+/// Records every k-th step while the metrics accumulate.
+pub struct Recorder<'a> {
+    pub acc: &'a mut Accumulator,
+    pub every: u64,
+    pub segments: usize,
+    pub static_top: &'a [f64],
+    pub rows: Vec<HistoryRow>,
+}
+
+impl Observer for Recorder<'_> {
+    fn observe(&mut self, step: u64, t: f64, y: &[f64], u: &[f64; INPUTS]) {
+        self.acc.observe(step, y);
+        if step % self.every != 0 {
+            return;
+        }
+        let n = self.segments;
+        let mut stress = [f64::NEG_INFINITY; 4];
+        for (si, s) in stress.iter_mut().enumerate() {
+            for k in si * n..(si + 1) * n {
+                *s = s.max((self.static_top[k] + y[OUT_STRESS + k]) * 1e-6);
+            }
+        }
+        self.rows.push(HistoryRow {
+            t,
+            cabin_acc: y[OUT_CABIN],
+            frame_acc: y[OUT_FRAME],
+            stress_mpa: stress,
+            inputs: *u,
+        });
+    }
+}
+
+impl Prepared {
+    /// Integrates and records every `every`-th step (for `--out FILE.csv`).
+    pub fn run_recorded(&self, every: u64) -> (Metrics, Vec<HistoryRow>) {
+        let mut acc = Accumulator::new();
+        acc.reset(self.window());
+        let mut rec = Recorder {
+            acc: &mut acc,
+            every: every.max(1),
+            segments: self.reduced.segments,
+            static_top: &self.reduced.static_top,
+            rows: Vec::with_capacity((self.grid.steps / every.max(1)) as usize + 1),
+        };
+        let _ = integrate::run(&self.packed, &mut Scratch::default(), &mut rec);
+        let rows = std::mem::take(&mut rec.rows);
+        let m = acc.finish(&self.reduced.static_top, &self.reduced.static_bottom);
+        (m, rows)
+    }
+}
+
+/// Convenience: simulate `params` under `scenario` (or its own `enabled` flags).
+pub fn simulate(params: &Params, scenario: Option<Scenario>) -> Result<Metrics, Error> {
+    Ok(Prepared::new(&with_scenario(params, scenario))?.run())
+}
+
+/// Writes a time history as CSV (atomically).
+pub fn write_history(path: &std::path::Path, rows: &[HistoryRow]) -> Result<(), Error> {
+    use crate::model::dofs::RopeSection;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["t".to_string(), "cabin_acc".into(), "frame_acc".into()];
+    header.extend(RopeSection::ALL.map(|s| format!("stress_{}_mpa", s.name())));
+    header.extend(["u_eccentric", "u_braking", "u_rail_cabin", "u_rail_frame"].map(String::from));
+    let csv_err = |e: csv::Error| {
+        Error::io(
+            format!("writing {}", path.display()),
+            std::io::Error::other(e),
+        )
+    };
+    w.write_record(&header).map_err(csv_err)?;
+    for r in rows {
+        let mut rec = vec![r.t, r.cabin_acc, r.frame_acc];
+        rec.extend(r.stress_mpa);
+        rec.extend(r.inputs);
+        w.write_record(rec.iter().map(|x| format!("{x:e}")))
+            .map_err(csv_err)?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| Error::io("csv buffer", std::io::Error::other(e.to_string())))?;
+    crate::io::write_atomic(path, &bytes)
+}
