@@ -25,6 +25,22 @@ pub struct Scratch {
     zre: Vec<f64>,
     zim: Vec<f64>,
     y: Vec<f64>,
+    /// Start from the state already in `zre`/`zim` instead of rest (tests, free vibration).
+    keep_state: bool,
+}
+
+impl Scratch {
+    /// The complex modal state (re, im) after the last run.
+    pub fn state(&self) -> (&[f64], &[f64]) {
+        (&self.zre, &self.zim)
+    }
+
+    /// Sets an initial modal state for the next run (instead of rest).
+    pub fn set_initial_state(&mut self, zre: &[f64], zim: &[f64]) {
+        self.zre = zre.to_vec();
+        self.zim = zim.to_vec();
+        self.keep_state = true;
+    }
 }
 
 impl Excitation {
@@ -118,9 +134,11 @@ fn run_body<O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, obs: &mut 
     let dt = d[h::DT];
     let steps = d[h::STEPS] as u64;
     let exc = Excitation::from_header(d);
-    scratch.zre.clear();
+    if !std::mem::take(&mut scratch.keep_state) {
+        scratch.zre.clear();
+        scratch.zim.clear();
+    }
     scratch.zre.resize(s, 0.0);
-    scratch.zim.clear();
     scratch.zim.resize(s, 0.0);
     scratch.y.clear();
     scratch.y.resize(o, 0.0);

@@ -42,13 +42,24 @@ pub fn complex_modes(omega2: &[f64], c: &DMatrix<f64>) -> Result<Vec<ComplexMode
     if n == 0 {
         return Ok(Vec::new());
     }
+    // Balanced coordinates [w q; q'] give A' = [[0, W], [-W, -C]]: similar to the
+    // first-order matrix, entries of one scale, and skew-symmetric when undamped.
     let mut a = DMatrix::<f64>::zeros(2 * n, 2 * n);
     for i in 0..n {
-        a[(i, n + i)] = 1.0;
-        a[(n + i, i)] = -omega2[i];
+        let w = omega2[i].max(0.0).sqrt();
+        a[(i, n + i)] = w;
+        a[(n + i, i)] = -w;
         for j in 0..n {
             a[(n + i, n + j)] = -c[(i, j)];
         }
+    }
+    // A real shift: nalgebra's deflation test is relative to the diagonal, which is zero
+    // for an undamped system (it would never deflate); eigenvalues move by exactly sigma.
+    let sigma = omega2
+        .iter()
+        .fold(0.0_f64, |m, &w| m.max(w.max(0.0).sqrt()));
+    for i in 0..2 * n {
+        a[(i, i)] += sigma;
     }
     let schur = nalgebra::Schur::try_new(a, f64::EPSILON, 10_000).ok_or_else(|| {
         ModelError::ComplexModes {
@@ -58,7 +69,7 @@ pub fn complex_modes(omega2: &[f64], c: &DMatrix<f64>) -> Result<Vec<ComplexMode
     let mut lambdas: Vec<C64> = schur
         .complex_eigenvalues()
         .iter()
-        .copied()
+        .map(|l| l - sigma)
         .filter(|l| l.im >= 0.0)
         .collect();
     // Schur's 1x1 blocks give exactly real eigenvalues; 2x2 blocks give conjugate pairs.

@@ -260,8 +260,11 @@ pub struct TimeGrid {
 pub const MAX_STEPS: u64 = 10_000_000;
 /// Upper bound on the auto step: keeps peaks of 10 Hz content sampled to < 0.05 %.
 pub const AUTO_DT_CAP: f64 = 1e-3;
-/// Fraction of the stability limit the auto step uses (accuracy of the fastest modes).
+/// Fraction of the stability limit the auto step never exceeds.
 pub const AUTO_DT_STABILITY_FRACTION: f64 = 0.5;
+/// Largest |dt lambda| over the retained modes for the auto step: keeps the RK4 error of
+/// the fastest (rope) modes below ~1e-4 of the stress peak (tests/response.rs measures it).
+pub const AUTO_DT_ACCURACY: f64 = 0.2;
 
 impl TimeGrid {
     /// `sim.dt` as given (checked against RK4 stability) or auto.
@@ -279,7 +282,9 @@ impl TimeGrid {
                 dt
             }
             None => {
-                let mut dt = AUTO_DT_CAP.min(AUTO_DT_STABILITY_FRACTION * reduced.max_stable_dt);
+                let mut dt = AUTO_DT_CAP
+                    .min(AUTO_DT_STABILITY_FRACTION * reduced.max_stable_dt)
+                    .min(AUTO_DT_ACCURACY / reduced.fastest_rate().max(1e-300));
                 if exc.eccentric {
                     // >= 100 steps per eccentric period.
                     dt = dt.min(2.0 * std::f64::consts::PI / exc.omega / 100.0);

@@ -1,0 +1,374 @@
+//! Time-domain engine against exact solutions: matrix exponential, frequency response,
+//! the rigid-mode law under braking, energy conservation, the eccentric frequency.
+
+use approx::assert_relative_eq;
+use elevib::excitation::{Scenario, INPUTS};
+use elevib::integrate::{self, Observer, Scratch};
+use elevib::model::dofs::Dof;
+use elevib::model::Model;
+use elevib::reduced::complex_modes::C64;
+use elevib::reduced::layout::{OUT_CABIN, OUT_STRESS};
+use elevib::reduced::{physical_output_rows, physical_state_space, Reduced, TimeGrid};
+use elevib::simulate::{with_scenario, Prepared};
+use elevib::Params;
+use nalgebra::{DMatrix, DVector};
+
+/// Records every `every`-th output vector.
+struct Keep {
+    every: u64,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Observer for Keep {
+    fn observe(&mut self, step: u64, _t: f64, y: &[f64], _u: &[f64; INPUTS]) {
+        if step % self.every == 0 {
+            self.rows.push(y.to_vec());
+        }
+    }
+}
+
+fn eccentric_params(dt: Option<f64>, duration: f64) -> Params {
+    let mut p = with_scenario(&Params::paper(), Some(Scenario::Eccentric));
+    p.sim.dt = dt;
+    p.sim.duration = duration;
+    p.sim.settle = 0.0;
+    p.excitation.eccentric.phase = 0.4;
+    p
+}
+
+/// Outputs sampled every `sample` s from the exact solution of the physical system under
+/// the eccentric input, via exp of the system augmented with the harmonic generator.
+fn exact_eccentric(p: &Params, sample: f64, count: usize) -> Vec<Vec<f64>> {
+    let model = Model::new(p).unwrap();
+    let (a, b) = physical_state_space(&model).unwrap();
+    let n2 = a.nrows();
+    let n = n2 / 2;
+    let exc = elevib::excitation::Excitation::new(p);
+    let mut aug = DMatrix::zeros(n2 + 2, n2 + 2);
+    aug.view_mut((0, 0), (n2, n2)).copy_from(&a);
+    // u0 = ecc_k cos(theta) - ecc_c sin(theta), w = (cos, sin), w' = Omega (-sin, cos).
+    for r in 0..n2 {
+        aug[(r, n2)] = b[(r, 0)] * exc.ecc_k;
+        aug[(r, n2 + 1)] = -b[(r, 0)] * exc.ecc_c;
+    }
+    aug[(n2, n2 + 1)] = -exc.omega;
+    aug[(n2 + 1, n2)] = exc.omega;
+    let e = (aug.clone() * sample).exp();
+    let rows = physical_output_rows(&model);
+    let cab = model.index(Dof::CarCabin);
+    let mut x = DVector::zeros(n2 + 2);
+    x[n2] = exc.phase.cos();
+    x[n2 + 1] = exc.phase.sin();
+    let mut out = Vec::with_capacity(count);
+    for _ in 0..count {
+        x = &e * &x;
+        let xdot = &aug * &x;
+        let mut y = vec![xdot[n + cab], 0.0];
+        for r in rows.iter().skip(OUT_STRESS) {
+            y.push(r.dot(&x.rows(0, n)));
+        }
+        out.push(y);
+    }
+    out
+}
+
+/// RK4 outputs sampled every `every` steps; also returns the step.
+fn rk4_eccentric(p: &Params, every: u64) -> (Vec<Vec<f64>>, f64) {
+    let prep = Prepared::new(p).unwrap();
+    let mut keep = Keep {
+        every,
+        rows: vec![],
+    };
+    integrate::run(&prep.packed, &mut Scratch::default(), &mut keep).unwrap();
+    (keep.rows, prep.grid.dt)
+}
+
+/// Max error relative to the peak, separately for acceleration and stress outputs.
+fn rel_errors(a: &[Vec<f64>], b: &[Vec<f64>]) -> (f64, f64) {
+    let (mut ea, mut pa, mut es, mut ps) = (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
+    for (ya, yb) in a.iter().zip(b) {
+        ea = ea.max((ya[OUT_CABIN] - yb[OUT_CABIN]).abs());
+        pa = pa.max(yb[OUT_CABIN].abs());
+        for k in OUT_STRESS..yb.len() {
+            es = es.max((ya[k] - yb[k]).abs());
+            ps = ps.max(yb[k].abs());
+        }
+    }
+    (ea / pa, es / ps)
+}
+
+#[test]
+fn rk4_matches_the_matrix_exponential_and_converges_at_fourth_order() {
+    let duration = 2.0;
+    let p = eccentric_params(None, duration);
+    let auto_dt = Prepared::new(&p).unwrap().grid.dt;
+    // Sample every 50 auto steps (the auto step divides the duration exactly).
+    let (rk, dt) = rk4_eccentric(&p, 50);
+    let count = rk.len();
+    let exact = exact_eccentric(&p, 50.0 * auto_dt, count);
+    let (ea, es) = rel_errors(&rk, &exact);
+    eprintln!("default dt {dt:.2e}: acc error {ea:.2e}, stress error {es:.2e} of the peak");
+    assert!(
+        ea < 1e-4 && es < 1e-4,
+        "default dt: acc {ea:.2e}, stress {es:.2e}"
+    );
+
+    let sample = 0.02;
+    let exact = exact_eccentric(&p, sample, 100);
+    let err = |dt: f64| {
+        let (rk, _) = rk4_eccentric(
+            &eccentric_params(Some(dt), duration),
+            (sample / dt).round() as u64,
+        );
+        rel_errors(&rk, &exact)
+    };
+    let (a1, s1) = err(1e-3);
+    let (a2, s2) = err(5e-4);
+    eprintln!(
+        "dt 1e-3: {a1:.3e} {s1:.3e}; dt 5e-4: {a2:.3e} {s2:.3e}; ratios {:.1} {:.1}",
+        a1 / a2,
+        s1 / s2
+    );
+    for r in [a1 / a2, s1 / s2] {
+        assert!(
+            (12.0..20.0).contains(&r),
+            "halving dt must cut the error ~16x, got {r:.2}"
+        );
+    }
+}
+
+#[test]
+fn modal_model_reproduces_the_physical_frequency_response_to_round_off() {
+    let mut p = Params::paper();
+    p.car.load = 0.3;
+    let model = Model::new(&p).unwrap();
+    let red = Reduced::from_model(&model).unwrap();
+    let rows = physical_output_rows(&model);
+    let forces = elevib::excitation::input_vectors(&model);
+    let cab = model.index(Dof::CarCabin);
+    for omega in [2.0, 20.0, 300.0] {
+        let i_w = C64::new(0.0, omega);
+        let dyn_stiff = (model.k.map(|x| C64::new(x, 0.0))
+            - model.m.map(|x| C64::new(x * omega * omega, 0.0)))
+            + model.c.map(|x| C64::new(0.0, x * omega));
+        let lu = dyn_stiff.lu();
+        for i in 0..INPUTS {
+            let x = lu.solve(&forces[i].map(|v| C64::new(v, 0.0))).unwrap();
+            // Physical H for each output (acceleration = -w^2 x for the cabin).
+            let mut h = vec![x[cab] * (-omega * omega), C64::new(0.0, 0.0)];
+            h.extend(
+                rows.iter()
+                    .skip(OUT_STRESS)
+                    .map(|r| r.iter().zip(x.iter()).map(|(a, b)| b * *a).sum::<C64>()),
+            );
+            // Modal steady state for u_i = cos(w t), at t = 0 and t = T/4.
+            for (phase, pick) in [(C64::new(1.0, 0.0), 0), (C64::new(0.0, 1.0), 1)] {
+                let mut scale = 0.0_f64;
+                let mut worst = 0.0_f64;
+                for k in (0..h.len()).filter(|&k| k != 1) {
+                    let mut y: f64 = red.d[i][k] * phase.re;
+                    for (j, m) in red.modes.iter().enumerate() {
+                        let z = red.b[j][i]
+                            * 0.5
+                            * (phase / (i_w - m.lambda) + phase.conj() / (-i_w - m.lambda));
+                        y += (red.cz[j][k] * z).re;
+                    }
+                    let want = if pick == 0 { h[k].re } else { -h[k].im };
+                    scale = scale.max(h[k].norm());
+                    worst = worst.max((y - want).abs());
+                }
+                if scale > 0.0 {
+                    assert!(
+                        worst <= 1e-9 * scale,
+                        "w {omega}, input {i}: error {worst:e} vs scale {scale:e}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn eccentric_steady_state_pp_matches_the_frequency_domain_solution() {
+    let mut p = with_scenario(&Params::paper(), Some(Scenario::Eccentric));
+    p.car.load = 0.5;
+    p.sim.duration = 160.0;
+    p.sim.settle = 150.0;
+    let m = elevib::simulate::simulate(&p, None).unwrap();
+    let model = Model::new(&p).unwrap();
+    let e = &p.excitation.eccentric;
+    let omega = p.run.speed / p.sheave.radius;
+    let g = &elevib::excitation::input_vectors(&model)[0];
+    let amp = C64::new(p.machine.rubber_upper_k, omega * p.machine.rubber_upper_c) * e.eccentricity;
+    let dyn_stiff = (model.k.map(|x| C64::new(x, 0.0))
+        - model.m.map(|x| C64::new(x * omega * omega, 0.0)))
+        + model.c.map(|x| C64::new(0.0, x * omega));
+    let x = dyn_stiff.lu().solve(&g.map(|v| amp * v)).unwrap();
+    let pp = 2.0 * omega * omega * x[model.index(Dof::CarCabin)].norm();
+    eprintln!("P-P: rk4 {} vs frequency domain {pp}", m.acc_pp);
+    assert_relative_eq!(m.acc_pp, pp, max_relative = 1e-3);
+}
+
+#[test]
+fn braking_mean_acceleration_is_the_rigid_mode_law() {
+    let mut p = with_scenario(&Params::paper(), Some(Scenario::Braking));
+    p.car.load = 1.0;
+    p.sim.duration = 70.0;
+    p.sim.settle = 0.0;
+    let b = &mut p.excitation.braking;
+    b.hold_end = 65.0;
+    b.end = 66.0;
+    let prep = Prepared::new(&p).unwrap();
+    let (_, rows) = prep.run_recorded(1);
+    let window: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.t >= 35.0 && r.t < 65.0)
+        .map(|r| r.cabin_acc)
+        .collect();
+    let mean = window.iter().sum::<f64>() / window.len() as f64;
+    let model = Model::new(&p).unwrap();
+    let want = -p.excitation.braking.torque_max / (p.sheave.radius * model.rigid_modal_mass());
+    eprintln!("mean {mean} vs -M/(r m_eq) = {want}");
+    assert_relative_eq!(mean, want, max_relative = 1e-4);
+}
+
+#[test]
+fn undamped_free_vibration_conserves_energy_to_rk4_accuracy() {
+    let mut p = Params::paper();
+    p.machine.rubber_lower_c = 0.0;
+    p.machine.rubber_upper_c = 0.0;
+    p.car.hitch_c = 0.0;
+    p.car.floor_c = 0.0;
+    p.counterweight.hitch_c = 0.0;
+    p.tension_sheave.damping = 0.0;
+    p.hoist_rope.damping_beta = 0.0;
+    p.comp_rope.damping_beta = 0.0;
+    p.excitation.eccentric.enabled = false;
+    let model = Model::new(&p).unwrap();
+    let red = Reduced::from_model(&model).unwrap();
+    let w2 = elevib::modal::solve(&model, elevib::modal::Solver::Jacobi)
+        .unwrap()
+        .omega2;
+    for m in &red.modes {
+        assert!(
+            m.lambda.re.abs() < 1e-9 * m.lambda.norm(),
+            "undamped: purely imaginary"
+        );
+    }
+    let grid = TimeGrid {
+        dt: 1e-3,
+        steps: 10_000,
+        window_start: 1,
+    };
+    let packed = red.pack(&grid);
+    let energy = |zre: &[f64], zim: &[f64]| {
+        let nm = red.retained;
+        let mut q = DVector::<f64>::zeros(nm);
+        let mut qd = DVector::<f64>::zeros(nm);
+        for (j, m) in red.modes.iter().enumerate() {
+            let z = C64::new(zre[j], zim[j]);
+            q += m.v.map(|v| (v * z).re * m.weight);
+            qd += m.v.map(|v| (v * z * m.lambda).re * m.weight);
+        }
+        // Mass-normalised modal coordinates: E = |q'|^2 / 2 + sum w_k^2 q_k^2 / 2.
+        let pot: f64 = (0..nm).map(|k| 0.5 * w2[k] * q[k] * q[k]).sum();
+        0.5 * qd.norm_squared() + pot
+    };
+    // Energy in the first five modes only (the low-frequency content a ride sees).
+    let s = red.slots();
+    let zre: Vec<f64> = (0..s)
+        .map(|j| if j < 5 { 1e-3 * (j + 1) as f64 } else { 0.0 })
+        .collect();
+    let zim: Vec<f64> = (0..s).map(|j| if j < 5 { -2e-3 } else { 0.0 }).collect();
+    let e0 = energy(&zre, &zim);
+    let mut scratch = Scratch::default();
+    scratch.set_initial_state(&zre, &zim);
+    integrate::run(
+        &packed,
+        &mut scratch,
+        &mut Keep {
+            every: u64::MAX,
+            rows: vec![],
+        },
+    )
+    .unwrap();
+    let (fre, fim) = scratch.state();
+    let e1 = energy(fre, fim);
+    // RK4's exact amplification on each mode: |P(i h w)|^(2N).
+    let mut pre = zre.clone();
+    let mut pim = zim.clone();
+    for (j, m) in red.modes.iter().enumerate() {
+        let (pj, _) = elevib::reduced::rk4_weights(m.lambda, grid.dt);
+        let z = C64::new(zre[j], zim[j]) * pj.powu(grid.steps as u32);
+        pre[j] = z.re;
+        pim[j] = z.im;
+    }
+    let e_pred = energy(&pre, &pim);
+    eprintln!("energy {e0:e} -> {e1:e} (RK4 prediction {e_pred:e})");
+    assert_relative_eq!(e1, e_pred, max_relative = 1e-9);
+    assert!((e1 / e0 - 1.0).abs() < 1e-4, "drift {}", e1 / e0 - 1.0);
+}
+
+#[test]
+fn dominant_frequency_under_eccentricity_is_the_sheave_rotation() {
+    let p = Params::paper(); // v = 6 m/s, r1 = 0.3 m
+    let m = elevib::simulate::simulate(&p, Some(Scenario::Eccentric)).unwrap();
+    let f = m.dominant_freq_hz.unwrap();
+    let bin = 1.0 / (p.sim.duration - p.sim.settle);
+    let exact = 6.0 / (2.0 * std::f64::consts::PI * 0.3);
+    assert!(
+        (f - 3.18).abs() < bin && (f - exact).abs() < bin / 2.0,
+        "{f} Hz"
+    );
+}
+
+#[test]
+fn metrics_are_consistent_and_periodic_runs_have_no_duration() {
+    let p = Params::paper();
+    let m = elevib::simulate::simulate(&p, Some(Scenario::Combined)).unwrap();
+    assert!(m.vib_duration_s.is_none());
+    assert!(m.acc_pp >= m.acc_peak && m.acc_peak >= m.acc_rms);
+    assert!(m.stress_max_mpa > m.stress_min_mpa);
+    let hoist_max = m
+        .sections
+        .iter()
+        .filter(|s| s.section.is_hoist())
+        .map(|s| s.stress_max_mpa)
+        .fold(0.0, f64::max);
+    assert_relative_eq!(
+        m.safety_factor_min,
+        1770.0 / hoist_max,
+        max_relative = 1e-12
+    );
+    let b = elevib::simulate::simulate(&p, Some(Scenario::Braking)).unwrap();
+    let d = b.vib_duration_s.unwrap();
+    assert!(d > 0.0 && d < p.sim.duration - p.sim.settle);
+}
+
+#[test]
+fn f_cut_with_static_correction_keeps_stresses() {
+    // Car near the top: short car-side hoist rope, stiff overdamped modes (MODEL.md 5a).
+    let mut p = with_scenario(&Params::paper(), Some(Scenario::Rail));
+    p.hoistway.position = 100.0;
+    p.sim.duration = 4.0;
+    p.sim.settle = 1.0;
+    let full = Prepared::new(&p).unwrap();
+    let mut q = p;
+    q.sim.f_cut = Some(60.0);
+    let cut = Prepared::new(&q).unwrap();
+    assert!(
+        cut.reduced.dropped > 0 && cut.grid.dt > 5.0 * full.grid.dt,
+        "{} vs {}",
+        cut.grid.dt,
+        full.grid.dt
+    );
+    let (a, b) = (full.run(), cut.run());
+    eprintln!(
+        "full dt {:.2e}: {} MPa; cut dt {:.2e}: {} MPa",
+        full.grid.dt, a.stress_max_mpa, cut.grid.dt, b.stress_max_mpa
+    );
+    assert!(
+        (a.stress_max_mpa - b.stress_max_mpa).abs() < 0.05 * (a.stress_max_mpa - a.stress_min_mpa)
+    );
+    assert_relative_eq!(a.acc_pp, b.acc_pp, max_relative = 0.05);
+}
