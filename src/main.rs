@@ -75,6 +75,71 @@ enum Command {
         #[arg(long, value_name = "FILE.csv")]
         out: Option<PathBuf>,
     },
+    /// Run a sweep file: thousands of variants, results in results/<name>/.
+    Sweep {
+        /// The sweep file (TOML), e.g. sweeps/paper.toml.
+        file: PathBuf,
+        /// Results folder (default: results/<name>, or results/<name>/shard-K-of-N).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// auto: a hardware GPU if there is one, else the CPU; gpu: any adapter (lavapipe too); cpu.
+        #[arg(long, default_value = "auto", value_name = "auto|gpu|cpu")]
+        backend: String,
+        /// Overwrite an existing results folder.
+        #[arg(long)]
+        force: bool,
+        /// Continue an interrupted sweep in the results folder, skipping finished ids.
+        #[arg(long, conflicts_with = "force")]
+        resume: bool,
+        /// Run only the K-th of N deterministic slices (ids with id mod N = K - 1).
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Print the variant count and the first few variants, run nothing.
+        #[arg(long)]
+        dry_run: bool,
+        /// Allow more than 1e8 variants.
+        #[arg(long)]
+        yes: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress output on stderr.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Merge the shard folders of one sweep (checks they come from the same file and cover every id once).
+    Merge {
+        /// Shard result folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where to write the merged results.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Overwrite an existing output folder.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Benchmark: a fixed batch of the paper model (n = 5, eccentric, dt = 1 ms); prints variant-steps/s.
+    Bench {
+        /// cpu, or gpu (prints the GPU figure beside the CPU one).
+        #[arg(long, default_value = "cpu", value_name = "cpu|gpu")]
+        backend: String,
+        /// Variants in the batch.
+        #[arg(long, default_value_t = 2000)]
+        variants: usize,
+        /// Simulated seconds per variant.
+        #[arg(long, default_value_t = 10.0)]
+        duration: f64,
+        /// Timed repetitions (the median is reported).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// List every parameter key with its unit, current value and valid range.
     Params {
         #[command(flatten)]
@@ -120,6 +185,148 @@ fn run(cli: Cli) -> Result<()> {
             let scenario = scenario_arg(scenario.as_deref())?;
             cmd_simulate(&p, scenario, json, out)
         }
+        Command::Sweep {
+            file,
+            out,
+            backend,
+            force,
+            resume,
+            shard,
+            dry_run,
+            yes,
+            threads,
+            quiet,
+        } => {
+            set_threads(threads)?;
+            let spec = elevib::sweep::spec::SweepSpec::load(&file)?;
+            let shard = shard
+                .as_deref()
+                .map(elevib::sweep::exec::parse_shard)
+                .transpose()?;
+            let backend = elevib::backend::BackendChoice::parse(&backend).ok_or_else(|| {
+                elevib::Error::Usage(format!(
+                    "--backend `{backend}` is not valid: use auto, gpu or cpu"
+                ))
+            })?;
+            let count = elevib::sweep::exec::shard_ids(spec.len(), shard).count();
+            if dry_run {
+                println!(
+                    "sweep {}: {} variants ({} in this shard), keys {:?}, scenarios {:?}",
+                    spec.name,
+                    spec.len(),
+                    count,
+                    spec.keys(),
+                    spec.scenarios.iter().map(|s| s.name()).collect::<Vec<_>>()
+                );
+                for line in elevib::sweep::exec::describe(&spec, shard, 10) {
+                    println!("  {line}");
+                }
+                return Ok(());
+            }
+            let out = out.unwrap_or_else(|| {
+                let base = PathBuf::from("results").join(&spec.name);
+                match shard {
+                    Some((k, n)) => base.join(format!("shard-{k}-of-{n}")),
+                    None => base,
+                }
+            });
+            let opts = elevib::sweep::exec::SweepOptions {
+                out: out.clone(),
+                force,
+                resume,
+                shard,
+                backend,
+                yes,
+                progress: !quiet,
+            };
+            let summary = elevib::sweep::exec::run(&spec, &opts)?;
+            let r = &summary.run;
+            println!(
+                "sweep {}: {} variants ({} failed) on {} in {:.2} s: {:.0} variants/s, {:.3e} variant-steps/s, {} threads -> {}",
+                summary.name, summary.variants, summary.failed, r.backend, r.wall_s, r.variants_per_s, r.variant_steps_per_s, r.threads, out.display()
+            );
+            for name in [
+                "acc_pp",
+                "acc_peak",
+                "stress_max_mpa",
+                "stress_min_mpa",
+                "safety_factor_min",
+            ] {
+                if let Some(e) = summary.metrics.get(name) {
+                    println!(
+                        "  {name:<18} min {:>10.4} (id {:>6})   max {:>10.4} (id {:>6})",
+                        e.min, e.min_id, e.max, e.max_id
+                    );
+                }
+            }
+            Ok(())
+        }
+        Command::Merge { dirs, out, force } => {
+            let s = elevib::sweep::exec::merge(&dirs, &out, force)?;
+            println!(
+                "merged {} shards: {} variants ({} failed) -> {}",
+                dirs.len(),
+                s.variants,
+                s.failed,
+                out.display()
+            );
+            Ok(())
+        }
+        Command::Bench {
+            backend,
+            variants,
+            duration,
+            repeats,
+            threads,
+            json,
+        } => {
+            set_threads(threads)?;
+            if variants == 0 || !(duration > 0.0 && duration.is_finite()) || repeats == 0 {
+                return Err(elevib::Error::Usage(format!(
+                    "bench: need --variants >= 1 (got {variants}), --duration > 0 (got {duration}), --repeats >= 1 (got {repeats})"
+                ))
+                .into());
+            }
+            let spec = elevib::bench::BenchSpec {
+                variants,
+                duration,
+                dt: 1e-3,
+                repeats,
+            };
+            let cpu = elevib::bench::cpu(&spec)?;
+            let gpu = match backend.as_str() {
+                "cpu" => None,
+                "gpu" => Some(elevib::bench::gpu(&spec)?),
+                other => {
+                    return Err(elevib::Error::Usage(format!(
+                        "--backend `{other}` is not valid for bench: use cpu or gpu"
+                    ))
+                    .into())
+                }
+            };
+            if json {
+                println!("{}", serde_json::json!({"cpu": cpu, "gpu": gpu}));
+            } else {
+                println!(
+                    "bench: {} variants x {} steps (paper model, n = 5, eccentric, dt = 1 ms), median of {repeats}",
+                    cpu.variants, cpu.steps_per_variant
+                );
+                println!(
+                    "cpu  end-to-end      {:.3e} variant-steps/s ({:.3} s; {} threads, {:.3e} per core)",
+                    cpu.end_to_end.variant_steps_per_s, cpu.end_to_end.median_s, cpu.threads,
+                    cpu.end_to_end.variant_steps_per_s / cpu.threads as f64
+                );
+                println!(
+                    "cpu  integrate only  {:.3e} variant-steps/s ({:.3} s; {:.3e} per core); prepare {:.3} ms per variant",
+                    cpu.integrate_only.variant_steps_per_s, cpu.integrate_only.median_s,
+                    cpu.integrate_only.variant_steps_per_s / cpu.threads as f64, cpu.prepare_s_per_variant * 1e3
+                );
+                if let Some(g) = gpu {
+                    println!("gpu  ({})  {:.3e} variant-steps/s ({:.3} s), {:.1}x the CPU integrate-only figure", g.adapter, g.variant_steps_per_s, g.median_s, g.variant_steps_per_s / cpu.integrate_only.variant_steps_per_s);
+                }
+            }
+            Ok(())
+        }
         Command::Params { params } => {
             let p = params.resolve()?;
             println!("{:<36} {:>14} {:<8} valid", "key", "value", "unit");
@@ -136,6 +343,19 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn set_threads(threads: Option<usize>) -> Result<()> {
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(elevib::Error::Usage("--threads must be at least 1".into()).into());
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("setting the thread count")?;
+    }
+    Ok(())
 }
 
 fn cmd_modes(p: &Params, count: usize, json: bool, export: Option<PathBuf>) -> Result<()> {

@@ -27,6 +27,14 @@ impl Prepared {
     pub fn new(params: &Params) -> Result<Prepared, Error> {
         let model = Model::new(params)?;
         let reduced = Reduced::from_model(&model)?;
+        Prepared::from_reduced(params, reduced)
+    }
+
+    /// Reuses a reduced model built for the same [`model_key`]: only the excitation,
+    /// breaking strength, time grid and packing are redone.
+    pub fn from_reduced(params: &Params, mut reduced: Reduced) -> Result<Prepared, Error> {
+        reduced.excitation = crate::excitation::Excitation::new(params);
+        reduced.breaking_strength = params.hoist_rope.breaking_strength;
         if !reduced.excitation.any() {
             return Err(SimError::NoExcitation.into());
         }
@@ -68,6 +76,26 @@ impl Prepared {
     }
 }
 
+/// The parameters that shape the reduced model (matrices, modes, input directions, static
+/// stresses): everything except speed, motion profile, excitation, timing and strength.
+/// Variants with equal keys share one modal decomposition.
+pub fn model_key(p: &Params) -> Params {
+    let d = Params::paper();
+    let mut k = *p;
+    k.run.speed = d.run.speed;
+    k.run.accel = d.run.accel;
+    k.run.jerk = d.run.jerk;
+    k.run.start_height = d.run.start_height;
+    k.run.end_height = d.run.end_height;
+    k.excitation = d.excitation;
+    k.sim.duration = d.sim.duration;
+    k.sim.settle = d.sim.settle;
+    k.sim.dt = d.sim.dt;
+    k.sim.output_every = d.sim.output_every;
+    k.hoist_rope.breaking_strength = d.hoist_rope.breaking_strength;
+    k
+}
+
 /// Applies a scenario (if any) to a copy of the parameters.
 pub fn with_scenario(params: &Params, scenario: Option<Scenario>) -> Params {
     let mut p = *params;
@@ -101,7 +129,7 @@ pub struct Recorder<'a> {
 impl Observer for Recorder<'_> {
     fn observe(&mut self, step: u64, t: f64, y: &[f64], u: &[f64; INPUTS]) {
         self.acc.observe(step, y);
-        if step % self.every != 0 {
+        if !step.is_multiple_of(self.every) {
             return;
         }
         let n = self.segments;

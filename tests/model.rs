@@ -46,7 +46,7 @@ fn matrices_symmetric_mass_pd_stiffness_psd_with_one_rigid_mode() {
         let r = m.rigid_shape();
         let cos = v.dot(&r).abs() / r.norm();
         assert_relative_eq!(cos, 1.0, epsilon = 1e-9);
-        assert_eq!(v[m.index(Dof::Machine)].abs() < 1e-9, true);
+        assert!(v[m.index(Dof::Machine)].abs() < 1e-9);
         assert!(
             (&m.k * &r).amax() <= 1e-12 * m.k.amax(),
             "K r = 0 to round-off"

@@ -1,6 +1,8 @@
 //! Time-domain engine against exact solutions: matrix exponential, frequency response,
 //! the rigid-mode law under braking, energy conservation, the eccentric frequency.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
+
 use approx::assert_relative_eq;
 use elevib::excitation::{Scenario, INPUTS};
 use elevib::integrate::{self, Observer, Scratch};
@@ -21,7 +23,7 @@ struct Keep {
 
 impl Observer for Keep {
     fn observe(&mut self, step: u64, _t: f64, y: &[f64], _u: &[f64; INPUTS]) {
-        if step % self.every == 0 {
+        if step.is_multiple_of(self.every) {
             self.rows.push(y.to_vec());
         }
     }

@@ -422,19 +422,8 @@ impl Params {
                 ),
             });
         }
-        let run = &self.run;
-        for (key, v) in [
-            ("run.start_height", run.start_height),
-            ("run.end_height", run.end_height),
-        ] {
-            if v > h.travel {
-                return Err(ParamError::Relation {
-                    key: key.into(),
-                    value: v.to_string(),
-                    valid: format!("0 <= height <= hoistway.travel = {}", h.travel),
-                });
-            }
-        }
+        // run.start_height / run.end_height are checked by the travel scenario, the only
+        // place that uses them (a shorter hoistway must not fail every other run).
         Ok(())
     }
 }

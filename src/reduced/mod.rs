@@ -167,7 +167,7 @@ impl Reduced {
                 lower += vb.map(|x| (x * m.lambda).re * m.weight);
             }
             let err = upper.norm().max((lower - &g[i]).norm()) / gn;
-            if !(err < 1e-7) {
+            if err.is_nan() || err >= 1e-7 {
                 return Err(ModelError::ComplexModes {
                     reason: format!(
                         "modal expansion of input {i} is incomplete (relative residual {err:.2e})"
@@ -424,8 +424,8 @@ pub fn physical_state_space(model: &Model) -> Option<(DMatrix<f64>, DMatrix<f64>
     a.view_mut((n, n), (n, n)).copy_from(&(-&minv * &model.c));
     let f = input_vectors(model);
     let mut b = DMatrix::zeros(2 * n, INPUTS);
-    for i in 0..INPUTS {
-        b.view_mut((n, i), (n, 1)).copy_from(&(&minv * &f[i]));
+    for (i, fi) in f.iter().enumerate() {
+        b.view_mut((n, i), (n, 1)).copy_from(&(&minv * fi));
     }
     Some((a, b))
 }

@@ -1,1 +1,4 @@
 pub mod design;
+pub mod exec;
+pub mod results;
+pub mod spec;

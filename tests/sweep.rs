@@ -1,0 +1,401 @@
+//! The sweeper end to end through the executable: results files, determinism across
+//! thread counts, resume, shards + merge, per-variant errors and bad sweep files.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn elevib(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_elevib"))
+        .args(args)
+        .output()
+        .expect("run elevib")
+}
+
+fn ok(o: &Output) {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn err_with(o: &Output, needles: &[&str]) {
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+    for n in needles {
+        assert!(e.contains(n), "expected {n:?} in {e:?}");
+    }
+}
+
+/// A small, fast sweep: 3 loads x 2 speeds x 2 scenarios = 12 variants of 1.5 s.
+const SMALL: &str = r#"
+name = "small"
+scenarios = ["eccentric", "braking"]
+[set]
+"sim.duration" = 1.5
+"sim.settle" = 0.5
+"sim.dt" = 0.001
+[[axis]]
+key = "car.load"
+min = 0.0
+max = 1.0
+steps = 3
+[[axis]]
+key = "run.speed"
+values = [2.0, 6.0]
+"#;
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap()
+}
+
+#[test]
+fn results_files_have_the_documented_shape() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(d.path(), "s.toml", SMALL);
+    let out = d.path().join("r");
+    ok(&elevib(&[
+        "sweep",
+        &f,
+        "--out",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]));
+    let csv = read(&out.join("variants.csv"));
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert!(
+        header.starts_with("id,car.load,run.speed,scenario,acc_peak,acc_pp,acc_rms,acc_wk_max_pp")
+    );
+    assert!(header.ends_with("safety_factor_min,dt,steps,error"));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 12);
+    for (i, r) in rows.iter().enumerate() {
+        assert!(r.starts_with(&format!("{i},")), "ids in order: {r}");
+        assert!(r.ends_with(','), "no error: {r}");
+    }
+    // Grid order: scenario fastest, then the last axis.
+    assert!(rows[0].starts_with("0,0,2,eccentric,") && rows[1].starts_with("1,0,2,braking,"));
+    assert!(rows[2].starts_with("2,0,6,eccentric,"));
+    let s: serde_json::Value = serde_json::from_str(&read(&out.join("summary.json"))).unwrap();
+    assert_eq!(s["variants"], 12);
+    assert_eq!(s["failed"], 0);
+    assert!(s["run"]["variants_per_s"].as_f64().unwrap() > 0.0);
+    let env = &s["metrics"]["stress_max_mpa"];
+    assert!(env["max"].as_f64() >= env["min"].as_f64());
+    let along = s["axes"]["car.load"]["eccentric"].as_array().unwrap();
+    assert_eq!(along.len(), 3);
+    // Full load adds ~87 MPa of static stress at the top of the car-side hoist rope.
+    let maxes: Vec<f64> = along
+        .iter()
+        .map(|p| p["metrics"]["stress_max_mpa"][1].as_f64().unwrap())
+        .collect();
+    assert!(maxes[2] > maxes[0] + 30.0, "{maxes:?}");
+    for i in 0..2 {
+        let slope = along[i]["slope_of_max"]["stress_max_mpa"].as_f64().unwrap();
+        assert!((slope - (maxes[i + 1] - maxes[i]) / 0.5).abs() < 1e-9 * slope.abs().max(1.0));
+    }
+    let m: serde_json::Value = serde_json::from_str(&read(&out.join("manifest.json"))).unwrap();
+    assert_eq!(m["complete"], true);
+    assert_eq!(m["sweep_sha256"].as_str().unwrap().len(), 64);
+    assert_eq!(m["dt"], "0.001");
+    // An existing folder is not overwritten without --force.
+    err_with(
+        &elevib(&["sweep", &f, "--out", out.to_str().unwrap()]),
+        &["already exists", "--force"],
+    );
+    ok(&elevib(&[
+        "sweep",
+        &f,
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+        "--quiet",
+    ]));
+}
+
+#[test]
+fn same_file_same_bytes_with_one_or_two_threads() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(d.path(), "s.toml", SMALL);
+    let (a, b) = (d.path().join("a"), d.path().join("b"));
+    ok(&elevib(&[
+        "sweep",
+        &f,
+        "--out",
+        a.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--backend",
+        "cpu",
+    ]));
+    ok(&elevib(&[
+        "sweep",
+        &f,
+        "--out",
+        b.to_str().unwrap(),
+        "--threads",
+        "2",
+        "--backend",
+        "cpu",
+    ]));
+    assert_eq!(read(&a.join("variants.csv")), read(&b.join("variants.csv")));
+}
+
+#[test]
+fn resume_continues_an_interrupted_sweep() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(d.path(), "s.toml", SMALL);
+    let full = d.path().join("full");
+    ok(&elevib(&["sweep", &f, "--out", full.to_str().unwrap()]));
+    let csv = read(&full.join("variants.csv"));
+    // Fake an interrupted run: the manifest says incomplete, the partial file holds the
+    // header, five rows and half of the sixth.
+    let part = d.path().join("part");
+    std::fs::create_dir(&part).unwrap();
+    let manifest =
+        read(&full.join("manifest.json")).replace("\"complete\": true", "\"complete\": false");
+    std::fs::write(part.join("manifest.json"), manifest).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    let mut partial = lines[..6].join("\n");
+    partial.push('\n');
+    partial.push_str(&lines[6][..20]);
+    std::fs::write(part.join("variants.partial.csv"), partial).unwrap();
+    let o = elevib(&["sweep", &f, "--out", part.to_str().unwrap(), "--resume"]);
+    ok(&o);
+    assert_eq!(read(&part.join("variants.csv")), csv);
+    assert!(!part.join("variants.partial.csv").exists());
+    // Resuming a complete folder, or with another sweep file, is refused.
+    err_with(
+        &elevib(&["sweep", &f, "--out", part.to_str().unwrap(), "--resume"]),
+        &["already complete"],
+    );
+}
+
+#[test]
+fn shards_merge_into_the_full_sweep() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(d.path(), "s.toml", SMALL);
+    let full = d.path().join("full");
+    ok(&elevib(&["sweep", &f, "--out", full.to_str().unwrap()]));
+    let mut shards = Vec::new();
+    for k in 1..=3 {
+        let o = d.path().join(format!("s{k}"));
+        ok(&elevib(&[
+            "sweep",
+            &f,
+            "--out",
+            o.to_str().unwrap(),
+            "--shard",
+            &format!("{k}/3"),
+        ]));
+        let n = read(&o.join("variants.csv")).lines().count() - 1;
+        assert_eq!(n, 4);
+        shards.push(o.to_str().unwrap().to_string());
+    }
+    let merged = d.path().join("merged");
+    let mut args = vec!["merge"];
+    args.extend(shards.iter().map(String::as_str));
+    args.extend(["--out", merged.to_str().unwrap()]);
+    ok(&elevib(&args));
+    assert_eq!(
+        read(&merged.join("variants.csv")),
+        read(&full.join("variants.csv"))
+    );
+
+    // A gap: two of three shards.
+    let gap = d.path().join("gap");
+    err_with(
+        &elevib(&[
+            "merge",
+            &shards[0],
+            &shards[1],
+            "--out",
+            gap.to_str().unwrap(),
+        ]),
+        &["cover 8 of 12", "missing"],
+    );
+    // A duplicate.
+    err_with(
+        &elevib(&[
+            "merge",
+            &shards[0],
+            &shards[0],
+            &shards[1],
+            &shards[2],
+            "--out",
+            gap.to_str().unwrap(),
+        ]),
+        &["more than one shard"],
+    );
+    // Another sweep file.
+    let g = write(
+        d.path(),
+        "other.toml",
+        &SMALL.replace("steps = 3", "steps = 2"),
+    );
+    let other = d.path().join("other");
+    ok(&elevib(&[
+        "sweep",
+        &g,
+        "--out",
+        other.to_str().unwrap(),
+        "--shard",
+        "1/3",
+    ]));
+    err_with(
+        &elevib(&[
+            "merge",
+            other.to_str().unwrap(),
+            &shards[1],
+            &shards[2],
+            "--out",
+            gap.to_str().unwrap(),
+        ]),
+        &["another sweep file"],
+    );
+}
+
+#[test]
+fn an_invalid_variant_is_reported_and_the_sweep_goes_on() {
+    let d = tempfile::tempdir().unwrap();
+    let text = r#"
+name = "bad-variants"
+scenario = "eccentric"
+[set]
+"sim.duration" = 1.0
+"sim.settle" = 0.2
+"hoistway.travel" = 60.0
+[[axis]]
+key = "hoistway.position"
+values = [30.0, 80.0]
+"#;
+    let f = write(d.path(), "s.toml", text);
+    let out = d.path().join("r");
+    ok(&elevib(&["sweep", &f, "--out", out.to_str().unwrap()]));
+    let csv = read(&out.join("variants.csv"));
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert!(rows[0].ends_with(','));
+    assert!(
+        rows[1].contains("hoistway.position") && rows[1].contains("travel"),
+        "{}",
+        rows[1]
+    );
+    let s: serde_json::Value = serde_json::from_str(&read(&out.join("summary.json"))).unwrap();
+    assert_eq!(s["failed"], 1);
+}
+
+#[test]
+fn lhs_and_sobol_designs_and_dry_run() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        d.path(),
+        "l.toml",
+        r#"
+name = "lhs"
+scenario = "eccentric"
+[design]
+method = "lhs"
+count = 50
+seed = 7
+[[axis]]
+key = "car.load"
+min = 0.0
+max = 1.0
+[[axis]]
+key = "hoistway.position"
+min = 10.0
+max = 90.0
+"#,
+    );
+    let o = elevib(&["sweep", &f, "--dry-run"]);
+    ok(&o);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("50 variants"), "{text}");
+    assert_eq!(
+        text.lines()
+            .filter(|l| l.trim_start().starts_with(|c: char| c.is_ascii_digit()))
+            .count(),
+        10
+    );
+    let s = write(
+        d.path(),
+        "s.toml",
+        &std::fs::read_to_string(&f).unwrap().replace("lhs", "sobol"),
+    );
+    ok(&elevib(&["sweep", &s, "--dry-run"]));
+}
+
+#[test]
+fn bad_sweep_files_are_refused_with_exit_2() {
+    let d = tempfile::tempdir().unwrap();
+    let bad = |name: &str, text: &str, needles: &[&str]| {
+        let f = write(d.path(), name, text);
+        err_with(&elevib(&["sweep", &f, "--dry-run"]), needles);
+    };
+    let axis = "[[axis]]\nkey = \"car.load\"\nmin = 0.0\nmax = 1.0\nsteps = 3\n";
+    bad(
+        "toml.toml",
+        "name = \"x\"\nscenario = \n",
+        &["toml.toml", "line 2", "column"],
+    );
+    bad(
+        "key.toml",
+        &format!("scenario = \"eccentric\"\n[set]\n\"car.lod\" = 1\n{axis}"),
+        &["car.lod", "car.load"],
+    );
+    bad(
+        "axiskey.toml",
+        "scenario = \"eccentric\"\n[[axis]]\nkey = \"car.lod\"\nvalues = [0]\n",
+        &["car.lod", "car.load"],
+    );
+    bad(
+        "top.toml",
+        &format!("scenario = \"eccentric\"\nsenarios = []\n{axis}"),
+        &["senarios", "scenarios"],
+    );
+    bad(
+        "inv.toml",
+        "scenario = \"eccentric\"\n[[axis]]\nkey = \"car.load\"\nmin = 1.0\nmax = 0.0\nsteps = 3\n",
+        &["car.load", "inverted"],
+    );
+    bad(
+        "empty.toml",
+        "scenario = \"eccentric\"\n[[axis]]\nkey = \"car.load\"\nvalues = []\n",
+        &["car.load", "empty"],
+    );
+    bad(
+        "count.toml",
+        &format!("scenario = \"eccentric\"\n[design]\nmethod = \"lhs\"\n{axis}"),
+        &["lhs", "count"],
+    );
+    bad(
+        "scen.toml",
+        &format!("scenario = \"quake\"\n{axis}"),
+        &["quake", "eccentric"],
+    );
+    bad("noscen.toml", axis, &["no scenario"]);
+    let huge = "scenario = \"eccentric\"\n[[axis]]\nkey = \"car.load\"\nmin = 0.0\nmax = 1.0\nsteps = 20000\n[[axis]]\nkey = \"run.speed\"\nmin = 1.0\nmax = 7.0\nsteps = 20000\n";
+    let f = write(d.path(), "huge.toml", huge);
+    err_with(
+        &elevib(&["sweep", &f, "--out", d.path().join("h").to_str().unwrap()]),
+        &["400000000", "--yes"],
+    );
+    let s = write(d.path(), "ok.toml", SMALL);
+    err_with(
+        &elevib(&["sweep", &s, "--shard", "3/2", "--dry-run"]),
+        &["3/2", "1 <= K <= N"],
+    );
+    err_with(
+        &elevib(&["sweep", &s, "--shard", "x", "--dry-run"]),
+        &["--shard"],
+    );
+    err_with(
+        &elevib(&["sweep", &s, "--backend", "tpu", "--dry-run"]),
+        &["tpu", "auto, gpu or cpu"],
+    );
+}
