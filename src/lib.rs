@@ -1,7 +1,7 @@
 //! elevib: longitudinal vibration of high-speed traction elevators.
 //!
 //! A substructure multi-degree-of-freedom model (Tian et al., Appl. Sci. 2026, 16, 4957,
-//! as read in `docs/MODEL.md`), its natural frequencies (threshold Jacobi), its forced
+//! as read in `docs/model.md`), its natural frequencies (threshold Jacobi), its forced
 //! response under sheave eccentricity, braking torque and rail-joint pulses (RK4 on a
 //! reduced modal model), and batch sweeps of thousands of variants on the CPU or a GPU.
 
