@@ -8,16 +8,21 @@
 //! [0 .. HEADER)                       header (indices below; integers stored exactly)
 //! [p_re .. +S), [p_im .. +S)          P_j = 1 + x + x^2/2 + x^3/6 + x^4/24, x = dt lambda_j
 //! a(w, i, part) for w in {0, h, 1}    RK4 input weights per slot (S each), input i, re / im
-//! cz_re / cz_im  [S x O]              output k of slot j at [j * O + k]; y = Re(sum cz z)
+//! cz_re / cz_im  [S x Op]             output k of slot j at [j * Op + k]; y = Re(sum cz z)
 //! d              [INPUTS x O]         feedthrough of input i to output k at [i * O + k]
 //! static_top / static_bottom [O - 2]  static stress of each segment, Pa
 //! ```
-//! S = slots (complex modes), O = outputs (cabin acc, frame acc, 4n segment stresses).
+//! S = slots (complex modes), O = outputs (cabin acc, frame acc, 4n segment stresses),
+//! Op = O rounded up to a multiple of [`OUTPUT_BLOCK`] (zero padding), so the integrator
+//! can keep a block of outputs in registers while it runs over the slots.
 
 use crate::excitation::INPUTS;
 
 /// Bump when the meaning or order of any field changes.
-pub const LAYOUT_VERSION: u32 = 1;
+pub const LAYOUT_VERSION: u32 = 2;
+
+/// Outputs are accumulated in blocks of this many (the cz stride is a multiple of it).
+pub const OUTPUT_BLOCK: usize = 8;
 
 /// Header field indices.
 pub mod h {
@@ -63,7 +68,9 @@ pub mod h {
     pub const OFF_D: usize = 35;
     pub const OFF_ST_TOP: usize = 36;
     pub const OFF_ST_BOT: usize = 37;
-    /// Number of header fields (38, 39 reserved).
+    /// Row stride of cz: outputs rounded up to a multiple of OUTPUT_BLOCK.
+    pub const CZ_STRIDE: usize = 38;
+    /// Number of header fields (39 reserved).
     pub const LEN: usize = 40;
 }
 
@@ -114,11 +121,15 @@ impl Layout {
     pub fn cz_re(&self) -> usize {
         h::LEN + 2 * self.slots + 6 * INPUTS * self.slots
     }
+    /// Row stride of the cz arrays.
+    pub fn cz_stride(&self) -> usize {
+        self.outputs.div_ceil(OUTPUT_BLOCK) * OUTPUT_BLOCK
+    }
     pub fn cz_im(&self) -> usize {
-        self.cz_re() + self.slots * self.outputs
+        self.cz_re() + self.slots * self.cz_stride()
     }
     pub fn d(&self) -> usize {
-        self.cz_im() + self.slots * self.outputs
+        self.cz_im() + self.slots * self.cz_stride()
     }
     pub fn static_top(&self) -> usize {
         self.d() + INPUTS * self.outputs
@@ -202,6 +213,7 @@ impl Layout {
             ("H_OFF_D", h::OFF_D),
             ("H_OFF_ST_TOP", h::OFF_ST_TOP),
             ("H_OFF_ST_BOT", h::OFF_ST_BOT),
+            ("H_CZ_STRIDE", h::CZ_STRIDE),
             ("OUT_CABIN", OUT_CABIN),
             ("OUT_FRAME", OUT_FRAME),
             ("OUT_STRESS", OUT_STRESS),

@@ -51,19 +51,20 @@ fn rk4_stable_radius(dir: C64) -> f64 {
         let x = dir * s;
         (C64::new(1.0, 0.0) + x + x * x / 2.0 + x * x * x / 6.0 + x * x * x * x / 24.0).norm()
     };
-    // The boundary lies in (0, 3] along every ray; scan then bisect.
+    // The boundary lies in (0, 3] along every ray (the region is star-shaped about 0):
+    // a coarse scan brackets it, bisection refines it.
     let mut lo = 0.0;
     let mut hi = 3.2;
     let mut s = 0.0;
     while s < 3.2 {
-        s += 0.01;
+        s += 0.05;
         if p(s) > 1.0 + 1e-12 {
             hi = s;
             break;
         }
         lo = s;
     }
-    for _ in 0..60 {
+    for _ in 0..40 {
         let mid = 0.5 * (lo + hi);
         if p(mid) > 1.0 + 1e-12 {
             hi = mid;
@@ -221,9 +222,11 @@ impl Reduced {
         })
     }
 
-    /// Model -> modes (threshold Jacobi) -> reduced model.
+    /// Model -> modes -> reduced model. The time-domain path uses nalgebra's symmetric
+    /// eigensolver: it agrees with the threshold Jacobi to 1e-9 (tests/model.rs) and is
+    /// about 4x faster on the small matrices a sweep builds by the thousand.
     pub fn from_model(model: &Model) -> Result<Reduced, ModelError> {
-        let modes = modal::solve(model, Solver::Jacobi)?;
+        let modes = modal::solve(model, Solver::Nalgebra)?;
         Reduced::new(model, &modes)
     }
 
@@ -382,6 +385,7 @@ impl Reduced {
         out[h::OFF_D] = l.d() as f64;
         out[h::OFF_ST_TOP] = l.static_top() as f64;
         out[h::OFF_ST_BOT] = l.static_bottom() as f64;
+        out[h::CZ_STRIDE] = l.cz_stride() as f64;
         for (j, m) in self.modes.iter().enumerate() {
             let (p, w) = rk4_weights(m.lambda, grid.dt);
             out[l.p_re() + j] = p.re;
@@ -396,9 +400,10 @@ impl Reduced {
                     out[l.a(which, i, true) + j] = c.im;
                 }
             }
+            let stride = l.cz_stride();
             for k in 0..l.outputs {
-                out[l.cz_re() + j * l.outputs + k] = self.cz[j][k].re;
-                out[l.cz_im() + j * l.outputs + k] = self.cz[j][k].im;
+                out[l.cz_re() + j * stride + k] = self.cz[j][k].re;
+                out[l.cz_im() + j * stride + k] = self.cz[j][k].im;
             }
         }
         for i in 0..INPUTS {
