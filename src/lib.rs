@@ -5,6 +5,7 @@
 //! response under sheave eccentricity, braking torque and rail-joint pulses (RK4 on a
 //! reduced modal model), and batch sweeps of thousands of variants on the CPU or a GPU.
 
+pub mod calibrate;
 pub mod error;
 pub mod excitation;
 pub mod integrate;
@@ -14,8 +15,10 @@ pub mod modal;
 pub mod model;
 pub mod params;
 pub mod reduced;
+pub mod report;
 pub mod simulate;
 pub mod sweep;
+pub mod travel;
 
 pub use error::{Error, Result};
 pub use model::Model;
