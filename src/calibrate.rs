@@ -195,20 +195,28 @@ impl Problem<'_> {
         Some(j)
     }
 
-    /// d r / d u at u (one-sided at a bound).
+    /// d r / d u at u: central differences, one-sided at a bound or where the model
+    /// rejects one side (e.g. `hoistway.position` just below `hoistway.travel`).
     fn jacobian_u(&self, u: &[f64]) -> Option<DMatrix<f64>> {
         let m = self.targets.len();
         let k = u.len();
         let mut j = DMatrix::zeros(m, k);
         let step = 1e-6;
+        let r0 = self.residuals(u)?;
+        let at = |c: usize, x: f64| {
+            let mut v = u.to_vec();
+            v[c] = x;
+            self.residuals(&v)
+        };
         for c in 0..k {
             let hi = (u[c] + step).min(1.0);
             let lo = (u[c] - step).max(0.0);
-            let mut up = u.to_vec();
-            let mut um = u.to_vec();
-            up[c] = hi;
-            um[c] = lo;
-            let col = (self.residuals(&up)? - self.residuals(&um)?) / (hi - lo);
+            let col = match (at(c, hi), at(c, lo)) {
+                (Some(a), Some(b)) if hi > lo => (a - b) / (hi - lo),
+                (Some(a), _) if hi > u[c] => (a - &r0) / (hi - u[c]),
+                (_, Some(b)) if lo < u[c] => (&r0 - b) / (u[c] - lo),
+                _ => return None,
+            };
             j.set_column(c, &col);
         }
         Some(j)
