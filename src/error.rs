@@ -26,7 +26,7 @@ pub enum ParamError {
     MalformedSet { text: String },
     #[error("unknown preset `{name}`; valid presets: {valid}")]
     UnknownPreset { name: String, valid: String },
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}")]
     Io {
         path: String,
         #[source]
@@ -74,7 +74,7 @@ pub enum Error {
     Sim(#[from] SimError),
     #[error("{0}")]
     Usage(String),
-    #[error("{context}: {source}")]
+    #[error("{context}")]
     Io {
         context: String,
         #[source]

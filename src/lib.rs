@@ -7,6 +7,7 @@
 
 pub mod backend;
 pub mod bench;
+pub mod calibrate;
 pub mod error;
 pub mod excitation;
 pub mod integrate;
@@ -16,8 +17,10 @@ pub mod modal;
 pub mod model;
 pub mod params;
 pub mod reduced;
+pub mod report;
 pub mod simulate;
 pub mod sweep;
+pub mod travel;
 
 pub use error::{Error, Result};
 pub use model::Model;

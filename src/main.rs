@@ -140,6 +140,42 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Reproduce the paper's studies (sections 2.6 and 4): report.md with tables and SVG plots.
+    Reproduce {
+        #[command(flatten)]
+        params: ParamArgs,
+        /// Output folder.
+        #[arg(long, default_value = "results/paper", value_name = "DIR")]
+        out: PathBuf,
+        /// Short durations and few variants (seconds; what CI runs).
+        #[arg(long)]
+        quick: bool,
+        /// Also write summary.json with the key figures.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Fit unknown parameters within bounds to target natural frequencies (least squares on relative error).
+    Calibrate {
+        #[command(flatten)]
+        params: ParamArgs,
+        /// An unknown and its bounds, KEY=MIN:MAX (repeatable), e.g. hoistway.travel=8:150.
+        #[arg(long = "unknown", value_name = "KEY=MIN:MAX", required = true)]
+        unknowns: Vec<String>,
+        /// Target elastic frequencies in Hz, ascending (default: the paper's Table 3 ADAMS column).
+        #[arg(long, value_name = "F1,F2,...", value_delimiter = ',')]
+        target: Option<Vec<f64>>,
+        /// Read the targets from a file (numbers separated by commas, spaces or newlines).
+        #[arg(long, value_name = "FILE", conflicts_with = "target")]
+        target_file: Option<PathBuf>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// SVG plots of a sweep's envelopes along its axes (written to DIR/plots/).
+    Plot {
+        /// A sweep results folder, e.g. results/paper-sweep.
+        dir: PathBuf,
+    },
     /// List every parameter key with its unit, current value and valid range.
     Params {
         #[command(flatten)]
@@ -327,6 +363,113 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Reproduce {
+            params,
+            out,
+            quick,
+            json,
+        } => {
+            let mut opts = elevib::report::ReproduceOptions::new(&out, quick);
+            opts.base = params.resolve()?;
+            let s = elevib::report::reproduce(&opts)?;
+            if json {
+                elevib::report::write_summary_json(&out.join("summary.json"), &s)?;
+            }
+            let held = s.checks.iter().filter(|c| c.holds).count();
+            println!(
+                "{}: {} plots, {held} of {} paper claims hold in elevib ({:.1} s)",
+                s.report.display(),
+                s.plots.len(),
+                s.checks.len(),
+                s.elapsed_s
+            );
+            for c in &s.checks {
+                println!(
+                    "  [{}] {}",
+                    if c.holds { "holds" } else { "fails" },
+                    c.claim
+                );
+            }
+            Ok(())
+        }
+        Command::Calibrate {
+            params,
+            unknowns,
+            target,
+            target_file,
+            json,
+        } => {
+            let base = params.resolve()?;
+            let unknowns = unknowns
+                .iter()
+                .map(|u| elevib::calibrate::Unknown::parse(u))
+                .collect::<Result<Vec<_>, _>>()?;
+            let targets = match (target, target_file) {
+                (Some(t), _) => t,
+                (None, Some(f)) => read_targets(&f)?,
+                (None, None) => elevib::report::paper::ADAMS.to_vec(),
+            };
+            let c = elevib::calibrate::calibrate(&base, &unknowns, &targets)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&c).context("serialising the calibration")?
+                );
+            } else {
+                println!(
+                    "fitted ({} starts, cost {:.3e}, max |relative error| {:.2} %):",
+                    c.starts,
+                    c.cost,
+                    c.max_rel_error * 100.0
+                );
+                for ((u, v), b) in c.unknowns.iter().zip(&c.values).zip(&c.at_bound) {
+                    println!(
+                        "  {:<32} {:>12.6} in [{}, {}]{}",
+                        u.key,
+                        v,
+                        u.min,
+                        u.max,
+                        if *b { "  (at a bound)" } else { "" }
+                    );
+                }
+                println!(
+                    "{:>5} {:>12} {:>12} {:>10}",
+                    "mode", "target Hz", "model Hz", "residual"
+                );
+                for (i, ((t, m), r)) in c
+                    .targets_hz
+                    .iter()
+                    .zip(&c.model_hz)
+                    .zip(&c.residuals)
+                    .enumerate()
+                {
+                    println!("{:>5} {:>12.4} {:>12.4} {:>9.2} %", i + 1, t, m, r * 100.0);
+                }
+                println!(
+                    "Jacobian rank {} of {}, condition {:.3e}: the fit is {}",
+                    c.rank,
+                    c.unknowns.len(),
+                    c.condition,
+                    if c.unique {
+                        "unique (no other start reached a different optimum of similar cost)"
+                    } else {
+                        "NOT unique"
+                    }
+                );
+                for a in &c.alternatives {
+                    println!("  alternative optimum {:?} (cost {:.3e})", a.values, a.cost);
+                }
+            }
+            Ok(())
+        }
+        Command::Plot { dir } => {
+            let files = elevib::report::plot::plot_sweep(&dir)?;
+            for f in &files {
+                println!("{}", f.display());
+            }
+            eprintln!("wrote {} plots", files.len());
+            Ok(())
+        }
         Command::Params { params } => {
             let p = params.resolve()?;
             println!("{:<36} {:>14} {:<8} valid", "key", "value", "unit");
@@ -429,6 +572,23 @@ fn cmd_convergence(p: &Params, ns: &[u32], json: bool) -> Result<()> {
     Ok(())
 }
 
+fn read_targets(path: &std::path::Path) -> Result<Vec<f64>> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| elevib::Error::io(format!("reading {}", path.display()), e))?;
+    text.split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            s.parse::<f64>().map_err(|_| {
+                elevib::Error::Usage(format!(
+                    "{}: `{s}` is not a frequency in Hz",
+                    path.display()
+                ))
+                .into()
+            })
+        })
+        .collect()
+}
+
 fn cmd_simulate(
     p: &Params,
     scenario: Option<Scenario>,
@@ -436,62 +596,91 @@ fn cmd_simulate(
     out: Option<PathBuf>,
 ) -> Result<()> {
     let plan = elevib::simulate::with_scenario(p, scenario);
-    let prepared = elevib::simulate::Prepared::new(&plan)?;
-    let metrics = if let Some(path) = &out {
-        let (m, rows) = prepared.run_recorded(plan.sim.output_every as u64);
-        elevib::simulate::write_history(path, &rows)?;
-        m
+    let (metrics, travel) = if scenario == Some(Scenario::Travel) {
+        let r = elevib::travel::simulate_travel(&plan)?;
+        if let Some(path) = &out {
+            elevib::travel::write_travel_history(path, &r.history)?;
+        }
+        (r.metrics.clone(), Some(r))
     } else {
-        prepared.run()
+        (simulate_fixed(&plan, out.as_deref())?, None)
     };
     if json {
         println!(
             "{}",
             serde_json::to_string(&metrics).context("serialising metrics")?
         );
-    } else {
-        let opt =
-            |x: Option<f64>, unit: &str| x.map_or("-".to_string(), |v| format!("{v:.4} {unit}"));
+        return Ok(());
+    }
+    print_metrics(&metrics, scenario);
+    if let Some(r) = &travel {
         println!(
-            "scenario            {}",
-            scenario.map_or("(enabled flags)", |s| s.name())
+            "travel              {:.1} -> {:.1} m in {:.2} s (peak {:.2} m/s), {} frozen bands of {} m",
+            r.start_height, r.end_height, r.duration, r.peak_speed, r.bands, r.dz
         );
         println!(
-            "dt, steps           {:.3e} s, {}",
-            metrics.dt, metrics.steps
+            "eccentric frequency {:.3} Hz at peak speed (spectrum bin {:.3} Hz); cruise RMS {:.4} -> {:.4} m/s^2",
+            r.eccentric_hz, r.bin_hz, r.cruise_rms_early, r.cruise_rms_late
         );
-        println!("acc_peak            {:.4} m/s^2", metrics.acc_peak);
-        println!("acc_pp              {:.4} m/s^2", metrics.acc_pp);
-        println!("acc_rms             {:.4} m/s^2", metrics.acc_rms);
-        println!("acc_wk_max_pp       {:.4} m/s^2", metrics.acc_wk_max_pp);
-        println!("acc_wk_a95_pp       {:.4} m/s^2", metrics.acc_wk_a95_pp);
-        println!(
-            "dominant_freq_hz    {}",
-            opt(metrics.dominant_freq_hz, "Hz")
-        );
-        println!("vib_duration_s      {}", opt(metrics.vib_duration_s, "s"));
-        println!("stress_max_mpa      {:.2} MPa", metrics.stress_max_mpa);
-        println!("stress_min_mpa      {:.2} MPa", metrics.stress_min_mpa);
-        println!("stress_dyn_pp_mpa   {:.2} MPa", metrics.stress_dyn_pp_mpa);
-        println!("safety_factor_min   {:.2}", metrics.safety_factor_min);
-        println!(
-            "{:<12} {:>10} {:>10} {:>10}",
-            "section", "max MPa", "min MPa", "dyn pp"
-        );
-        for s in &metrics.sections {
-            println!(
-                "{:<12} {:>10.2} {:>10.2} {:>10.2}",
-                s.section.name(),
-                s.stress_max_mpa,
-                s.stress_min_mpa,
-                s.stress_dyn_pp_mpa
-            );
-        }
-        if let Some(path) = out {
-            eprintln!("wrote {}", path.display());
-        }
+    }
+    if let Some(path) = out {
+        eprintln!("wrote {}", path.display());
     }
     Ok(())
+}
+
+fn simulate_fixed(
+    plan: &Params,
+    out: Option<&std::path::Path>,
+) -> Result<elevib::metrics::Metrics> {
+    let prepared = elevib::simulate::Prepared::new(plan)?;
+    Ok(match out {
+        Some(path) => {
+            let (m, rows) = prepared.run_recorded(plan.sim.output_every as u64);
+            elevib::simulate::write_history(path, &rows)?;
+            m
+        }
+        None => prepared.run(),
+    })
+}
+
+fn print_metrics(metrics: &elevib::metrics::Metrics, scenario: Option<Scenario>) {
+    let opt = |x: Option<f64>, unit: &str| x.map_or("-".to_string(), |v| format!("{v:.4} {unit}"));
+    println!(
+        "scenario            {}",
+        scenario.map_or("(enabled flags)", |s| s.name())
+    );
+    println!(
+        "dt, steps           {:.3e} s, {}",
+        metrics.dt, metrics.steps
+    );
+    println!("acc_peak            {:.4} m/s^2", metrics.acc_peak);
+    println!("acc_pp              {:.4} m/s^2", metrics.acc_pp);
+    println!("acc_rms             {:.4} m/s^2", metrics.acc_rms);
+    println!("acc_wk_max_pp       {:.4} m/s^2", metrics.acc_wk_max_pp);
+    println!("acc_wk_a95_pp       {:.4} m/s^2", metrics.acc_wk_a95_pp);
+    println!(
+        "dominant_freq_hz    {}",
+        opt(metrics.dominant_freq_hz, "Hz")
+    );
+    println!("vib_duration_s      {}", opt(metrics.vib_duration_s, "s"));
+    println!("stress_max_mpa      {:.2} MPa", metrics.stress_max_mpa);
+    println!("stress_min_mpa      {:.2} MPa", metrics.stress_min_mpa);
+    println!("stress_dyn_pp_mpa   {:.2} MPa", metrics.stress_dyn_pp_mpa);
+    println!("safety_factor_min   {:.2}", metrics.safety_factor_min);
+    println!(
+        "{:<12} {:>10} {:>10} {:>10}",
+        "section", "max MPa", "min MPa", "dyn pp"
+    );
+    for s in &metrics.sections {
+        println!(
+            "{:<12} {:>10.2} {:>10.2} {:>10.2}",
+            s.section.name(),
+            s.stress_max_mpa,
+            s.stress_min_mpa,
+            s.stress_dyn_pp_mpa
+        );
+    }
 }
 
 fn main() -> ExitCode {
