@@ -13,7 +13,7 @@
 //! Within a band the physical system x' = A x + B u is discretised **exactly** for a fixed
 //! step h (matrix exponential with a first-order hold of the inputs, Van Loan's block
 //! form), not by RK4. The stiff overdamped short-rope modes near the ends of travel
-//! (MODEL.md section 5a, |lambda| ~ 7e4 1/s) are then integrated exactly at any step: no
+//! (docs/model.md section 5a, |lambda| ~ 7e4 1/s) are then integrated exactly at any step: no
 //! mode is dropped, no `f_cut`, no 40 us step. The remaining errors are the input
 //! interpolation (O(h^2), h = 1 ms against a 3.2 Hz excitation) and the band width;
 //! [`TravelResult`] runs are compared at `dz` and `dz / 2` by the report.

@@ -349,7 +349,7 @@ fn metrics_are_consistent_and_periodic_runs_have_no_duration() {
 
 #[test]
 fn f_cut_with_static_correction_keeps_stresses() {
-    // Car near the top: short car-side hoist rope, stiff overdamped modes (MODEL.md 5a).
+    // Car near the top: short car-side hoist rope, stiff overdamped modes (docs/model.md 5a).
     let mut p = with_scenario(&Params::paper(), Some(Scenario::Rail));
     p.hoistway.position = 100.0;
     p.sim.duration = 4.0;

@@ -1,4 +1,4 @@
-//! The excitations of MODEL.md section 4 as scalar input signals u_i(t) on fixed spatial
+//! The excitations of docs/model.md section 4 as scalar input signals u_i(t) on fixed spatial
 //! force vectors: F(t) = sum_i u_i(t) f_i. The same formulas are mirrored in
 //! `shaders/rk4.wgsl`; [`Excitation::signals`] is the reference implementation.
 

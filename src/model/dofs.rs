@@ -1,4 +1,4 @@
-//! Degrees of freedom: their stable names (MODEL.md section 1), the paper's ordering of
+//! Degrees of freedom: their stable names (docs/model.md section 1), the paper's ordering of
 //! the global vector, and the map from a named DOF to its index.
 
 /// One of the four rope sections of the loop, in loop order.

@@ -1,4 +1,4 @@
-//! Rope lengths from the hoistway geometry (MODEL.md section 3).
+//! Rope lengths from the hoistway geometry (docs/model.md section 3).
 
 use super::dofs::RopeSection;
 use crate::params::Params;

@@ -1,5 +1,5 @@
 //! The assembled elevator model: substructures added by the DOF map into global M, C, K
-//! (MODEL.md section 2), plus the static rope stresses of section 5.
+//! (docs/model.md section 2), plus the static rope stresses of section 5.
 //! A `Model` is a cheap value: assembling one takes microseconds.
 
 pub mod dofs;
@@ -110,7 +110,7 @@ impl Model {
         (r.transpose() * &self.m * &r)[(0, 0)]
     }
 
-    /// Static stress along each section (MODEL.md section 5): weight hanging below a
+    /// Static stress along each section (docs/model.md section 5): weight hanging below a
     /// point divided by the section's metallic area N A.
     pub fn static_stress(&self, section: RopeSection) -> StaticStress {
         let p = &self.params;

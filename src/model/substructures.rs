@@ -1,4 +1,4 @@
-//! The substructures of MODEL.md section 2. Each one knows only its own DOFs and produces
+//! The substructures of docs/model.md section 2. Each one knows only its own DOFs and produces
 //! local M, C, K blocks on them; [`super::assemble`] adds the blocks by the DOF map.
 
 use nalgebra::DMatrix;
@@ -46,7 +46,7 @@ fn sheave_mass(mass: f64, inertia: f64, radius: f64) -> (f64, f64) {
     ((mass + j) / 4.0, (j - mass) / 4.0)
 }
 
-/// Traction machine + sheave on (sheave.car, sheave.cwt, machine) (Lagrange, MODEL.md 2).
+/// Traction machine + sheave on (sheave.car, sheave.cwt, machine) (Lagrange, docs/model.md 2).
 pub struct Traction {
     pub machine_mass: f64,
     pub k1: f64,

@@ -1,4 +1,4 @@
-//! The registry of public parameter keys (`section.key`, MODEL.md section 6): one entry per
+//! The registry of public parameter keys (`section.key`, docs/model.md section 6): one entry per
 //! key with its unit, doc, valid range and accessors. Configs, `--set`, sweep axes and CSV
 //! columns all go through this table, so a key is spelled in exactly one place.
 

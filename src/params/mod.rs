@@ -1,4 +1,4 @@
-//! The typed parameter set of the elevator model (MODEL.md section 6).
+//! The typed parameter set of the elevator model (docs/model.md section 6).
 //! Owns the `Params` value, its built-in `paper` preset and cross-key validation;
 //! the `section.key` registry lives in [`keys`], TOML / `--set` loading in [`config`].
 
@@ -123,7 +123,7 @@ pub struct Rope {
     pub breaking_strength: f64,
 }
 
-/// Hoistway geometry (MODEL.md section 3) and rope discretisation.
+/// Hoistway geometry (docs/model.md section 3) and rope discretisation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hoistway {
     /// H, m (assumed 100).
@@ -246,7 +246,7 @@ pub struct Params {
 pub const GRAVITY: f64 = 9.80665;
 
 impl Params {
-    /// The `paper` preset: Table 2 of Tian et al. (2026) plus the assumed values of MODEL.md.
+    /// The `paper` preset: Table 2 of Tian et al. (2026) plus the assumed values of docs/model.md.
     pub fn paper() -> Params {
         Params {
             machine: Machine {

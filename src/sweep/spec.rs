@@ -1,5 +1,5 @@
 //! Sweep files (TOML): a name, a base (preset or config file), scenarios, fixed overrides
-//! (`[set]`, MODEL.md keys) and axes over any numeric parameter key, with a design method
+//! (`[set]`, docs/model.md keys) and axes over any numeric parameter key, with a design method
 //! (full grid, Latin hypercube, scrambled Sobol). Parsed into a validated [`SweepSpec`].
 //!
 //! ```toml
