@@ -206,11 +206,19 @@ impl Excitation {
     /// The scalar input signals u_i(t) (see [`Input`]).
     #[inline]
     pub fn signals(&self, t: f64) -> [f64; INPUTS] {
-        let mut u = [0.0; INPUTS];
+        let mut u = self.signals_transient(t);
         if self.eccentric {
             let a = self.omega * t + self.phase;
             u[0] = self.ecc_k * a.cos() - self.ecc_c * a.sin();
         }
+        u
+    }
+
+    /// The braking and rail channels of [`Excitation::signals`], eccentric left 0 (the
+    /// integrator rotates the eccentric phasor itself instead of calling sin/cos).
+    #[inline(always)]
+    pub fn signals_transient(&self, t: f64) -> [f64; INPUTS] {
+        let mut u = [0.0; INPUTS];
         if self.braking {
             u[1] = self.torque(t);
         }

@@ -235,20 +235,3 @@ fn run_body<O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, obs: &mut 
         ph = ph_1;
     }
 }
-
-impl Excitation {
-    /// The braking and rail channels of [`Excitation::signals`] (eccentric left 0).
-    #[inline(always)]
-    pub fn signals_transient(&self, t: f64) -> [f64; INPUTS] {
-        let mut u = [0.0; INPUTS];
-        if self.braking {
-            u[1] = self.torque(t);
-        }
-        if self.rail {
-            let (dd, v) = self.rail_motion(t);
-            u[2] = self.k3 * dd + self.c3 * v;
-            u[3] = self.k4 * dd + self.c4 * v;
-        }
-        u
-    }
-}
