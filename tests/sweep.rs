@@ -103,6 +103,12 @@ fn results_files_have_the_documented_shape() {
     assert_eq!(m["complete"], true);
     assert_eq!(m["sweep_sha256"].as_str().unwrap().len(), 64);
     assert_eq!(m["dt"], "0.001");
+    // `elevib plot` draws each scenario's envelopes from the real variants.csv.
+    ok(&elevib(&["plot", out.to_str().unwrap()]));
+    for sc in ["eccentric", "braking"] {
+        let svg = out.join("plots").join(format!("stress_max_mpa_vs_car_load_{sc}.svg"));
+        assert!(read(&svg).contains("<svg"), "{}", svg.display());
+    }
     // An existing folder is not overwritten without --force.
     err_with(
         &elevib(&["sweep", &f, "--out", out.to_str().unwrap()]),

@@ -187,6 +187,7 @@ pub fn write_chart(path: &Path, chart: &Chart) -> Result<(), Error> {
 /// One parsed row of `variants.csv`.
 struct Variant {
     axes: Vec<f64>,
+    scenario: String,
     metrics: BTreeMap<String, f64>,
 }
 
@@ -221,7 +222,7 @@ pub fn plot_sweep(dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let axes: Vec<(usize, String)> = header
         .iter()
         .enumerate()
-        .filter(|(_, h)| *h != "id" && *h != "error" && !is_metric(h))
+        .filter(|(_, h)| *h != "id" && *h != "error" && *h != "scenario" && !is_metric(h))
         .map(|(i, h)| (i, h.clone()))
         .collect();
     let metric_cols: Vec<(usize, String)> = header
@@ -231,6 +232,7 @@ pub fn plot_sweep(dir: &Path) -> Result<Vec<PathBuf>, Error> {
         .map(|(i, h)| (i, h.clone()))
         .collect();
     let error_col = header.iter().position(|h| h == "error");
+    let scenario_col = header.iter().position(|h| h == "scenario");
     if axes.is_empty() {
         return Err(Error::Usage(format!(
             "{} has no swept-key columns (expected id,<keys...>,<metrics...>,error)",
@@ -260,18 +262,61 @@ pub fn plot_sweep(dir: &Path) -> Result<Vec<PathBuf>, Error> {
             .iter()
             .filter_map(|(c, name)| num(*c).map(|v| (name.clone(), v)))
             .collect();
-        variants.push(Variant { axes: ax, metrics });
+        let scenario = scenario_col
+            .and_then(|c| rec.get(c))
+            .unwrap_or("")
+            .to_string();
+        variants.push(Variant {
+            axes: ax,
+            scenario,
+            metrics,
+        });
     }
+    let out_dir = dir.join("plots");
+    std::fs::create_dir_all(&out_dir)
+        .map_err(|e| Error::io(format!("creating {}", out_dir.display()), e))?;
+    let mut scenarios: Vec<String> = variants.iter().map(|v| v.scenario.clone()).collect();
+    scenarios.sort();
+    scenarios.dedup();
+    let mut written = Vec::new();
+    for sc in &scenarios {
+        let group: Vec<&Variant> = variants.iter().filter(|v| &v.scenario == sc).collect();
+        // One set of plots per scenario; the file name says which when there are several.
+        let suffix = if scenarios.len() > 1 && !sc.is_empty() {
+            format!("_{sc}")
+        } else {
+            String::new()
+        };
+        plot_group(&group, &axes, &out_dir, &suffix, sc, &mut written)?;
+    }
+    if written.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: no swept key takes two or more values in the successful variants",
+            csv_path.display()
+        )));
+    }
+    Ok(written)
+}
+
+/// At most this many distinct axis values get their own envelope point; more are binned.
+const MAX_ENVELOPE_POINTS: usize = 64;
+const ENVELOPE_BINS: usize = 20;
+
+/// The plots of one scenario's variants.
+fn plot_group(
+    variants: &[&Variant],
+    axes: &[(usize, String)],
+    out_dir: &Path,
+    suffix: &str,
+    scenario: &str,
+    written: &mut Vec<PathBuf>,
+) -> Result<(), Error> {
     let distinct = |k: usize| {
         let mut v: Vec<f64> = variants.iter().map(|r| r.axes[k]).collect();
         v.sort_by(f64::total_cmp);
         v.dedup();
         v
     };
-    let out_dir = dir.join("plots");
-    std::fs::create_dir_all(&out_dir)
-        .map_err(|e| Error::io(format!("creating {}", out_dir.display()), e))?;
-    let mut written = Vec::new();
     for (k, (_, key)) in axes.iter().enumerate() {
         let xs = distinct(k);
         if xs.len() < 2 {
@@ -331,16 +376,35 @@ pub fn plot_sweep(dir: &Path) -> Result<Vec<PathBuf>, Error> {
                 )),
             }
             if axes.len() > 1 {
+                // Envelope per distinct value, or per bin for a continuous (LHS) axis.
+                let (lo, hi) = (xs[0], xs[xs.len() - 1]);
+                let binned = xs.len() > MAX_ENVELOPE_POINTS;
+                let slots = if binned { ENVELOPE_BINS } else { xs.len() };
+                let slot_of = |x: f64| {
+                    if binned {
+                        (((x - lo) / (hi - lo) * ENVELOPE_BINS as f64) as usize)
+                            .min(ENVELOPE_BINS - 1)
+                    } else {
+                        xs.binary_search_by(|v| v.total_cmp(&x)).unwrap_or(0)
+                    }
+                };
+                let at = |i: usize| {
+                    if binned {
+                        lo + (hi - lo) * (i as f64 + 0.5) / ENVELOPE_BINS as f64
+                    } else {
+                        xs[i]
+                    }
+                };
                 let env = |pick: fn(f64, f64) -> f64, init: f64| -> Vec<(f64, f64)> {
-                    xs.iter()
-                        .filter_map(|&x| {
-                            let v = pts
-                                .iter()
-                                .filter(|q| q.0 == x)
-                                .map(|q| q.1)
-                                .fold(init, pick);
-                            v.is_finite().then_some((x, v))
-                        })
+                    let mut acc = vec![init; slots];
+                    for q in &pts {
+                        let i = slot_of(q.0);
+                        acc[i] = pick(acc[i], q.1);
+                    }
+                    acc.iter()
+                        .enumerate()
+                        .filter(|(_, v)| v.is_finite())
+                        .map(|(i, v)| (at(i), *v))
                         .collect()
                 };
                 series.push(Series::new(
@@ -355,11 +419,16 @@ pub fn plot_sweep(dir: &Path) -> Result<Vec<PathBuf>, Error> {
                 ));
             }
             let safe_key = key.replace(|c: char| !c.is_ascii_alphanumeric() && c != '_', "_");
-            let path = out_dir.join(format!("{metric}_vs_{safe_key}.svg"));
+            let path = out_dir.join(format!("{metric}_vs_{safe_key}{suffix}.svg"));
+            let what = if scenario.is_empty() {
+                String::new()
+            } else {
+                format!(", {scenario}")
+            };
             write_chart(
                 &path,
                 &Chart {
-                    title: format!("{metric} vs {key} ({} variants)", pts.len()),
+                    title: format!("{metric} vs {key} ({} variants{what})", pts.len()),
                     x_label: key.clone(),
                     y_label: metric.to_string(),
                     series,
@@ -368,11 +437,5 @@ pub fn plot_sweep(dir: &Path) -> Result<Vec<PathBuf>, Error> {
             written.push(path);
         }
     }
-    if written.is_empty() {
-        return Err(Error::Usage(format!(
-            "{}: no swept key takes two or more values in the successful variants",
-            csv_path.display()
-        )));
-    }
-    Ok(written)
+    Ok(())
 }
