@@ -5,6 +5,7 @@
 //! response under sheave eccentricity, braking torque and rail-joint pulses (RK4 on a
 //! reduced modal model), and batch sweeps of thousands of variants on the CPU or a GPU.
 
+pub mod backend;
 pub mod error;
 pub mod excitation;
 pub mod integrate;

@@ -1,0 +1,3 @@
+//! Compute backends other than the built-in CPU path.
+
+pub mod gpu;
