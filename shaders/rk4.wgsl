@@ -396,7 +396,16 @@ fn rk4_thread(@builtin(global_invocation_id) gid: vec3<u32>) {
             let im = st.zi[j];
             let cr = f.czr + j * f.o;
             let ci = f.czi + j * f.o;
-            for (var q = 0u; q < no; q = q + 1u) {
+            // Four outputs per iteration (fewer loop iterations: see the lavapipe note
+            // in dispatch.rs), then the remainder.
+            var q = 0u;
+            for (; q + 4u <= no; q = q + 4u) {
+                y[q] = y[q] + data[cr + q] * r - data[ci + q] * im;
+                y[q + 1u] = y[q + 1u] + data[cr + q + 1u] * r - data[ci + q + 1u] * im;
+                y[q + 2u] = y[q + 2u] + data[cr + q + 2u] * r - data[ci + q + 2u] * im;
+                y[q + 3u] = y[q + 3u] + data[cr + q + 3u] * r - data[ci + q + 3u] * im;
+            }
+            for (; q < no; q = q + 1u) {
                 y[q] = y[q] + data[cr + q] * r - data[ci + q] * im;
             }
         }

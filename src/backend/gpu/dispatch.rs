@@ -127,8 +127,9 @@ pub fn loop_iterations_per_step(kernel: Kernel, slots: usize, outputs: usize) ->
     let inputs = crate::excitation::INPUTS as u64;
     let topk = super::shader::TOPK as u64;
     let body = match kernel {
-        // rotation, inputs x slots, feedthrough rows, output rows, stress extremes.
-        Kernel::Thread => s + inputs * (1 + s) + o * (1 + inputs) + s * (1 + o) + o,
+        // rotation, inputs x slots, feedthrough rows, output rows (4 per iteration + the
+        // remainder), stress extremes.
+        Kernel::Thread => s + inputs * (1 + s) + o * (1 + inputs) + s * (2 + o / 4 + 3) + o,
         Kernel::Group => {
             let wg = super::shader::WG_GROUP as u64;
             s.div_ceil(wg) * (1 + inputs) + o.div_ceil(wg) * (1 + inputs + s)

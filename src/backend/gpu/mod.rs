@@ -30,7 +30,23 @@
 //! float-float pair (hi + lo) and reduced to [-1/2, 1/2] turn before cos / sin, so it
 //! does not drift over 10^7 steps. The Wk filter runs in modal form (see [`wk`]) because
 //! its direct form is not representable in f32. Measured against the f64 CPU path
-//! (`tests/gpu.rs`, 256 variants, 4 scenarios): see the test's tolerance constants.
+//! (`tests/gpu.rs`, 256 variants, 4 scenarios, lavapipe): acc peak / P-P / RMS within
+//! 1.5e-4 relative, Wk P-P and A95 within 1.2e-4, stresses within 0.011 MPa, safety
+//! factor within 1.1e-5 (tolerances asserted: 0.5 % and 0.1 MPa).
+//!
+//! Half-cycle P-P: weighted samples with |x| <= [`PP_NOISE_FLOOR`](shader::PP_NOISE_FLOOR)
+//! count as zero, so that whether the first half-cycle after an excitation starting at
+//! the window start is "complete" does not depend on the sign of rounding noise (the
+//! CPU path lets a 1e-19 m/s^2 sample decide it).
+//!
+//! # Kernels
+//!
+//! [`Kernel::Thread`] (one variant per invocation, default) and [`Kernel::Group`] (one
+//! variant per workgroup of 32, z in workgroup memory, outputs shared out) give the
+//! same results. On lavapipe (2 shared cores) Thread ran 3.6e5-4.3e5 variant-steps/s,
+//! Group 0.8e5-1.0e5; the CPU path on one core 3.6e6-4.1e6. On lavapipe the step
+//! count per dispatch is also bounded by llvmpipe's loop-iteration cap (see
+//! [`dispatch::LAVAPIPE_LOOP_BUDGET`]).
 //!
 //! # Faults
 //!
@@ -136,7 +152,8 @@ impl GpuContext {
         self.max_binding = bytes.min(limit);
     }
 
-    /// Chooses the kernel (default [`Kernel::Thread`], the faster on the devices measured).
+    /// Chooses the kernel (default [`Kernel::Thread`], the faster on lavapipe; not yet
+    /// measured on a hardware GPU, where [`Kernel::Group`] may win for large models).
     pub fn set_kernel(&mut self, kernel: Kernel) {
         self.stepping.kernel = kernel;
     }
