@@ -1,6 +1,6 @@
 //! The wgpu backend: runs batches of prepared variants on a GPU (or Mesa lavapipe) and
 //! returns the same [`Metrics`] as [`Prepared::run`], computed in f32 in the shader.
-//! Owns the public API ([`GpuContext`], [`AdapterSummary`], [`bench`]); the work is split
+//! Owns the public API ([`GpuContext`], [`AdapterSummary`], [`bench()`]); the work is split
 //! into [`context`] (device setup, long-lived objects, fault capture), [`pack`] (host /
 //! WGSL structs, f64 -> f32), [`dispatch`] (buffers, passes, readback), [`shader`]
 //! (sources and generated prelude) and [`wk`] (the Wk filter in modal form).
