@@ -106,7 +106,9 @@ fn results_files_have_the_documented_shape() {
     // `elevib plot` draws each scenario's envelopes from the real variants.csv.
     ok(&elevib(&["plot", out.to_str().unwrap()]));
     for sc in ["eccentric", "braking"] {
-        let svg = out.join("plots").join(format!("stress_max_mpa_vs_car_load_{sc}.svg"));
+        let svg = out
+            .join("plots")
+            .join(format!("stress_max_mpa_vs_car_load_{sc}.svg"));
         assert!(read(&svg).contains("<svg"), "{}", svg.display());
     }
     // An existing folder is not overwritten without --force.

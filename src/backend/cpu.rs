@@ -1,6 +1,9 @@
-//! The CPU backend: variants in parallel on rayon, one worker's buffers (accumulator,
-//! integrator scratch, a small cache of reduced models) reused across its variants.
+//! The CPU backend: variants in parallel on rayon. A batch first finds the distinct
+//! modal models among its variants (same masses, stiffnesses, geometry; any speed or
+//! excitation) and decomposes each once, then integrates every variant with per-worker
+//! buffers (accumulator, integrator scratch) reused across variants.
 
+use std::collections::HashMap;
 use std::sync::Arc;
 
 use rayon::prelude::*;
@@ -13,66 +16,68 @@ use crate::params::Params;
 use crate::reduced::Reduced;
 use crate::simulate::{model_key, Prepared};
 
-/// Reduced models a worker keeps (variants of a grid arrive in runs sharing a model).
-const CACHE: usize = 8;
-
-/// Per-worker state.
-struct Worker {
-    acc: Accumulator,
-    scratch: Scratch,
-    cache: Vec<(Params, Arc<Reduced>)>,
+/// A hashable identity of a variant's modal model (`{:?}` of f64 is its exact
+/// round-trip value, so equal keys mean bit-equal model parameters).
+fn key_text(p: &Params) -> String {
+    format!("{:?}", model_key(p))
 }
 
-impl Worker {
-    fn new() -> Worker {
-        Worker {
-            acc: Accumulator::new(),
-            scratch: Scratch::default(),
-            cache: Vec::with_capacity(CACHE),
+fn build_reduced(p: &Params) -> Result<Arc<Reduced>, String> {
+    let model = Model::new(p).map_err(|e| e.to_string())?;
+    Reduced::from_model(&model)
+        .map(Arc::new)
+        .map_err(|e| Error::from(e).to_string())
+}
+
+/// Prepares every variant, decomposing each distinct model once (in parallel).
+pub fn prepare_all(params: &[Result<Params, String>]) -> Vec<Result<Prepared, String>> {
+    let keys: Vec<Option<String>> = params
+        .par_iter()
+        .map(|p| p.as_ref().ok().map(key_text))
+        .collect();
+    let mut index: HashMap<&str, usize> = HashMap::new();
+    let mut first: Vec<usize> = Vec::new();
+    for (i, k) in keys.iter().enumerate() {
+        if let Some(k) = k {
+            index.entry(k.as_str()).or_insert_with(|| {
+                first.push(i);
+                first.len() - 1
+            });
         }
     }
-
-    fn prepare(&mut self, p: &Params) -> Result<Prepared, Error> {
-        let key = model_key(p);
-        let reduced = match self.cache.iter().position(|(k, _)| *k == key) {
-            Some(i) => Arc::clone(&self.cache[i].1),
-            None => {
-                let model = Model::new(p)?;
-                let r = Arc::new(Reduced::from_model(&model)?);
-                if self.cache.len() == CACHE {
-                    self.cache.remove(0);
-                }
-                self.cache.push((key, Arc::clone(&r)));
-                r
-            }
-        };
-        Prepared::from_reduced(p, (*reduced).clone())
-    }
-
-    fn run(&mut self, p: &Params) -> Result<Metrics, Error> {
-        let prep = self.prepare(p)?;
-        Ok(prep.run_with(&mut self.acc, &mut self.scratch))
-    }
-}
-
-/// Runs every variant (in parallel) and returns its metrics or its error, in input order.
-pub fn run_all(params: &[Result<Params, String>]) -> Vec<Result<Metrics, String>> {
+    let reduced: Vec<Result<Arc<Reduced>, String>> = first
+        .par_iter()
+        .map(|&i| match &params[i] {
+            Ok(p) => build_reduced(p),
+            Err(e) => Err(e.clone()),
+        })
+        .collect();
     params
         .par_iter()
-        .map_init(Worker::new, |w, p| match p {
-            Ok(p) => w.run(p).map_err(|e| e.to_string()),
-            Err(e) => Err(e.clone()),
+        .zip(keys.par_iter())
+        .map(|(p, k)| {
+            let p = p.as_ref().map_err(Clone::clone)?;
+            let slot = k.as_deref().and_then(|k| index.get(k)).copied();
+            let r = slot
+                .and_then(|s| reduced.get(s))
+                .ok_or_else(|| "internal: no model for the variant".to_string())?;
+            let r = r.as_ref().map_err(Clone::clone)?;
+            Prepared::from_reduced(p, (**r).clone()).map_err(|e| e.to_string())
         })
         .collect()
 }
 
-/// Prepares variants in parallel (for the GPU path, which integrates them itself).
-pub fn prepare_all(params: &[Result<Params, String>]) -> Vec<Result<Prepared, String>> {
-    params
+/// Runs every variant (in parallel) and returns its metrics or its error, in input order.
+pub fn run_all(params: &[Result<Params, String>]) -> Vec<Result<Metrics, String>> {
+    let prepared = prepare_all(params);
+    prepared
         .par_iter()
-        .map_init(Worker::new, |w, p| match p {
-            Ok(p) => w.prepare(p).map_err(|e| e.to_string()),
-            Err(e) => Err(e.clone()),
-        })
+        .map_init(
+            || (Accumulator::new(), Scratch::default()),
+            |(acc, scratch), p| match p {
+                Ok(p) => Ok(p.run_with(acc, scratch)),
+                Err(e) => Err(e.clone()),
+            },
+        )
         .collect()
 }

@@ -2,6 +2,7 @@
 //! the wgpu path (`gpu`), chosen by `--backend auto|gpu|cpu`.
 
 pub mod cpu;
+pub mod gpu;
 
 /// What the user asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -24,25 +25,32 @@ impl BackendChoice {
     }
 }
 
-/// The GPU engine for `choice`, or `None` to use the CPU. Replaced by the wgpu backend;
-/// without it, `--backend gpu` is refused and `auto` uses the CPU.
+/// The GPU engine for `choice`, or `None` to use the CPU. `auto` takes a hardware
+/// adapter only and says which one it uses; `gpu` accepts a software one (lavapipe) too
+/// and is an error when none exists.
 pub fn gpu_engine(
     choice: BackendChoice,
 ) -> Result<Option<(gpu::GpuContext, String)>, crate::Error> {
-    match choice {
-        BackendChoice::Gpu => Err(crate::Error::Gpu("no GPU backend in this build".into())),
-        _ => Ok(None),
-    }
-}
-
-/// Placeholder until the wgpu backend lands.
-pub mod gpu {
-    use crate::metrics::Metrics;
-    use crate::simulate::Prepared;
-    pub struct GpuContext;
-    impl GpuContext {
-        pub fn run(&self, _v: &[&Prepared]) -> Result<Vec<Metrics>, crate::Error> {
-            Err(crate::Error::Gpu("no GPU backend".into()))
+    let allow_software = choice == BackendChoice::Gpu;
+    let ctx = match choice {
+        BackendChoice::Cpu => return Ok(None),
+        BackendChoice::Auto => gpu::GpuContext::new(false).unwrap_or(None),
+        BackendChoice::Gpu => gpu::GpuContext::new(allow_software)?,
+    };
+    match ctx {
+        Some(c) => {
+            let a = c.adapter();
+            let name = format!(
+                "gpu ({}, {}{})",
+                a.name,
+                a.backend,
+                if a.software { ", software" } else { "" }
+            );
+            Ok(Some((c, name)))
         }
+        None if choice == BackendChoice::Gpu => Err(crate::Error::Gpu(
+            "--backend gpu: no GPU adapter found (for a software one, install Mesa's lavapipe: apt-get install mesa-vulkan-drivers)".into(),
+        )),
+        None => Ok(None),
     }
 }

@@ -10,6 +10,11 @@ use crate::model::dofs::RopeSection;
 use crate::reduced::layout::{OUT_CABIN, OUT_STRESS};
 use signal::{dominant_frequency_with, vibration_duration, FftScratch, HalfCyclePp, WkFilter};
 
+/// Wk-weighted samples with |a| <= this (m/s^2) count as zero in the half-cycle P-P: far
+/// below any ride-relevant level, far above f64 / f32 rounding noise. Shared by the CPU
+/// accumulator and the shader.
+pub const PP_NOISE_FLOOR: f64 = 1e-8;
+
 /// Stress figures of one rope section, MPa.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SectionStress {
@@ -131,7 +136,7 @@ impl Accumulator {
         Accumulator {
             spec: None,
             wk: None,
-            pp: HalfCyclePp::new(),
+            pp: HalfCyclePp::with_floor(PP_NOISE_FLOOR),
             acc_max: f64::NEG_INFINITY,
             acc_min: f64::INFINITY,
             acc_sq: 0.0,

@@ -324,6 +324,8 @@ pub struct HalfCyclePp {
     /// Peak of the last completed half-cycle.
     prev_peak: Option<f64>,
     values: Vec<f64>,
+    /// Samples with |x| <= floor count as zero (0 by default).
+    floor: f64,
 }
 
 impl HalfCyclePp {
@@ -332,9 +334,19 @@ impl HalfCyclePp {
         Self::default()
     }
 
+    /// An evaluator that treats |x| <= `floor` as zero, so rounding noise around an
+    /// exact zero (a response that has not started yet) cannot decide whether a
+    /// half-cycle is complete.
+    pub fn with_floor(floor: f64) -> Self {
+        HalfCyclePp {
+            floor: floor.max(0.0),
+            ..Self::default()
+        }
+    }
+
     /// Feeds one sample.
     pub fn push(&mut self, x: f64) {
-        if !x.is_finite() || x == 0.0 {
+        if !x.is_finite() || x.abs() <= self.floor {
             return;
         }
         let sign: i8 = if x > 0.0 { 1 } else { -1 };

@@ -209,6 +209,15 @@ pub fn run(spec: &SweepSpec, opts: &SweepOptions) -> Result<Summary, Error> {
     let ids: Vec<u64> = shard_ids(total, opts.shard).collect();
     let keys = spec.keys();
     let (engine, backend_name) = choose_engine(opts.backend)?;
+    // One line saying which backend runs (auto picks silently otherwise).
+    let why = match (&engine, opts.backend) {
+        (Engine::Cpu, BackendChoice::Auto) => " (auto: no hardware GPU adapter found)",
+        _ => "",
+    };
+    eprintln!(
+        "backend: {backend_name}{why}, {} CPU threads",
+        rayon::current_num_threads()
+    );
     let threads = rayon::current_num_threads();
     let mut manifest = Manifest {
         sweep: spec.name.clone(),
