@@ -407,3 +407,54 @@ fn bad_sweep_files_are_refused_with_exit_2() {
         &["tpu", "auto, gpu or cpu"],
     );
 }
+
+/// Succeeds on its first batch (with the CPU's own numbers), then fails like a lost device.
+struct FailsAfterOne {
+    calls: std::cell::Cell<u32>,
+}
+
+impl elevib::backend::Accelerator for FailsAfterOne {
+    fn run(
+        &self,
+        v: &[&elevib::simulate::Prepared],
+    ) -> Result<Vec<elevib::metrics::Metrics>, elevib::Error> {
+        self.calls.set(self.calls.get() + 1);
+        if self.calls.get() > 1 {
+            return Err(elevib::Error::Gpu("device lost (test)".into()));
+        }
+        Ok(v.iter().map(|p| p.run()).collect())
+    }
+}
+
+#[test]
+fn a_gpu_failing_mid_sweep_keeps_finished_variants_and_finishes_on_the_cpu() {
+    use elevib::sweep::exec::{run_on, Engine, SweepOptions};
+    let d = tempfile::tempdir().unwrap();
+    // 300 short variants: several batches whatever the thread count.
+    let text = SMALL
+        .replace("steps = 3", "steps = 75")
+        .replace("\"sim.duration\" = 1.5", "\"sim.duration\" = 0.3")
+        .replace("\"sim.settle\" = 0.5", "\"sim.settle\" = 0.1");
+    let spec = elevib::sweep::spec::SweepSpec::parse(&text, Path::new("fallback.toml"), "h".into())
+        .unwrap();
+    assert_eq!(spec.len(), 300);
+    let opts = |out: &Path| SweepOptions {
+        out: out.to_path_buf(),
+        force: false,
+        resume: false,
+        shard: None,
+        backend: elevib::backend::BackendChoice::Cpu,
+        yes: false,
+        progress: false,
+    };
+    let (a, b) = (d.path().join("cpu"), d.path().join("gpu"));
+    run_on(&spec, &opts(&a), Engine::Cpu, "cpu".into()).unwrap();
+    let fake = Box::new(FailsAfterOne {
+        calls: std::cell::Cell::new(0),
+    });
+    let s = run_on(&spec, &opts(&b), Engine::Accelerated(fake), "gpu".into()).unwrap();
+    assert!(s.run.backend.contains("fallback"), "{}", s.run.backend);
+    assert_eq!(s.variants, 300);
+    assert_eq!(s.failed, 0);
+    assert_eq!(read(&a.join("variants.csv")), read(&b.join("variants.csv")));
+}

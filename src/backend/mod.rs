@@ -4,6 +4,25 @@
 pub mod cpu;
 pub mod gpu;
 
+/// An engine that integrates whole batches of prepared variants (the GPU; a test double).
+pub trait Accelerator {
+    /// One result per variant, in order; `Err` means the engine failed (the caller falls
+    /// back to the CPU for the rest).
+    fn run(
+        &self,
+        variants: &[&crate::simulate::Prepared],
+    ) -> Result<Vec<crate::metrics::Metrics>, crate::Error>;
+}
+
+impl Accelerator for gpu::GpuContext {
+    fn run(
+        &self,
+        variants: &[&crate::simulate::Prepared],
+    ) -> Result<Vec<crate::metrics::Metrics>, crate::Error> {
+        gpu::GpuContext::run(self, variants)
+    }
+}
+
 /// What the user asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BackendChoice {

@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use super::results::{self, Manifest, Row, RunInfo, Summary};
 use super::spec::SweepSpec;
-use crate::backend::{cpu, BackendChoice};
+use crate::backend::{cpu, Accelerator, BackendChoice};
 use crate::error::Error;
 use crate::metrics::Metrics;
 use crate::params::Params;
@@ -139,10 +139,9 @@ impl Progress {
 }
 
 /// Whichever engine integrates the batches.
-enum Engine {
+pub enum Engine {
     Cpu,
-    #[allow(dead_code)]
-    Gpu(Box<crate::backend::gpu::GpuContext>),
+    Accelerated(Box<dyn Accelerator>),
 }
 
 fn prepare_dir(
@@ -198,16 +197,9 @@ fn prepare_dir(
     Ok(Vec::new())
 }
 
-/// Runs a sweep (or one shard of it) into `opts.out`.
+/// Runs a sweep (or one shard of it) into `opts.out` on the backend `opts.backend` picks.
 pub fn run(spec: &SweepSpec, opts: &SweepOptions) -> Result<Summary, Error> {
-    let total = spec.len();
-    if total > MAX_WITHOUT_YES && !opts.yes {
-        return Err(Error::Usage(format!(
-            "the sweep has {total} variants (more than {MAX_WITHOUT_YES}); pass --yes to run it anyway"
-        )));
-    }
-    let ids: Vec<u64> = shard_ids(total, opts.shard).collect();
-    let keys = spec.keys();
+    check_size(spec, opts)?;
     let (engine, backend_name) = choose_engine(opts.backend)?;
     // One line saying which backend runs (auto picks silently otherwise).
     let why = match (&engine, opts.backend) {
@@ -218,6 +210,30 @@ pub fn run(spec: &SweepSpec, opts: &SweepOptions) -> Result<Summary, Error> {
         "backend: {backend_name}{why}, {} CPU threads",
         rayon::current_num_threads()
     );
+    run_on(spec, opts, engine, backend_name)
+}
+
+fn check_size(spec: &SweepSpec, opts: &SweepOptions) -> Result<(), Error> {
+    let total = spec.len();
+    if total > MAX_WITHOUT_YES && !opts.yes {
+        return Err(Error::Usage(format!(
+            "the sweep has {total} variants (more than {MAX_WITHOUT_YES}); pass --yes to run it anyway"
+        )));
+    }
+    Ok(())
+}
+
+/// Runs a sweep on a given engine (tests hand in a failing accelerator).
+pub fn run_on(
+    spec: &SweepSpec,
+    opts: &SweepOptions,
+    engine: Engine,
+    backend_name: String,
+) -> Result<Summary, Error> {
+    check_size(spec, opts)?;
+    let total = spec.len();
+    let ids: Vec<u64> = shard_ids(total, opts.shard).collect();
+    let keys = spec.keys();
     let threads = rayon::current_num_threads();
     let mut manifest = Manifest {
         sweep: spec.name.clone(),
@@ -322,7 +338,7 @@ fn engine_name(e: &Engine, requested: &str) -> String {
     match e {
         Engine::Cpu if requested.starts_with("gpu") => format!("{requested} -> cpu (fallback)"),
         Engine::Cpu => "cpu".into(),
-        Engine::Gpu(_) => requested.into(),
+        Engine::Accelerated(_) => requested.into(),
     }
 }
 
@@ -331,7 +347,7 @@ fn choose_engine(choice: BackendChoice) -> Result<(Engine, String), Error> {
         BackendChoice::Cpu => Ok((Engine::Cpu, "cpu".into())),
         BackendChoice::Auto | BackendChoice::Gpu => {
             crate::backend::gpu_engine(choice).map(|found| match found {
-                Some((ctx, name)) => (Engine::Gpu(Box::new(ctx)), name),
+                Some((ctx, name)) => (Engine::Accelerated(Box::new(ctx)), name),
                 None => (Engine::Cpu, "cpu".into()),
             })
         }
@@ -342,7 +358,7 @@ fn run_batch(
     engine: &mut Engine,
     params: &[Result<Params, String>],
 ) -> Vec<Result<Metrics, String>> {
-    if let Engine::Gpu(ctx) = engine {
+    if let Engine::Accelerated(ctx) = engine {
         let prepared = cpu::prepare_all(params);
         let ok: Vec<&crate::simulate::Prepared> =
             prepared.iter().filter_map(|p| p.as_ref().ok()).collect();
