@@ -93,6 +93,64 @@ impl Metrics {
     }
 }
 
+/// The stress metrics from per-segment dynamic extremes and static stresses (Pa), shared
+/// by the CPU accumulator and the GPU read-back: a segment's maximum uses the static
+/// stress at its upper end, its minimum the one at its lower end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StressFold {
+    pub sections: Vec<SectionStress>,
+    pub max_mpa: f64,
+    pub min_mpa: f64,
+    pub dyn_pp_mpa: f64,
+    /// Breaking strength / largest hoist-rope stress.
+    pub safety_factor: f64,
+}
+
+impl StressFold {
+    /// `dynamic(k)` gives segment k's (max, min) dynamic stress, Pa, k in loop order.
+    pub fn new(
+        segments: usize,
+        static_top: &[f64],
+        static_bottom: &[f64],
+        dynamic: impl Fn(usize) -> (f64, f64),
+        breaking_strength: f64,
+    ) -> StressFold {
+        let mpa = 1e-6;
+        let mut sections = Vec::with_capacity(4);
+        let mut hoist_max = f64::NEG_INFINITY;
+        for (si, section) in RopeSection::ALL.into_iter().enumerate() {
+            let mut smax = f64::NEG_INFINITY;
+            let mut smin = f64::INFINITY;
+            let mut dpp = 0.0_f64;
+            for k in si * segments..(si + 1) * segments {
+                let (dmax, dmin) = dynamic(k);
+                smax = smax.max(static_top[k] + dmax);
+                smin = smin.min(static_bottom[k] + dmin);
+                dpp = dpp.max(dmax - dmin);
+            }
+            if section.is_hoist() {
+                hoist_max = hoist_max.max(smax);
+            }
+            sections.push(SectionStress {
+                section,
+                stress_max_mpa: smax * mpa,
+                stress_min_mpa: smin * mpa,
+                stress_dyn_pp_mpa: dpp * mpa,
+            });
+        }
+        let fold = |f: fn(&SectionStress) -> f64, init: f64, pick: fn(f64, f64) -> f64| {
+            sections.iter().map(f).fold(init, pick)
+        };
+        StressFold {
+            max_mpa: fold(|s| s.stress_max_mpa, f64::NEG_INFINITY, f64::max),
+            min_mpa: fold(|s| s.stress_min_mpa, f64::INFINITY, f64::min),
+            dyn_pp_mpa: fold(|s| s.stress_dyn_pp_mpa, 0.0, f64::max),
+            safety_factor: breaking_strength / hoist_max,
+            sections,
+        }
+    }
+}
+
 /// What the accumulator needs to know about the variant.
 #[derive(Debug, Clone, Copy)]
 pub struct WindowSpec {
@@ -210,33 +268,13 @@ impl Accumulator {
             breaking_strength: f64::NAN,
         });
         let pp = self.pp.finish();
-        let n = spec.segments;
-        let mpa = 1e-6;
-        let mut sections = Vec::with_capacity(4);
-        let mut hoist_max = f64::NEG_INFINITY;
-        for (si, section) in RopeSection::ALL.into_iter().enumerate() {
-            let r = si * n..(si + 1) * n;
-            let mut smax = f64::NEG_INFINITY;
-            let mut smin = f64::INFINITY;
-            let mut dpp = 0.0_f64;
-            for k in r {
-                smax = smax.max(static_top[k] + self.dyn_max[k]);
-                smin = smin.min(static_bottom[k] + self.dyn_min[k]);
-                dpp = dpp.max(self.dyn_max[k] - self.dyn_min[k]);
-            }
-            if section.is_hoist() {
-                hoist_max = hoist_max.max(smax);
-            }
-            sections.push(SectionStress {
-                section,
-                stress_max_mpa: smax * mpa,
-                stress_min_mpa: smin * mpa,
-                stress_dyn_pp_mpa: dpp * mpa,
-            });
-        }
-        let fold = |f: fn(&SectionStress) -> f64, init: f64, pick: fn(f64, f64) -> f64| {
-            sections.iter().map(f).fold(init, pick)
-        };
+        let stress = StressFold::new(
+            spec.segments,
+            static_top,
+            static_bottom,
+            |k| (self.dyn_max[k], self.dyn_min[k]),
+            spec.breaking_strength,
+        );
         let window_t0 = spec.window_start as f64 * spec.dt;
         let vib_duration_s = if spec.periodic {
             None
@@ -262,13 +300,13 @@ impl Accumulator {
             acc_wk_a95_pp: pp.a95_pp,
             dominant_freq_hz: dominant_frequency_with(&mut self.fft, &self.history, spec.dt),
             vib_duration_s,
-            stress_max_mpa: fold(|s| s.stress_max_mpa, f64::NEG_INFINITY, f64::max),
-            stress_min_mpa: fold(|s| s.stress_min_mpa, f64::INFINITY, f64::min),
-            stress_dyn_pp_mpa: fold(|s| s.stress_dyn_pp_mpa, 0.0, f64::max),
-            safety_factor_min: spec.breaking_strength / hoist_max,
+            stress_max_mpa: stress.max_mpa,
+            stress_min_mpa: stress.min_mpa,
+            stress_dyn_pp_mpa: stress.dyn_pp_mpa,
+            safety_factor_min: stress.safety_factor,
             dt: spec.dt,
             steps: spec.steps,
-            sections,
+            sections: stress.sections,
         }
     }
 }

@@ -260,6 +260,12 @@ impl WkFilter {
         })
     }
 
+    /// The designed sections, `[b0, b1, b2, a1, a2]` each (H(z) = (b0 + b1 z^-1 +
+    /// b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)); the GPU path re-expresses them in modal form.
+    pub fn coefficients(&self) -> &[[f64; 5]; 4] {
+        &self.coef
+    }
+
     /// Filters one sample and returns the weighted sample. Allocation-free: four
     /// biquads of five multiply-adds each.
     #[inline]

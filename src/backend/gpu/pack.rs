@@ -9,8 +9,7 @@ use bytemuck::{Pod, Zeroable};
 use super::shader::{MAX_OUTPUTS, MAX_SLOTS, TOPK};
 use super::wk::WkModal;
 use crate::error::Error;
-use crate::metrics::{Metrics, SectionStress};
-use crate::model::dofs::RopeSection;
+use crate::metrics::{Metrics, StressFold};
 use crate::reduced::layout::{h, Layout, OUT_STRESS};
 use crate::simulate::Prepared;
 
@@ -248,34 +247,13 @@ fn a95(s: &Summary) -> f64 {
 /// The metrics of one variant from its read-back summary (stress folds in f64, as
 /// `metrics::Accumulator::finish`).
 pub fn metrics(p: &Prepared, s: &Summary) -> Metrics {
-    let n = p.reduced.segments;
-    let (top, bottom) = (&p.reduced.static_top, &p.reduced.static_bottom);
-    let mpa = 1e-6;
-    let mut sections = Vec::with_capacity(4);
-    let mut hoist_max = f64::NEG_INFINITY;
-    for (si, section) in RopeSection::ALL.into_iter().enumerate() {
-        let mut smax = f64::NEG_INFINITY;
-        let mut smin = f64::INFINITY;
-        let mut dpp = 0.0_f64;
-        for k in si * n..(si + 1) * n {
-            let (dmax, dmin) = (s.dmax[OUT_STRESS + k] as f64, s.dmin[OUT_STRESS + k] as f64);
-            smax = smax.max(top[k] + dmax);
-            smin = smin.min(bottom[k] + dmin);
-            dpp = dpp.max(dmax - dmin);
-        }
-        if section.is_hoist() {
-            hoist_max = hoist_max.max(smax);
-        }
-        sections.push(SectionStress {
-            section,
-            stress_max_mpa: smax * mpa,
-            stress_min_mpa: smin * mpa,
-            stress_dyn_pp_mpa: dpp * mpa,
-        });
-    }
-    let fold = |f: fn(&SectionStress) -> f64, init: f64, pick: fn(f64, f64) -> f64| {
-        sections.iter().map(f).fold(init, pick)
-    };
+    let stress = StressFold::new(
+        p.reduced.segments,
+        &p.reduced.static_top,
+        &p.reduced.static_bottom,
+        |k| (s.dmax[OUT_STRESS + k] as f64, s.dmin[OUT_STRESS + k] as f64),
+        p.reduced.breaking_strength,
+    );
     let (amax, amin) = (s.acc_max as f64, s.acc_min as f64);
     let count = s.count.max(1) as f64;
     Metrics {
@@ -290,12 +268,12 @@ pub fn metrics(p: &Prepared, s: &Summary) -> Metrics {
         acc_wk_a95_pp: a95(s),
         dominant_freq_hz: None,
         vib_duration_s: None,
-        stress_max_mpa: fold(|s| s.stress_max_mpa, f64::NEG_INFINITY, f64::max),
-        stress_min_mpa: fold(|s| s.stress_min_mpa, f64::INFINITY, f64::min),
-        stress_dyn_pp_mpa: fold(|s| s.stress_dyn_pp_mpa, 0.0, f64::max),
-        safety_factor_min: p.reduced.breaking_strength / hoist_max,
+        stress_max_mpa: stress.max_mpa,
+        stress_min_mpa: stress.min_mpa,
+        stress_dyn_pp_mpa: stress.dyn_pp_mpa,
+        safety_factor_min: stress.safety_factor,
         dt: p.grid.dt,
         steps: p.grid.steps,
-        sections,
+        sections: stress.sections,
     }
 }

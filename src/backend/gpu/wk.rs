@@ -8,24 +8,10 @@
 //! direct-form biquad in f32 would put the pole in the wrong place. The pole and residue
 //! of the modal form are well conditioned: the pole moves by f32 rounding only.
 //!
-//! `WkFilter` keeps its coefficients private, so the design constants are repeated here;
-//! `tests/gpu.rs` checks [`WkModal::step`] (f64) against `WkFilter::step` sample by sample
-//! so the two cannot drift apart silently.
+//! The design itself is `WkFilter`'s (its `coefficients()`); `tests/gpu.rs` checks
+//! [`WkModal::step`] (f64) against `WkFilter::step` sample by sample.
 
-use std::f64::consts::{PI, SQRT_2};
-
-// ISO 2631-1:1997 Table A.2, Wk (as in metrics::signal).
-const WK_F1: f64 = 0.4;
-const WK_F2: f64 = 100.0;
-const WK_F3: f64 = 12.5;
-const WK_F4: f64 = 12.5;
-const WK_Q4: f64 = 0.63;
-const WK_F5: f64 = 2.37;
-const WK_Q5: f64 = 0.91;
-const WK_F6: f64 = 3.35;
-const WK_Q6: f64 = 0.91;
-const HT_PREWARP_HZ: f64 = 18.0;
-const WK_MIN_SAMPLE_RATE: f64 = 100.0;
+use crate::metrics::signal::WkFilter;
 
 /// One section in modal form (all f64; the shader gets them rounded to f32).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,45 +29,6 @@ pub struct ModalSection {
 pub struct WkModal {
     pub sections: [ModalSection; 4],
     state: [[f64; 2]; 4],
-}
-
-fn omega(f: f64) -> f64 {
-    2.0 * PI * f
-}
-
-/// `(num, den)` of the analog sections, coefficients of s^2, s, 1.
-fn analog() -> [([f64; 3], [f64; 3]); 4] {
-    let (w1, w2, w3, w4, w5, w6) = (
-        omega(WK_F1),
-        omega(WK_F2),
-        omega(WK_F3),
-        omega(WK_F4),
-        omega(WK_F5),
-        omega(WK_F6),
-    );
-    [
-        ([1.0, 0.0, 0.0], [1.0, SQRT_2 * w1, w1 * w1]),
-        ([0.0, 0.0, w2 * w2], [1.0, SQRT_2 * w2, w2 * w2]),
-        ([0.0, w4 * w4 / w3, w4 * w4], [1.0, w4 / WK_Q4, w4 * w4]),
-        ([1.0, w5 / WK_Q5, w5 * w5], [1.0, w6 / WK_Q6, w6 * w6]),
-    ]
-}
-
-/// `[b0, b1, b2, a1, a2]` exactly as `metrics::signal::bilinear`.
-fn bilinear(num: &[f64; 3], den: &[f64; 3], k: f64) -> [f64; 5] {
-    let map = |p: &[f64; 3]| {
-        let (c0, c1, c2) = (p[0], p[1] / k, p[2] / (k * k));
-        [c0 + c1 + c2, 2.0 * (c2 - c0), c0 - c1 + c2]
-    };
-    let b = map(num);
-    let a = map(den);
-    [
-        b[0] / a[0],
-        b[1] / a[0],
-        b[2] / a[0],
-        a[1] / a[0],
-        a[2] / a[0],
-    ]
 }
 
 fn cmul(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
@@ -102,28 +49,14 @@ impl WkModal {
     /// poles are not a complex pair (cannot happen: the bilinear map keeps non-real
     /// analog poles non-real).
     pub fn new(dt: f64) -> Option<WkModal> {
-        if !dt.is_finite() || dt <= 0.0 || 1.0 / dt < WK_MIN_SAMPLE_RATE {
-            return None;
-        }
-        let fs = 1.0 / dt;
-        let prewarp = |f_p: f64| omega(f_p) / (PI * f_p * dt).tan();
-        let ks = [
-            prewarp(WK_F1),
-            if fs >= 4.0 * WK_F2 {
-                prewarp(WK_F2)
-            } else {
-                2.0 / dt
-            },
-            prewarp(HT_PREWARP_HZ),
-            prewarp((WK_F5 * WK_F6).sqrt()),
-        ];
+        // The same design as the CPU filter (one definition); only its form changes.
+        let design = WkFilter::new(dt)?;
         let mut sections = [ModalSection {
             p: [0.0; 2],
             r: [0.0; 2],
             c: 0.0,
         }; 4];
-        for ((out, (num, den)), k) in sections.iter_mut().zip(analog()).zip(ks) {
-            let [b0, b1, b2, a1, a2] = bilinear(&num, &den, k);
+        for (out, &[b0, b1, b2, a1, a2]) in sections.iter_mut().zip(design.coefficients()) {
             let stable = [b0, b1, b2, a1, a2].iter().all(|v| v.is_finite())
                 && a2.abs() < 1.0
                 && a1.abs() < 1.0 + a2;
