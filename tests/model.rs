@@ -170,6 +170,7 @@ fn single_rope_converges_to_the_continuum_tip_mass_solution() {
             (w - exact).abs() / exact
         })
         .collect();
+    eprintln!("relative error at n = 2, 5, 10, 20, 40: {errors:?}");
     assert!(errors[3] < 0.005, "n = 20 error {:.4} %", errors[3] * 100.0);
     for w in errors.windows(2) {
         assert!(w[1] < w[0], "error must fall as n grows: {errors:?}");
