@@ -1,0 +1,194 @@
+//! The command line as data: clap definitions of every subcommand and its flags, and
+//! the resolution of the shared parameter flags into a validated `Params`.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+use elevib::excitation::Scenario;
+use elevib::params::config;
+use elevib::Params;
+
+#[derive(Parser)]
+#[command(
+    name = "elevib",
+    version,
+    about = "Longitudinal vibration of high-speed traction elevators: modes, RK4 response and design sweeps",
+    long_about = "elevib models a 1:1 roped traction elevator with compensation ropes (Tian et al., Appl. Sci. 2026, 16, 4957) as substructures: traction machine on rubbers, traction sheave, car frame + cabin, counterweight, tension sheave and lumped hoist / compensation ropes. It computes natural frequencies (threshold Jacobi), forced responses (RK4 on a reduced modal model) under sheave eccentricity, braking torque and rail-joint pulses, and sweeps thousands of variants on the CPU or a GPU.\n\nParameters are `section.key` names (see `elevib params`); every command takes --config FILE.toml and repeatable --set key=value, applied in that order over the built-in `paper` preset."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Parameter sources shared by every command.
+#[derive(Args, Clone)]
+pub struct ParamArgs {
+    /// TOML file with parameter overrides (same keys as sections, e.g. [car] load = 0.5).
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Override one parameter, e.g. --set car.load=0.5 (repeatable; applied after --config).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+impl ParamArgs {
+    pub fn resolve(&self) -> Result<Params, elevib::Error> {
+        Ok(config::resolve(self.config.as_deref(), &self.sets)?)
+    }
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Natural frequencies and mode shapes (threshold Jacobi on L^-1 K L^-T).
+    Modes {
+        #[command(flatten)]
+        params: ParamArgs,
+        /// How many elastic modes to list.
+        #[arg(long, default_value_t = 10)]
+        count: usize,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Write M.mtx, K.mtx, C.mtx (Matrix Market) and dofs.csv into DIR.
+        #[arg(long, value_name = "DIR")]
+        export: Option<PathBuf>,
+        /// First three frequencies for each segment count, e.g. 3,5,10,20 (the paper's Table 1).
+        #[arg(long, value_name = "N,N,...", value_delimiter = ',')]
+        convergence: Option<Vec<u32>>,
+    },
+    /// One forced-response run: metrics of the cabin acceleration and rope stress.
+    Simulate {
+        #[command(flatten)]
+        params: ParamArgs,
+        /// eccentric | braking | rail | combined | travel: switches on exactly that excitation
+        /// (combined: all three), whatever the `enabled` flags say.
+        #[arg(long)]
+        scenario: Option<String>,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Write a time history CSV (t, cabin_acc, frame_acc, max stress per rope section, inputs).
+        #[arg(long, value_name = "FILE.csv")]
+        out: Option<PathBuf>,
+    },
+    /// Run a sweep file: thousands of variants, results in results/<name>/.
+    Sweep {
+        /// The sweep file (TOML), e.g. sweeps/paper.toml.
+        file: PathBuf,
+        /// Results folder (default: results/<name>, or results/<name>/shard-K-of-N).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// auto: a hardware GPU if there is one, else the CPU; gpu: any adapter (lavapipe too); cpu.
+        #[arg(long, default_value = "auto", value_name = "auto|gpu|cpu")]
+        backend: String,
+        /// Overwrite an existing results folder.
+        #[arg(long)]
+        force: bool,
+        /// Continue an interrupted sweep in the results folder, skipping finished ids.
+        #[arg(long, conflicts_with = "force")]
+        resume: bool,
+        /// Run only the K-th of N deterministic slices (ids with id mod N = K - 1).
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Print the variant count and the first few variants, run nothing.
+        #[arg(long)]
+        dry_run: bool,
+        /// Allow more than 1e8 variants.
+        #[arg(long)]
+        yes: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress output on stderr.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Merge the shard folders of one sweep (checks they come from the same file and cover every id once).
+    Merge {
+        /// Shard result folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where to write the merged results.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Overwrite an existing output folder.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Benchmark: a fixed batch of the paper model (n = 5, eccentric, dt = 1 ms); prints variant-steps/s.
+    Bench {
+        /// cpu, or gpu (prints the GPU figure beside the CPU one).
+        #[arg(long, default_value = "cpu", value_name = "cpu|gpu")]
+        backend: String,
+        /// Variants in the batch.
+        #[arg(long, default_value_t = 2000)]
+        variants: usize,
+        /// Simulated seconds per variant.
+        #[arg(long, default_value_t = 10.0)]
+        duration: f64,
+        /// Timed repetitions (the median is reported).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Reproduce the paper's studies (sections 2.6 and 4): report.md with tables and SVG plots.
+    Reproduce {
+        #[command(flatten)]
+        params: ParamArgs,
+        /// Output folder.
+        #[arg(long, default_value = "results/paper", value_name = "DIR")]
+        out: PathBuf,
+        /// Short durations and few variants (seconds; what CI runs).
+        #[arg(long)]
+        quick: bool,
+        /// Also write summary.json with the key figures.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Fit unknown parameters within bounds to target natural frequencies (least squares on relative error).
+    Calibrate {
+        #[command(flatten)]
+        params: ParamArgs,
+        /// An unknown and its bounds, KEY=MIN:MAX (repeatable), e.g. hoistway.travel=8:150.
+        #[arg(long = "unknown", value_name = "KEY=MIN:MAX", required = true)]
+        unknowns: Vec<String>,
+        /// Target elastic frequencies in Hz, ascending (default: the paper's Table 3 ADAMS column).
+        #[arg(long, value_name = "F1,F2,...", value_delimiter = ',')]
+        target: Option<Vec<f64>>,
+        /// Read the targets from a file (numbers separated by commas, spaces or newlines).
+        #[arg(long, value_name = "FILE", conflicts_with = "target")]
+        target_file: Option<PathBuf>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// SVG plots of a sweep's envelopes along its axes (written to DIR/plots/).
+    Plot {
+        /// A sweep results folder, e.g. results/paper-sweep.
+        dir: PathBuf,
+    },
+    /// List every parameter key with its unit, current value and valid range.
+    Params {
+        #[command(flatten)]
+        params: ParamArgs,
+    },
+}
+
+pub fn scenario_arg(s: Option<&str>) -> Result<Option<Scenario>, elevib::Error> {
+    s.map(|name| {
+        Scenario::parse(name).ok_or_else(|| {
+            elevib::error::SimError::UnknownScenario {
+                name: name.to_string(),
+                valid: Scenario::NAMES.join(", "),
+            }
+            .into()
+        })
+    })
+    .transpose()
+}

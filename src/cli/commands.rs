@@ -1,0 +1,499 @@
+//! Each subcommand: call the library with the resolved plan and print its result
+//! (tables for people, `--json` for programs).
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use super::args::{scenario_arg, Cli, Command};
+use elevib::excitation::Scenario;
+use elevib::modal::{self, Solver};
+use elevib::params::keys;
+use elevib::{Model, Params};
+
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Modes {
+            params,
+            count,
+            json,
+            export,
+            convergence,
+        } => {
+            let p = params.resolve()?;
+            if let Some(ns) = convergence {
+                return cmd_convergence(&p, &ns, json);
+            }
+            cmd_modes(&p, count, json, export)
+        }
+        Command::Simulate {
+            params,
+            scenario,
+            json,
+            out,
+        } => {
+            let p = params.resolve()?;
+            let scenario = scenario_arg(scenario.as_deref())?;
+            cmd_simulate(&p, scenario, json, out)
+        }
+        Command::Sweep {
+            file,
+            out,
+            backend,
+            force,
+            resume,
+            shard,
+            dry_run,
+            yes,
+            threads,
+            quiet,
+        } => {
+            set_threads(threads)?;
+            let spec = elevib::sweep::spec::SweepSpec::load(&file)?;
+            let shard = shard
+                .as_deref()
+                .map(elevib::sweep::exec::parse_shard)
+                .transpose()?;
+            let backend = elevib::backend::BackendChoice::parse(&backend).ok_or_else(|| {
+                elevib::Error::Usage(format!(
+                    "--backend `{backend}` is not valid: use auto, gpu or cpu"
+                ))
+            })?;
+            let count = elevib::sweep::exec::shard_ids(spec.len(), shard).count();
+            if dry_run {
+                println!(
+                    "sweep {}: {} variants ({} in this shard), keys {:?}, scenarios {:?}",
+                    spec.name,
+                    spec.len(),
+                    count,
+                    spec.keys(),
+                    spec.scenarios.iter().map(|s| s.name()).collect::<Vec<_>>()
+                );
+                for line in elevib::sweep::exec::describe(&spec, shard, 10) {
+                    println!("  {line}");
+                }
+                return Ok(());
+            }
+            let out = out.unwrap_or_else(|| {
+                let base = PathBuf::from("results").join(&spec.name);
+                match shard {
+                    Some((k, n)) => base.join(format!("shard-{k}-of-{n}")),
+                    None => base,
+                }
+            });
+            let opts = elevib::sweep::exec::SweepOptions {
+                out: out.clone(),
+                force,
+                resume,
+                shard,
+                backend,
+                yes,
+                progress: !quiet,
+            };
+            let summary = elevib::sweep::exec::run(&spec, &opts)?;
+            let r = &summary.run;
+            println!(
+                "sweep {}: {} variants ({} failed) on {} in {:.2} s: {:.0} variants/s, {:.3e} variant-steps/s, {} threads -> {}",
+                summary.name, summary.variants, summary.failed, r.backend, r.wall_s, r.variants_per_s, r.variant_steps_per_s, r.threads, out.display()
+            );
+            for name in [
+                "acc_pp",
+                "acc_peak",
+                "stress_max_mpa",
+                "stress_min_mpa",
+                "safety_factor_min",
+            ] {
+                if let Some(e) = summary.metrics.get(name) {
+                    println!(
+                        "  {name:<18} min {:>10.4} (id {:>6})   max {:>10.4} (id {:>6})",
+                        e.min, e.min_id, e.max, e.max_id
+                    );
+                }
+            }
+            Ok(())
+        }
+        Command::Merge { dirs, out, force } => {
+            let s = elevib::sweep::exec::merge(&dirs, &out, force)?;
+            println!(
+                "merged {} shards: {} variants ({} failed) -> {}",
+                dirs.len(),
+                s.variants,
+                s.failed,
+                out.display()
+            );
+            Ok(())
+        }
+        Command::Bench {
+            backend,
+            variants,
+            duration,
+            repeats,
+            threads,
+            json,
+        } => {
+            set_threads(threads)?;
+            if variants == 0 || !(duration > 0.0 && duration.is_finite()) || repeats == 0 {
+                return Err(elevib::Error::Usage(format!(
+                    "bench: need --variants >= 1 (got {variants}), --duration > 0 (got {duration}), --repeats >= 1 (got {repeats})"
+                ))
+                .into());
+            }
+            let spec = elevib::bench::BenchSpec {
+                variants,
+                duration,
+                dt: 1e-3,
+                repeats,
+            };
+            let cpu = elevib::bench::cpu(&spec)?;
+            let gpu = match backend.as_str() {
+                "cpu" => None,
+                "gpu" => Some(elevib::bench::gpu(&spec)?),
+                other => {
+                    return Err(elevib::Error::Usage(format!(
+                        "--backend `{other}` is not valid for bench: use cpu or gpu"
+                    ))
+                    .into())
+                }
+            };
+            if json {
+                println!("{}", serde_json::json!({"cpu": cpu, "gpu": gpu}));
+            } else {
+                println!(
+                    "bench: {} variants x {} steps (paper model, n = 5, eccentric, dt = 1 ms), median of {repeats}",
+                    cpu.variants, cpu.steps_per_variant
+                );
+                println!(
+                    "cpu  end-to-end      {:.3e} variant-steps/s ({:.3} s; {} threads, {:.3e} per core)",
+                    cpu.end_to_end.variant_steps_per_s, cpu.end_to_end.median_s, cpu.threads,
+                    cpu.end_to_end.variant_steps_per_s / cpu.threads as f64
+                );
+                println!(
+                    "cpu  integrate only  {:.3e} variant-steps/s ({:.3} s; {:.3e} per core); prepare {:.3} ms per variant",
+                    cpu.integrate_only.variant_steps_per_s, cpu.integrate_only.median_s,
+                    cpu.integrate_only.variant_steps_per_s / cpu.threads as f64, cpu.prepare_s_per_variant * 1e3
+                );
+                if let Some(g) = gpu {
+                    println!("gpu  ({})  {:.3e} variant-steps/s ({:.3} s), {:.1}x the CPU integrate-only figure", g.adapter, g.variant_steps_per_s, g.median_s, g.variant_steps_per_s / cpu.integrate_only.variant_steps_per_s);
+                }
+            }
+            Ok(())
+        }
+        Command::Reproduce {
+            params,
+            out,
+            quick,
+            json,
+        } => {
+            let mut opts = elevib::report::ReproduceOptions::new(&out, quick);
+            opts.base = params.resolve()?;
+            let s = elevib::report::reproduce(&opts)?;
+            if json {
+                elevib::report::write_summary_json(&out.join("summary.json"), &s)?;
+            }
+            let held = s.checks.iter().filter(|c| c.holds).count();
+            println!(
+                "{}: {} plots, {held} of {} paper claims hold in elevib ({:.1} s)",
+                s.report.display(),
+                s.plots.len(),
+                s.checks.len(),
+                s.elapsed_s
+            );
+            for c in &s.checks {
+                println!(
+                    "  [{}] {}",
+                    if c.holds { "holds" } else { "fails" },
+                    c.claim
+                );
+            }
+            Ok(())
+        }
+        Command::Calibrate {
+            params,
+            unknowns,
+            target,
+            target_file,
+            json,
+        } => {
+            let base = params.resolve()?;
+            let unknowns = unknowns
+                .iter()
+                .map(|u| elevib::calibrate::Unknown::parse(u))
+                .collect::<Result<Vec<_>, _>>()?;
+            let targets = match (target, target_file) {
+                (Some(t), _) => t,
+                (None, Some(f)) => read_targets(&f)?,
+                (None, None) => elevib::report::paper::ADAMS.to_vec(),
+            };
+            let c = elevib::calibrate::calibrate(&base, &unknowns, &targets)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&c).context("serialising the calibration")?
+                );
+            } else {
+                println!(
+                    "fitted ({} starts, cost {:.3e}, max |relative error| {:.2} %):",
+                    c.starts,
+                    c.cost,
+                    c.max_rel_error * 100.0
+                );
+                for ((u, v), b) in c.unknowns.iter().zip(&c.values).zip(&c.at_bound) {
+                    println!(
+                        "  {:<32} {:>12.6} in [{}, {}]{}",
+                        u.key,
+                        v,
+                        u.min,
+                        u.max,
+                        if *b { "  (at a bound)" } else { "" }
+                    );
+                }
+                println!(
+                    "{:>5} {:>12} {:>12} {:>10}",
+                    "mode", "target Hz", "model Hz", "residual"
+                );
+                for (i, ((t, m), r)) in c
+                    .targets_hz
+                    .iter()
+                    .zip(&c.model_hz)
+                    .zip(&c.residuals)
+                    .enumerate()
+                {
+                    println!("{:>5} {:>12.4} {:>12.4} {:>9.2} %", i + 1, t, m, r * 100.0);
+                }
+                println!(
+                    "Jacobian rank {} of {}, condition {:.3e}: the fit is {}",
+                    c.rank,
+                    c.unknowns.len(),
+                    c.condition,
+                    if c.unique {
+                        "unique (no other start reached a different optimum of similar cost)"
+                    } else {
+                        "NOT unique"
+                    }
+                );
+                for a in &c.alternatives {
+                    println!("  alternative optimum {:?} (cost {:.3e})", a.values, a.cost);
+                }
+            }
+            Ok(())
+        }
+        Command::Plot { dir } => {
+            let files = elevib::report::plot::plot_sweep(&dir)?;
+            for f in &files {
+                println!("{}", f.display());
+            }
+            eprintln!("wrote {} plots", files.len());
+            Ok(())
+        }
+        Command::Params { params } => {
+            let p = params.resolve()?;
+            println!("{:<36} {:>14} {:<8} valid", "key", "value", "unit");
+            for s in keys::registry() {
+                println!(
+                    "{:<36} {:>14} {:<8} {}",
+                    s.key,
+                    s.display(&p),
+                    s.unit,
+                    s.valid_text()
+                );
+                println!("    {}", s.doc);
+            }
+            Ok(())
+        }
+    }
+}
+
+fn set_threads(threads: Option<usize>) -> Result<()> {
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(elevib::Error::Usage("--threads must be at least 1".into()).into());
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("setting the thread count")?;
+    }
+    Ok(())
+}
+
+fn cmd_modes(p: &Params, count: usize, json: bool, export: Option<PathBuf>) -> Result<()> {
+    let model = Model::new(p)?;
+    let modes = modal::solve(&model, Solver::Jacobi).map_err(elevib::Error::from)?;
+    let freqs = modes.frequencies_hz();
+    let shown = count.min(freqs.len());
+    let groups: Vec<(&str, f64)> = (0..shown)
+        .map(|j| modal::dominant_group(&model, &modes.shapes.column(j).into_owned()))
+        .collect();
+    if let Some(dir) = &export {
+        elevib::model::export::write_matrices(&model, dir)?;
+    }
+    if json {
+        let obj = serde_json::json!({
+            "dofs": model.n(),
+            "rigid_modes": 1,
+            "rigid_modal_mass_kg": modes.rigid_mass,
+            "segments": p.hoistway.segments,
+            "jacobi_sweeps": modes.sweeps,
+            "frequencies_hz": freqs[..shown],
+            "dominant": groups.iter().map(|(g, s)| serde_json::json!({"group": g, "energy_share": s})).collect::<Vec<_>>(),
+        });
+        println!("{obj}");
+    } else {
+        println!(
+            "{} DOFs, n = {} segments per rope, 1 rigid loop mode (0 Hz, m_eq = {:.1} kg), {} Jacobi sweeps",
+            model.n(),
+            p.hoistway.segments,
+            modes.rigid_mass,
+            modes.sweeps
+        );
+        println!(
+            "{:>5} {:>12}  moves most (kinetic energy share)",
+            "mode", "f (Hz)"
+        );
+        for (j, (g, share)) in groups.iter().enumerate() {
+            println!(
+                "{:>5} {:>12.4}  {} ({:.0} %)",
+                j + 1,
+                freqs[j],
+                g,
+                share * 100.0
+            );
+        }
+        if let Some(dir) = export {
+            eprintln!("wrote M.mtx, K.mtx, C.mtx, dofs.csv to {}", dir.display());
+        }
+    }
+    Ok(())
+}
+
+fn cmd_convergence(p: &Params, ns: &[u32], json: bool) -> Result<()> {
+    let table = elevib::modal::convergence(p, ns)?;
+    if json {
+        let obj = serde_json::json!({
+            "segments": ns,
+            "frequencies_hz": table,
+        });
+        println!("{obj}");
+    } else {
+        println!(
+            "{:>4} {:>10} {:>10} {:>10}",
+            "n", "f1 (Hz)", "f2 (Hz)", "f3 (Hz)"
+        );
+        for (n, f) in ns.iter().zip(&table) {
+            let cell = |i: usize| f.get(i).map_or("-".to_string(), |x| format!("{x:.4}"));
+            println!("{:>4} {:>10} {:>10} {:>10}", n, cell(0), cell(1), cell(2));
+        }
+    }
+    Ok(())
+}
+
+fn read_targets(path: &std::path::Path) -> Result<Vec<f64>> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| elevib::Error::io(format!("reading {}", path.display()), e))?;
+    text.split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            s.parse::<f64>().map_err(|_| {
+                elevib::Error::Usage(format!(
+                    "{}: `{s}` is not a frequency in Hz",
+                    path.display()
+                ))
+                .into()
+            })
+        })
+        .collect()
+}
+
+fn cmd_simulate(
+    p: &Params,
+    scenario: Option<Scenario>,
+    json: bool,
+    out: Option<PathBuf>,
+) -> Result<()> {
+    let plan = elevib::simulate::with_scenario(p, scenario);
+    let (metrics, travel) = if scenario == Some(Scenario::Travel) {
+        let r = elevib::travel::simulate_travel(&plan)?;
+        if let Some(path) = &out {
+            elevib::travel::write_travel_history(path, &r.history)?;
+        }
+        (r.metrics.clone(), Some(r))
+    } else {
+        (simulate_fixed(&plan, out.as_deref())?, None)
+    };
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string(&metrics).context("serialising metrics")?
+        );
+        return Ok(());
+    }
+    print_metrics(&metrics, scenario);
+    if let Some(r) = &travel {
+        println!(
+            "travel              {:.1} -> {:.1} m in {:.2} s (peak {:.2} m/s), {} frozen bands of {} m",
+            r.start_height, r.end_height, r.duration, r.peak_speed, r.bands, r.dz
+        );
+        println!(
+            "eccentric frequency {:.3} Hz at peak speed (spectrum bin {:.3} Hz); cruise RMS {:.4} -> {:.4} m/s^2",
+            r.eccentric_hz, r.bin_hz, r.cruise_rms_early, r.cruise_rms_late
+        );
+    }
+    if let Some(path) = out {
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn simulate_fixed(
+    plan: &Params,
+    out: Option<&std::path::Path>,
+) -> Result<elevib::metrics::Metrics> {
+    let prepared = elevib::simulate::Prepared::new(plan)?;
+    Ok(match out {
+        Some(path) => {
+            let (m, rows) = prepared.run_recorded(plan.sim.output_every as u64);
+            elevib::simulate::write_history(path, &rows)?;
+            m
+        }
+        None => prepared.run(),
+    })
+}
+
+fn print_metrics(metrics: &elevib::metrics::Metrics, scenario: Option<Scenario>) {
+    let opt = |x: Option<f64>, unit: &str| x.map_or("-".to_string(), |v| format!("{v:.4} {unit}"));
+    println!(
+        "scenario            {}",
+        scenario.map_or("(enabled flags)", |s| s.name())
+    );
+    println!(
+        "dt, steps           {:.3e} s, {}",
+        metrics.dt, metrics.steps
+    );
+    println!("acc_peak            {:.4} m/s^2", metrics.acc_peak);
+    println!("acc_pp              {:.4} m/s^2", metrics.acc_pp);
+    println!("acc_rms             {:.4} m/s^2", metrics.acc_rms);
+    println!("acc_wk_max_pp       {:.4} m/s^2", metrics.acc_wk_max_pp);
+    println!("acc_wk_a95_pp       {:.4} m/s^2", metrics.acc_wk_a95_pp);
+    println!(
+        "dominant_freq_hz    {}",
+        opt(metrics.dominant_freq_hz, "Hz")
+    );
+    println!("vib_duration_s      {}", opt(metrics.vib_duration_s, "s"));
+    println!("stress_max_mpa      {:.2} MPa", metrics.stress_max_mpa);
+    println!("stress_min_mpa      {:.2} MPa", metrics.stress_min_mpa);
+    println!("stress_dyn_pp_mpa   {:.2} MPa", metrics.stress_dyn_pp_mpa);
+    println!("safety_factor_min   {:.2}", metrics.safety_factor_min);
+    println!(
+        "{:<12} {:>10} {:>10} {:>10}",
+        "section", "max MPa", "min MPa", "dyn pp"
+    );
+    for s in &metrics.sections {
+        println!(
+            "{:<12} {:>10.2} {:>10.2} {:>10.2}",
+            s.section.name(),
+            s.stress_max_mpa,
+            s.stress_min_mpa,
+            s.stress_dyn_pp_mpa
+        );
+    }
+}

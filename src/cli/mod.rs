@@ -1,0 +1,4 @@
+//! The binary's own modules: argument definitions and command implementations.
+
+pub mod args;
+pub mod commands;
