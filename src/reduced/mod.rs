@@ -23,11 +23,11 @@ use layout::{h, Layout, Weight, LAYOUT_VERSION, OUT_CABIN, OUT_FRAME, OUT_STRESS
 pub struct Reduced {
     /// Complex modes (one per conjugate pair or real eigenvalue).
     pub modes: Vec<ComplexMode>,
-    /// b[j][i] = v_j^T Phi_e^T f_i / a_j.
+    /// `b[j][i]` = v_j^T Phi_e^T f_i / a_j.
     pub b: Vec<[C64; INPUTS]>,
-    /// cz[j][k]: output k = Re(sum_j cz[j][k] z_j) + feedthrough.
+    /// `cz[j][k]`: output k = Re(sum_j `cz[j][k]` z_j) + feedthrough.
     pub cz: Vec<Vec<C64>>,
-    /// d[i][k]: feedthrough of input i to output k (rigid mode, direct force, static
+    /// `d[i][k]`: feedthrough of input i to output k (rigid mode, direct force, static
     /// correction of dropped modes).
     pub d: [Vec<f64>; INPUTS],
     /// Static stress per stress output (upper end, lower end of its segment), Pa.
