@@ -412,7 +412,11 @@ fn cmd_simulate(
 ) -> Result<()> {
     let plan = elevib::simulate::with_scenario(p, scenario);
     let (metrics, travel) = if scenario == Some(Scenario::Travel) {
-        let r = elevib::travel::simulate_travel(&plan)?;
+        let opts = elevib::travel::TravelOptions {
+            record_every: plan.sim.output_every,
+            ..Default::default()
+        };
+        let r = elevib::travel::simulate_travel_with(&plan, &opts)?;
         if let Some(path) = &out {
             elevib::travel::write_travel_history(path, &r.history)?;
         }
