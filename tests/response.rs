@@ -374,3 +374,30 @@ fn f_cut_with_static_correction_keeps_stresses() {
     );
     assert_relative_eq!(a.acc_pp, b.acc_pp, max_relative = 0.05);
 }
+
+#[test]
+fn complex_modes_are_complete_across_the_design_space() {
+    // Ends of travel (overdamped short-rope modes), undamped-like light damping, heavy
+    // rope damping, one and many segments: the completeness check must pass everywhere.
+    let mut built = 0;
+    for n in [1, 2, 5, 12] {
+        for z in [0.0, 0.5, 50.0, 99.5, 100.0] {
+            for (load, beta) in [(0.0, 0.004), (1.0, 0.004), (0.5, 1e-5), (0.5, 0.05)] {
+                for f_cut in [None, Some(40.0)] {
+                    let mut p = Params::paper();
+                    p.hoistway.segments = n;
+                    p.hoistway.position = z;
+                    p.car.load = load;
+                    p.hoist_rope.damping_beta = beta;
+                    p.comp_rope.damping_beta = beta;
+                    p.sim.f_cut = f_cut;
+                    let model = Model::new(&p).unwrap();
+                    let r = Reduced::from_model(&model);
+                    assert!(r.is_ok(), "n {n}, z {z}, load {load}, beta {beta}, f_cut {f_cut:?}: {:?}", r.err());
+                    built += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(built, 160);
+}
