@@ -393,7 +393,11 @@ fn complex_modes_are_complete_across_the_design_space() {
                     p.sim.f_cut = f_cut;
                     let model = Model::new(&p).unwrap();
                     let r = Reduced::from_model(&model);
-                    assert!(r.is_ok(), "n {n}, z {z}, load {load}, beta {beta}, f_cut {f_cut:?}: {:?}", r.err());
+                    assert!(
+                        r.is_ok(),
+                        "n {n}, z {z}, load {load}, beta {beta}, f_cut {f_cut:?}: {:?}",
+                        r.err()
+                    );
                     built += 1;
                 }
             }

@@ -458,3 +458,54 @@ fn a_gpu_failing_mid_sweep_keeps_finished_variants_and_finishes_on_the_cpu() {
     assert_eq!(s.failed, 0);
     assert_eq!(read(&a.join("variants.csv")), read(&b.join("variants.csv")));
 }
+
+/// Takes only light-load variants (like a GPU with a mode limit) and counts them.
+struct Picky {
+    taken: std::rc::Rc<std::cell::Cell<usize>>,
+}
+
+impl elevib::backend::Accelerator for Picky {
+    fn run(
+        &self,
+        v: &[&elevib::simulate::Prepared],
+    ) -> Result<Vec<elevib::metrics::Metrics>, elevib::Error> {
+        assert!(v.iter().all(|p| p.params.car.load < 0.6));
+        self.taken.set(self.taken.get() + v.len());
+        Ok(v.iter().map(|p| p.run()).collect())
+    }
+
+    fn accepts(&self, p: &elevib::simulate::Prepared) -> bool {
+        p.params.car.load < 0.6
+    }
+}
+
+#[test]
+fn variants_an_accelerator_refuses_run_on_the_cpu_in_place() {
+    use elevib::sweep::exec::{run_on, Engine, SweepOptions};
+    let d = tempfile::tempdir().unwrap();
+    let spec =
+        elevib::sweep::spec::SweepSpec::parse(SMALL, Path::new("picky.toml"), "h".into()).unwrap();
+    let opts = |out: &Path| SweepOptions {
+        out: out.to_path_buf(),
+        force: false,
+        resume: false,
+        shard: None,
+        backend: elevib::backend::BackendChoice::Cpu,
+        yes: false,
+        progress: false,
+    };
+    let (a, b) = (d.path().join("cpu"), d.path().join("mixed"));
+    run_on(&spec, &opts(&a), Engine::Cpu, "cpu".into()).unwrap();
+    let taken = std::rc::Rc::new(std::cell::Cell::new(0));
+    let picky = Box::new(Picky {
+        taken: taken.clone(),
+    });
+    let s = run_on(&spec, &opts(&b), Engine::Accelerated(picky), "gpu".into()).unwrap();
+    assert_eq!(
+        s.run.backend, "gpu",
+        "no fallback: refusals are not failures"
+    );
+    // Loads 0 and 0.5 (8 of the 12 variants) went to the accelerator, load 1 to the CPU.
+    assert_eq!(taken.get(), 8);
+    assert_eq!(read(&a.join("variants.csv")), read(&b.join("variants.csv")));
+}

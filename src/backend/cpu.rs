@@ -69,7 +69,11 @@ pub fn prepare_all(params: &[Result<Params, String>]) -> Vec<Result<Prepared, St
 
 /// Runs every variant (in parallel) and returns its metrics or its error, in input order.
 pub fn run_all(params: &[Result<Params, String>]) -> Vec<Result<Metrics, String>> {
-    let prepared = prepare_all(params);
+    run_prepared(&prepare_all(params))
+}
+
+/// Integrates prepared variants in parallel, in input order.
+pub fn run_prepared(prepared: &[Result<Prepared, String>]) -> Vec<Result<Metrics, String>> {
     prepared
         .par_iter()
         .map_init(

@@ -12,6 +12,11 @@ pub trait Accelerator {
         &self,
         variants: &[&crate::simulate::Prepared],
     ) -> Result<Vec<crate::metrics::Metrics>, crate::Error>;
+
+    /// Whether the engine can take this variant at all (the rest run on the CPU).
+    fn accepts(&self, _variant: &crate::simulate::Prepared) -> bool {
+        true
+    }
 }
 
 impl Accelerator for gpu::GpuContext {
@@ -20,6 +25,11 @@ impl Accelerator for gpu::GpuContext {
         variants: &[&crate::simulate::Prepared],
     ) -> Result<Vec<crate::metrics::Metrics>, crate::Error> {
         gpu::GpuContext::run(self, variants)
+    }
+
+    fn accepts(&self, v: &crate::simulate::Prepared) -> bool {
+        let l = v.reduced.layout();
+        l.slots <= gpu::shader::MAX_SLOTS && l.outputs <= gpu::shader::MAX_OUTPUTS
     }
 }
 

@@ -358,22 +358,52 @@ fn run_batch(
     engine: &mut Engine,
     params: &[Result<Params, String>],
 ) -> Vec<Result<Metrics, String>> {
+    let prepared = cpu::prepare_all(params);
     if let Engine::Accelerated(ctx) = engine {
-        let prepared = cpu::prepare_all(params);
-        let ok: Vec<&crate::simulate::Prepared> =
-            prepared.iter().filter_map(|p| p.as_ref().ok()).collect();
-        match ctx.run(&ok) {
-            Ok(metrics) => {
-                let mut it = metrics.into_iter();
-                return prepared
+        // Variants the accelerator cannot take (too many modes) go to the CPU.
+        let on_gpu: Vec<bool> = prepared
+            .iter()
+            .map(|p| p.as_ref().is_ok_and(|p| ctx.accepts(p)))
+            .collect();
+        let batch: Vec<&crate::simulate::Prepared> = prepared
+            .iter()
+            .zip(&on_gpu)
+            .filter_map(|(p, &g)| if g { p.as_ref().ok() } else { None })
+            .collect();
+        let gpu = if batch.is_empty() {
+            Ok(Vec::new())
+        } else {
+            ctx.run(&batch)
+        };
+        match gpu {
+            Ok(metrics) if metrics.len() == batch.len() => {
+                let rest: Vec<Result<crate::simulate::Prepared, String>> = prepared
                     .iter()
-                    .map(|p| match p {
-                        Ok(_) => it
-                            .next()
-                            .ok_or_else(|| "GPU returned too few results".to_string()),
-                        Err(e) => Err(e.clone()),
+                    .zip(&on_gpu)
+                    .filter(|(_, &g)| !g)
+                    .map(|(p, _)| p.clone())
+                    .collect();
+                let mut gpu_it = metrics.into_iter();
+                let mut cpu_it = cpu::run_prepared(&rest).into_iter();
+                return on_gpu
+                    .iter()
+                    .map(|&g| {
+                        let next = if g {
+                            gpu_it.next().map(Ok)
+                        } else {
+                            cpu_it.next()
+                        };
+                        next.unwrap_or_else(|| Err("internal: result count mismatch".into()))
                     })
                     .collect();
+            }
+            Ok(metrics) => {
+                eprintln!(
+                    "warning: the GPU returned {} results for {} variants; finished variants are kept, the rest runs on the CPU",
+                    metrics.len(),
+                    batch.len()
+                );
+                *engine = Engine::Cpu;
             }
             Err(e) => {
                 eprintln!("warning: the GPU failed ({e}); finished variants are kept, the rest runs on the CPU");
@@ -381,7 +411,7 @@ fn run_batch(
             }
         }
     }
-    cpu::run_all(params)
+    cpu::run_prepared(&prepared)
 }
 
 /// Merges shard folders of one sweep into `out` (checks hash, shard count, coverage).
