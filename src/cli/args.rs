@@ -14,7 +14,7 @@ use elevib::Params;
     name = "elevib",
     version,
     about = "Longitudinal vibration of high-speed traction elevators: modes, RK4 response and design sweeps",
-    long_about = "elevib models a 1:1 roped traction elevator with compensation ropes (Tian et al., Appl. Sci. 2026, 16, 4957) as substructures: traction machine on rubbers, traction sheave, car frame + cabin, counterweight, tension sheave and lumped hoist / compensation ropes. It computes natural frequencies (threshold Jacobi), forced responses (RK4 on a reduced modal model) under sheave eccentricity, braking torque and rail-joint pulses, and sweeps thousands of variants on the CPU or a GPU.\n\nParameters are `section.key` names (see `elevib params`); every command takes --config FILE.toml and repeatable --set key=value, applied in that order over the built-in `paper` preset."
+    long_about = "elevib models a 1:1 roped traction elevator with compensation ropes (Tian et al., Appl. Sci. 2026, 16, 4957) as substructures: traction machine on rubbers, traction sheave, car frame + cabin, counterweight, tension sheave and lumped hoist / compensation ropes. It computes natural frequencies (threshold Jacobi), forced responses (RK4 on a reduced modal model) under sheave eccentricity, braking torque and rail-joint pulses, and sweeps thousands of variants on the CPU or a GPU.\n\nParameters are `section.key` names (see `elevib params`); modes, simulate, params, reproduce and calibrate take --config FILE.toml and repeatable --set key=value, applied in that order over the built-in `paper` preset (a sweep file carries its own base and [set])."
 )]
 pub struct Cli {
     #[command(subcommand)]
