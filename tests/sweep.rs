@@ -408,6 +408,19 @@ fn bad_sweep_files_are_refused_with_exit_2() {
     );
 }
 
+/// Library-level sweep options: CPU, no progress, a fresh folder.
+fn quiet_opts(out: &Path) -> elevib::sweep::exec::SweepOptions {
+    elevib::sweep::exec::SweepOptions {
+        out: out.to_path_buf(),
+        force: false,
+        resume: false,
+        shard: None,
+        backend: elevib::backend::BackendChoice::Cpu,
+        yes: false,
+        progress: false,
+    }
+}
+
 /// Succeeds on its first batch (with the CPU's own numbers), then fails like a lost device.
 struct FailsAfterOne {
     calls: std::cell::Cell<u32>,
@@ -428,7 +441,7 @@ impl elevib::backend::Accelerator for FailsAfterOne {
 
 #[test]
 fn a_gpu_failing_mid_sweep_keeps_finished_variants_and_finishes_on_the_cpu() {
-    use elevib::sweep::exec::{run_on, Engine, SweepOptions};
+    use elevib::sweep::exec::{run_on, Engine};
     let d = tempfile::tempdir().unwrap();
     // 300 short variants: several batches whatever the thread count.
     let text = SMALL
@@ -438,21 +451,18 @@ fn a_gpu_failing_mid_sweep_keeps_finished_variants_and_finishes_on_the_cpu() {
     let spec = elevib::sweep::spec::SweepSpec::parse(&text, Path::new("fallback.toml"), "h".into())
         .unwrap();
     assert_eq!(spec.len(), 300);
-    let opts = |out: &Path| SweepOptions {
-        out: out.to_path_buf(),
-        force: false,
-        resume: false,
-        shard: None,
-        backend: elevib::backend::BackendChoice::Cpu,
-        yes: false,
-        progress: false,
-    };
     let (a, b) = (d.path().join("cpu"), d.path().join("gpu"));
-    run_on(&spec, &opts(&a), Engine::Cpu, "cpu".into()).unwrap();
+    run_on(&spec, &quiet_opts(&a), Engine::Cpu, "cpu".into()).unwrap();
     let fake = Box::new(FailsAfterOne {
         calls: std::cell::Cell::new(0),
     });
-    let s = run_on(&spec, &opts(&b), Engine::Accelerated(fake), "gpu".into()).unwrap();
+    let s = run_on(
+        &spec,
+        &quiet_opts(&b),
+        Engine::Accelerated(fake),
+        "gpu".into(),
+    )
+    .unwrap();
     assert!(s.run.backend.contains("fallback"), "{}", s.run.backend);
     assert_eq!(s.variants, 300);
     assert_eq!(s.failed, 0);
@@ -481,26 +491,23 @@ impl elevib::backend::Accelerator for Picky {
 
 #[test]
 fn variants_an_accelerator_refuses_run_on_the_cpu_in_place() {
-    use elevib::sweep::exec::{run_on, Engine, SweepOptions};
+    use elevib::sweep::exec::{run_on, Engine};
     let d = tempfile::tempdir().unwrap();
     let spec =
         elevib::sweep::spec::SweepSpec::parse(SMALL, Path::new("picky.toml"), "h".into()).unwrap();
-    let opts = |out: &Path| SweepOptions {
-        out: out.to_path_buf(),
-        force: false,
-        resume: false,
-        shard: None,
-        backend: elevib::backend::BackendChoice::Cpu,
-        yes: false,
-        progress: false,
-    };
     let (a, b) = (d.path().join("cpu"), d.path().join("mixed"));
-    run_on(&spec, &opts(&a), Engine::Cpu, "cpu".into()).unwrap();
+    run_on(&spec, &quiet_opts(&a), Engine::Cpu, "cpu".into()).unwrap();
     let taken = std::rc::Rc::new(std::cell::Cell::new(0));
     let picky = Box::new(Picky {
         taken: taken.clone(),
     });
-    let s = run_on(&spec, &opts(&b), Engine::Accelerated(picky), "gpu".into()).unwrap();
+    let s = run_on(
+        &spec,
+        &quiet_opts(&b),
+        Engine::Accelerated(picky),
+        "gpu".into(),
+    )
+    .unwrap();
     assert_eq!(
         s.run.backend, "gpu",
         "no fallback: refusals are not failures"

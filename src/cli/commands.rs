@@ -464,29 +464,27 @@ fn simulate_fixed(
 }
 
 fn print_metrics(metrics: &elevib::metrics::Metrics, scenario: Option<Scenario>) {
-    let opt = |x: Option<f64>, unit: &str| x.map_or("-".to_string(), |v| format!("{v:.4} {unit}"));
     println!(
         "scenario            {}",
         scenario.map_or("(enabled flags)", |s| s.name())
     );
-    println!(
-        "dt, steps           {:.3e} s, {}",
-        metrics.dt, metrics.steps
-    );
-    println!("acc_peak            {:.4} m/s^2", metrics.acc_peak);
-    println!("acc_pp              {:.4} m/s^2", metrics.acc_pp);
-    println!("acc_rms             {:.4} m/s^2", metrics.acc_rms);
-    println!("acc_wk_max_pp       {:.4} m/s^2", metrics.acc_wk_max_pp);
-    println!("acc_wk_a95_pp       {:.4} m/s^2", metrics.acc_wk_a95_pp);
-    println!(
-        "dominant_freq_hz    {}",
-        opt(metrics.dominant_freq_hz, "Hz")
-    );
-    println!("vib_duration_s      {}", opt(metrics.vib_duration_s, "s"));
-    println!("stress_max_mpa      {:.2} MPa", metrics.stress_max_mpa);
-    println!("stress_min_mpa      {:.2} MPa", metrics.stress_min_mpa);
-    println!("stress_dyn_pp_mpa   {:.2} MPa", metrics.stress_dyn_pp_mpa);
-    println!("safety_factor_min   {:.2}", metrics.safety_factor_min);
+    // Units in `Metrics::NAMES` order; `-` marks a value the run does not have.
+    const UNITS: [&str; 13] = [
+        "m/s^2", "m/s^2", "m/s^2", "m/s^2", "m/s^2", "Hz", "s", "MPa", "MPa", "MPa", "", "s", "",
+    ];
+    for ((name, value), unit) in elevib::metrics::Metrics::NAMES
+        .iter()
+        .zip(metrics.values())
+        .zip(UNITS)
+    {
+        let text = match (value, *name) {
+            (None, _) => "-".to_string(),
+            (Some(v), "steps") => format!("{v:.0}"),
+            (Some(v), "dt") => format!("{v:.3e} {unit}"),
+            (Some(v), _) => format!("{v:.4} {unit}").trim_end().to_string(),
+        };
+        println!("{name:<19} {text}");
+    }
     println!(
         "{:<12} {:>10} {:>10} {:>10}",
         "section", "max MPa", "min MPa", "dyn pp"
