@@ -322,6 +322,37 @@ fn a_off(f: Offs, w: u32, i: u32, im: u32) -> u32 {
 
 // ---------------------------------------------------------------------------------
 // One variant per invocation.
+// The inputs of step k (state at (k-1) dt -> k dt): the eccentric phase advanced by two
+// half steps (wrapped to [0, 1) turn) and the signals at the mid and end points.
+struct StepInputs {
+    ph_h: vec2<f32>,
+    ph_1: vec2<f32>,
+    uh: vec4<f32>,
+    u1: vec4<f32>,
+}
+
+fn step_inputs(e: Exc, ph: vec2<f32>, inc: vec2<f32>, k: u32, dt: f32) -> StepInputs {
+    var si: StepInputs;
+    si.ph_h = ff_add(ph, inc);
+    si.ph_1 = ff_add(si.ph_h, inc);
+    if (si.ph_1.x >= 1.0) {
+        si.ph_1.x = si.ph_1.x - 1.0;
+    }
+    let kf = f32(k);
+    si.uh = signals(e, (kf - 0.5) * dt, si.ph_h.x + si.ph_h.y);
+    si.u1 = signals(e, kf * dt, si.ph_1.x + si.ph_1.y);
+    return si;
+}
+
+// Feedthrough of the inputs to output q (rigid mode, direct force, static correction).
+fn feedthrough(f: Offs, q: u32, u: vec4<f32>) -> f32 {
+    var acc = 0.0;
+    for (var i = 0u; i < INPUTS; i = i + 1u) {
+        acc = acc + data[f.d + i * f.o + q] * u[i];
+    }
+    return acc;
+}
+
 // ---------------------------------------------------------------------------------
 
 @compute @workgroup_size(WG_THREAD)
@@ -350,14 +381,9 @@ fn rk4_thread(@builtin(global_invocation_id) gid: vec3<u32>) {
     var u0 = signals(e, f32(st.done) * dt, ph.x + ph.y);
     var y: array<f32, MAX_OUTPUTS>;
     for (var k = st.done + 1u; k <= last; k = k + 1u) {
-        let ph_h = ff_add(ph, inc);
-        var ph_1 = ff_add(ph_h, inc);
-        if (ph_1.x >= 1.0) {
-            ph_1.x = ph_1.x - 1.0;
-        }
-        let kf = f32(k);
-        let uh = signals(e, (kf - 0.5) * dt, ph_h.x + ph_h.y);
-        let u1 = signals(e, kf * dt, ph_1.x + ph_1.y);
+        let si = step_inputs(e, ph, inc, k, dt);
+        let uh = si.uh;
+        let u1 = si.u1;
         for (var j = 0u; j < f.s; j = j + 1u) {
             let r = st.zr[j];
             let i = st.zi[j];
@@ -388,11 +414,7 @@ fn rk4_thread(@builtin(global_invocation_id) gid: vec3<u32>) {
         // Outside the window only the cabin acceleration is needed (for the Wk state).
         let no = select(1u, f.o, in_window);
         for (var q = 0u; q < no; q = q + 1u) {
-            var acc = 0.0;
-            for (var i = 0u; i < INPUTS; i = i + 1u) {
-                acc = acc + data[f.d + i * f.o + q] * u1[i];
-            }
-            y[q] = acc;
+            y[q] = feedthrough(f, q, u1);
         }
         for (var j = 0u; j < f.s; j = j + 1u) {
             let r = st.zr[j];
@@ -425,7 +447,7 @@ fn rk4_thread(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
         }
         u0 = u1;
-        ph = ph_1;
+        ph = si.ph_1;
     }
     st.done = last;
     st.wk_s = wks;
@@ -488,14 +510,9 @@ fn rk4_group(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_in
     var u0 = signals(e, f32(done) * dt, ph.x + ph.y);
     workgroupBarrier();
     for (var k = done + 1u; k <= last; k = k + 1u) {
-        let ph_h = ff_add(ph, inc);
-        var ph_1 = ff_add(ph_h, inc);
-        if (ph_1.x >= 1.0) {
-            ph_1.x = ph_1.x - 1.0;
-        }
-        let kf = f32(k);
-        let uh = signals(e, (kf - 0.5) * dt, ph_h.x + ph_h.y);
-        let u1 = signals(e, kf * dt, ph_1.x + ph_1.y);
+        let si = step_inputs(e, ph, inc, k, dt);
+        let uh = si.uh;
+        let u1 = si.u1;
         for (var j = lid; j < f.s; j = j + WG_GROUP) {
             let r = wg_zr[j];
             let im = wg_zi[j];
@@ -519,10 +536,7 @@ fn rk4_group(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_in
         let in_window = k >= ws;
         let no = select(1u, f.o, in_window);
         for (var q = lid; q < no; q = q + WG_GROUP) {
-            var acc = 0.0;
-            for (var i = 0u; i < INPUTS; i = i + 1u) {
-                acc = acc + data[f.d + i * f.o + q] * u1[i];
-            }
+            var acc = feedthrough(f, q, u1);
             for (var j = 0u; j < f.s; j = j + 1u) {
                 acc = acc + data[f.czr + j * f.cs + q] * wg_zr[j] - data[f.czi + j * f.cs + q] * wg_zi[j];
             }
@@ -541,7 +555,7 @@ fn rk4_group(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_in
         }
         workgroupBarrier();
         u0 = u1;
-        ph = ph_1;
+        ph = si.ph_1;
     }
     for (var j = lid; j < f.s; j = j + WG_GROUP) {
         dyn_state[v].zr[j] = wg_zr[j];
