@@ -266,7 +266,15 @@ pub struct GpuTiming {
 /// Times the GPU backend on the prepared batch (integration + readback).
 pub fn gpu(spec: &BenchSpec) -> Result<GpuTiming, Error> {
     spec.check()?;
-    let (ctx, name) = crate::backend::gpu_engine(crate::backend::BackendChoice::Gpu)?
+    let chosen = crate::backend::gpu_engine(
+        crate::backend::BackendChoice::Gpu,
+        crate::backend::gpu::GpuOptions::default(),
+        None,
+        false,
+    )?;
+    let name = chosen.name;
+    let ctx = chosen
+        .gpu
         .ok_or_else(|| Error::Gpu("no GPU adapter found".into()))?;
     let prepared: Vec<Prepared> = cpu::prepare_all(&batch(spec))
         .into_iter()

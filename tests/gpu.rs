@@ -4,10 +4,11 @@
 
 use std::time::Instant;
 
-use elevib::backend::gpu::pack::{self, Aux, DynState, Params as GpuParams, Summary};
+use elevib::backend::gpu::dispatch::{variant_bytes, Engine};
+use elevib::backend::gpu::pack::{self, Params as GpuParams, VarRec};
 use elevib::backend::gpu::shader::{self, MAX_OUTPUTS};
 use elevib::backend::gpu::wk::WkModal;
-use elevib::backend::gpu::{bench, GpuContext, Kernel};
+use elevib::backend::gpu::{bench, GpuContext, Kernel, TOLERANCES};
 use elevib::excitation::Scenario;
 use elevib::metrics::signal::WkFilter;
 use elevib::metrics::Metrics;
@@ -71,12 +72,7 @@ fn host_structs_match_wgsl_struct_sizes() {
             .unwrap_or_else(|| panic!("struct {name} not in rk4.wgsl"))
     };
     assert_eq!(size_of("Params") as usize, std::mem::size_of::<GpuParams>());
-    assert_eq!(size_of("Aux") as usize, std::mem::size_of::<Aux>());
-    assert_eq!(
-        size_of("DynState") as usize,
-        std::mem::size_of::<DynState>()
-    );
-    assert_eq!(size_of("Summary") as usize, std::mem::size_of::<Summary>());
+    assert_eq!(size_of("VarRec") as usize, std::mem::size_of::<VarRec>());
 }
 
 #[test]
@@ -235,7 +231,30 @@ fn compare(i: usize, gpu: &Metrics, cpu: &Metrics, w: &mut Worst) {
     );
     assert_eq!((gpu.dt, gpu.steps), (cpu.dt, cpu.steps));
     assert_eq!(gpu.sections.len(), cpu.sections.len());
-    assert!(gpu.dominant_freq_hz.is_none() && gpu.vib_duration_s.is_none());
+    every_column_within_tolerance(i, gpu, cpu);
+}
+
+/// Every scalar column: filled on the GPU exactly where the CPU fills it, within the
+/// documented tolerance ([`TOLERANCES`]); columns not listed there must be equal.
+fn every_column_within_tolerance(i: usize, gpu: &Metrics, cpu: &Metrics) {
+    for ((col, g), c) in Metrics::COLUMNS.iter().zip(gpu.values()).zip(cpu.values()) {
+        match (g, c) {
+            (None, None) => {}
+            (Some(g), Some(c)) => {
+                let (rel_tol, abs_tol) = TOLERANCES
+                    .iter()
+                    .find(|(n, _, _)| *n == col.name)
+                    .map_or((0.0, 0.0), |&(_, r, a)| (r, a));
+                let ok = g == c || (g - c).abs() <= (rel_tol * c.abs()).max(abs_tol);
+                assert!(
+                    ok,
+                    "variant {i}: {} gpu {g} cpu {c} (tolerance rel {rel_tol:e}, abs {abs_tol})",
+                    col.name
+                );
+            }
+            (g, c) => panic!("variant {i}: {} gpu {g:?} cpu {c:?}", col.name),
+        }
+    }
 }
 
 #[test]
@@ -249,7 +268,7 @@ fn batch_of_256_matches_the_cpu_path() {
     let t_cpu = t.elapsed() - t_prep;
     let steps: u64 = prepared.iter().map(|p| p.grid.integrated()).sum();
     // The faster kernel on all 256 variants, the other on every 4th (CI time).
-    for (kernel, every) in [(Kernel::Thread, 1), (Kernel::Group, 4)] {
+    for (kernel, every) in [(Kernel::Lanes, 1), (Kernel::Group, 4)] {
         ctx.set_kernel(kernel);
         let sub: Vec<&Prepared> = refs.iter().copied().step_by(every).collect();
         let t = Instant::now();
@@ -320,28 +339,32 @@ fn split_batches_are_reassembled_in_order() {
         prepared.push(Prepared::new(&p).expect("valid variant"));
     }
     let refs: Vec<&Prepared> = prepared.iter().collect();
-    let whole = ctx.run(&refs).expect("unsplit run");
-    let stride = pack::stride(&refs).expect("packable");
-    assert!(ctx.variants_per_sub_batch(stride).expect("fits") >= refs.len());
-    // The packed data binding is the largest per variant: allow 5 variants per binding.
-    ctx.set_max_binding_for_tests((5 * stride * 4) as u64);
-    let per = ctx.variants_per_sub_batch(stride).expect("fits");
-    assert_eq!(per, 5, "forced sub-batch size");
-    for kernel in [Kernel::Thread, Kernel::Group] {
+    // The largest per-variant binding: allow about 5 variants per binding.
+    let hosts = Engine::host(&refs).expect("packable");
+    let per_variant = hosts
+        .iter()
+        .map(|h| {
+            let (b, a) = variant_bytes(h);
+            b.into_iter().chain([a]).max().unwrap_or(0)
+        })
+        .max()
+        .expect("variants");
+    for kernel in [Kernel::Lanes, Kernel::Group] {
+        ctx.set_max_binding_for_tests(u64::MAX);
         ctx.set_kernel(kernel);
+        let whole = ctx.run(&refs).expect("unsplit run");
+        ctx.set_max_binding_for_tests(5 * per_variant);
         ctx.set_steps_per_dispatch(100);
         let split = ctx.run(&refs).expect("split run");
         assert_eq!(split.len(), whole.len());
         for (i, (s, w)) in split.iter().zip(&whole).enumerate() {
-            let close = |a: f64, b: f64| (a - b).abs() <= 1e-5 * b.abs().max(1e-9);
+            // Same bits: the slicing and the dispatch length change no arithmetic.
             assert!(
-                close(s.acc_pp, w.acc_pp)
-                    && close(s.stress_max_mpa, w.stress_max_mpa)
-                    && close(s.acc_wk_max_pp, w.acc_wk_max_pp)
-                    && s.steps == w.steps,
+                s.values() == w.values() && s.sections == w.sections,
                 "{kernel:?} variant {i}: split {s:?} vs whole {w:?}"
             );
         }
+        ctx.set_steps_per_dispatch(elevib::backend::gpu::DEFAULT_STEPS_PER_DISPATCH);
     }
     // Too small for even one variant: a clear error.
     ctx.set_max_binding_for_tests(64);
@@ -399,7 +422,7 @@ fn mesa_gets_a_runtime_dir_in_tests_and_in_the_binary() {
 fn matches_cpu(ctx: &mut GpuContext, what: &str, variants: &[Prepared]) {
     let refs: Vec<&Prepared> = variants.iter().collect();
     let cpu: Vec<Metrics> = variants.iter().map(|p| p.run()).collect();
-    for kernel in [Kernel::Thread, Kernel::Group] {
+    for kernel in [Kernel::Lanes, Kernel::Group] {
         ctx.set_kernel(kernel);
         let gpu = ctx.run(&refs).expect("gpu run");
         let mut w = Worst::default();
@@ -408,7 +431,7 @@ fn matches_cpu(ctx: &mut GpuContext, what: &str, variants: &[Prepared]) {
         }
         eprintln!("{what}, {kernel:?}: worst {w:?}");
     }
-    ctx.set_kernel(Kernel::Thread);
+    ctx.set_kernel(Kernel::Lanes);
 }
 
 #[test]

@@ -153,6 +153,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
         yes,
         progress: !quiet,
         dedupe: !no_dedupe,
+        gpu: Default::default(),
     };
     let summary = exec::run(&spec, &opts)?;
     // The page is written before anything is printed, so a closed stdout cannot lose it.

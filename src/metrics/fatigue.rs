@@ -343,6 +343,24 @@ pub fn rainflow(history: &[f64], residue: Residue) -> Vec<Cycle> {
     out
 }
 
+/// The counting state of one segment as another streaming counter (the GPU's, which
+/// mirrors [`Counter`]) left it, for [`Counter::restore`]: stresses are total (static +
+/// dynamic), Pa.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ChannelState {
+    /// Unclosed reversals, oldest first (the starting point included).
+    pub stack: Vec<f64>,
+    /// Miner damage, cycles and largest range counted so far.
+    pub damage: f64,
+    pub cycles: f64,
+    pub max_range: f64,
+    /// Some counted cycle's damage was undefined (Goodman mean >= strength).
+    pub undefined: bool,
+    /// The latest sample and the sign of the latest non-zero change (-1, 0, +1).
+    pub last: f64,
+    pub dir: f64,
+}
+
 /// The streaming rainflow counter of every segment of a run (reused across variants).
 #[derive(Debug, Default)]
 pub struct Counter {
@@ -391,6 +409,26 @@ impl Counter {
         self.depth = 0;
         self.recording = false;
         self.recorded.clear();
+    }
+
+    /// Puts the counter in the state another counter reached on the same samples (one
+    /// [`ChannelState`] per segment, loop order, after `reset` with the same spec):
+    /// `started` when a sample was taken, `depth` the deepest stack seen. [`Counter::finish`]
+    /// then closes the residue and folds the damage exactly as after streaming here.
+    pub fn restore(&mut self, started: bool, depth: usize, channels: &[ChannelState]) {
+        for (k, st) in channels.iter().enumerate().take(self.channels.len()) {
+            let c = &mut self.channels[k];
+            c.stack.clear();
+            c.stack.extend_from_slice(&st.stack);
+            c.damage = st.damage;
+            c.cycles = st.cycles;
+            c.max_range = st.max_range;
+            c.undefined = st.undefined;
+            self.last[k] = st.last;
+            self.dir[k] = st.dir;
+        }
+        self.started = started;
+        self.depth = depth;
     }
 
     /// Sets the static stress of every segment, Pa (the upper end's: see docs/model.md);

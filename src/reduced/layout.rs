@@ -16,6 +16,20 @@
 //! S = slots (complex modes), O = outputs (cabin acc, frame acc, 4n segment stresses),
 //! Op = O rounded up to a multiple of [`OUTPUT_BLOCK`] (zero padding), so the integrator
 //! can keep a block of outputs in registers while it runs over the slots.
+//!
+//! Three parts by what they depend on (the GPU uploads each shared part once):
+//!
+//! - the header [`Layout::header`] `[0, HEADER)`: per variant (excitation, window, grid);
+//! - the dynamics block [`Layout::dynamics_block`] `[p_re, cz_re)`: P, lambda and the RK4
+//!   weights, a function of the modal model and dt only (shared by the variants of one
+//!   model that run at one step);
+//! - the model block [`Layout::model_block`] `[cz_re, len)`: cz, d and the static
+//!   stresses, a function of the modal model only (not of dt, speed or excitation), so
+//!   every variant of one model (`simulate::model_key`) has the same bytes there.
+//!
+//! Offsets stored in the header (`h::OFF_*`) are from the start of the whole variant; a
+//! reader holding a block alone subtracts the block's start (`h::OFF_P_RE` or
+//! `h::OFF_CZ_RE`). Nothing depends on the order of the slots.
 
 use crate::excitation::INPUTS;
 
@@ -160,6 +174,22 @@ impl Layout {
     /// Total length of one packed variant.
     pub fn len(&self) -> usize {
         self.static_bottom() + self.stresses()
+    }
+
+    /// The per-variant header.
+    pub fn header(&self) -> std::ops::Range<usize> {
+        0..h::LEN
+    }
+
+    /// P, lambda and the RK4 weights: depends on the modal model and dt only.
+    pub fn dynamics_block(&self) -> std::ops::Range<usize> {
+        self.p_re()..self.cz_re()
+    }
+
+    /// cz, d and the static stresses: depends on the modal model only (see the module
+    /// documentation), identical for every variant of one model.
+    pub fn model_block(&self) -> std::ops::Range<usize> {
+        self.cz_re()..self.len()
     }
     pub fn is_empty(&self) -> bool {
         false

@@ -23,17 +23,18 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::dedupe::{self, Cache, Reads, Source};
+use super::dedupe::{self, Cache, Reads};
+use super::pipeline;
 use super::results::{
-    self, Manifest, RowVerifier, RunInfo, Summary, SummaryBuilder, RESULTS_FORMAT,
+    self, AcceleratorCounts, Manifest, RowVerifier, RunInfo, Summary, SummaryBuilder,
+    RESULTS_FORMAT,
 };
 use super::spec::{Identity, SweepSpec};
-use crate::backend::{cpu, Accelerator, BackendChoice};
+use crate::backend::{Accelerator, BackendChoice};
 use crate::error::Error;
 use crate::io::journal::{self, JournalReader, JournalWriter, Scan};
 use crate::io::lock::{DirLock, LOCK_FILE};
-use crate::metrics::Metrics;
-use crate::params::Params;
+use crate::simulate::Prepared;
 
 /// More variants than this need `--yes`.
 pub const MAX_WITHOUT_YES: u64 = 100_000_000;
@@ -68,6 +69,8 @@ pub struct SweepOptions {
     pub progress: bool,
     /// Integrate identical effective variants once (`--no-dedupe` turns it off).
     pub dedupe: bool,
+    /// How a GPU engine runs (kernel, batches in flight, batch size).
+    pub gpu: crate::backend::gpu::GpuOptions,
 }
 
 impl SweepOptions {
@@ -82,6 +85,7 @@ impl SweepOptions {
             yes: false,
             progress: false,
             dedupe: true,
+            gpu: Default::default(),
         }
     }
 }
@@ -750,6 +754,7 @@ fn dummy_run() -> RunInfo {
         wall_s: 0.0,
         variants_per_s: 0.0,
         variant_steps_per_s: 0.0,
+        accelerator: None,
     }
 }
 
@@ -785,18 +790,22 @@ pub fn run_with(
             },
         ),
     };
-    let (mut engine, backend_name) = match engine {
-        Some(e) => e,
-        None => choose_engine(opts.backend)?,
-    };
-    let why = match (&engine, opts.backend) {
-        (Engine::Cpu, BackendChoice::Auto) => " (auto: no hardware GPU adapter found)",
-        _ => "",
-    };
     let total = shard_len(spec.len(), opts.shard);
+    let (k, n) = opts.shard.unwrap_or((1, 1));
+    // A variant like the shard's, for the backend's probes (batch size, auto).
+    let wants_gpu = engine.is_none() && opts.backend != BackendChoice::Cpu;
+    let sample = if wants_gpu || matches!(engine, Some((Engine::Accelerated(_), _))) {
+        sample_variant(spec, totals.rows, total, (k, n))
+    } else {
+        None
+    };
+    let (mut engine, backend_name, why) = match engine {
+        Some((e, name)) => (e, name, String::new()),
+        None => choose_engine(opts, sample.as_ref(), rep)?,
+    };
     rep.started(&Started {
         backend: backend_name.clone(),
-        why: why.into(),
+        why,
         threads,
         total,
         done: totals.rows,
@@ -818,48 +827,96 @@ pub fn run_with(
     };
 
     let start = Instant::now();
-    let batch = (threads * BATCH_PER_THREAD).max(BATCH_PER_THREAD);
-    let (k, n) = opts.shard.unwrap_or((1, 1));
+    let cpu_batch = (threads * BATCH_PER_THREAD).max(BATCH_PER_THREAD);
+    let (batch, depth, accelerated) = match &engine {
+        Engine::Accelerated(a) => (
+            a.batch_variants(sample.as_ref())
+                .unwrap_or(cpu_batch)
+                .max(1),
+            a.depth().max(1),
+            true,
+        ),
+        Engine::Cpu => (cpu_batch, 1, false),
+    };
     let reads = Reads::new(spec);
     let mut cache = Cache::new(if opts.dedupe { dedupe::CAPACITY } else { 0 });
+    let mut counts = AcceleratorCounts::default();
+    let mut recent = pipeline::Recent::default();
+    let mut in_flight: std::collections::HashMap<dedupe::Key, u64> = Default::default();
+    let mut stages: std::collections::VecDeque<(u64, pipeline::Stage)> = Default::default();
     let mut done = totals.rows;
+    let mut next = done;
+    let mut seq = 0u64;
+    let mut noted = false;
     let mut fresh = 0u64;
     let mut fresh_steps = 0.0f64;
     let mut text = String::new();
     while done < total {
-        let end = (done + batch as u64).min(total);
-        let ids: Vec<u64> = (done..end).map(|i| (k - 1) + i * n).collect();
-        let points: Vec<Option<(Vec<f64>, crate::excitation::Scenario)>> =
-            ids.iter().map(|&id| spec.point(id)).collect();
-        let params: Vec<Result<Params, String>> = points
-            .iter()
-            .map(|pt| match pt {
-                Some((vals, sc)) => spec.params(vals, *sc).map_err(|e| e.to_string()),
-                None => Err("variant id outside the design".into()),
-            })
-            .collect();
-        let keys: Vec<Option<dedupe::Key>> = points
-            .iter()
-            .zip(&params)
-            .map(|(pt, p)| match (pt, p) {
-                (Some((v, sc)), Ok(_)) => reads.key(v, *sc),
-                _ => None,
-            })
-            .collect();
-        let plan = cache.plan(&keys);
-        // Trips run on the travel integrator (CPU), whatever the engine.
-        let travel: Vec<bool> = points
-            .iter()
-            .map(|p| matches!(p, Some((_, crate::excitation::Scenario::Travel))))
-            .collect();
-        let ev = evaluate(&mut engine, &params, &travel, &plan, rep);
+        // Fill the pipeline: the device steps the oldest batch while the host prepares
+        // the next ones.
+        while next < total && stages.len() < depth {
+            let end = (next + batch as u64).min(total);
+            let ids: Vec<u64> = (next..end).map(|i| (k - 1) + i * n).collect();
+            let stage = pipeline::prepare(
+                spec,
+                ids,
+                &reads,
+                &cache,
+                &in_flight,
+                &mut engine,
+                &mut counts,
+                rep,
+            );
+            for key in stage.computed_keys() {
+                in_flight.insert(key.clone(), seq);
+            }
+            stages.push_back((end, stage));
+            next = end;
+            seq += 1;
+            if !noted {
+                noted = true;
+                if let Engine::Accelerated(a) = &engine {
+                    for note in a.notes() {
+                        rep.note(&format!("gpu: {note}"));
+                    }
+                }
+            }
+        }
+        let Some((end, stage)) = stages.pop_front() else {
+            break;
+        };
+        let ids = stage.ids.clone();
+        let points = stage.points.clone();
+        let keys = stage.keys.clone();
+        let computes: Vec<bool> = {
+            let set: std::collections::HashSet<&dedupe::Key> = stage.computed_keys().collect();
+            keys.iter()
+                .map(|k| k.as_ref().is_some_and(|k| set.contains(k)))
+                .collect()
+        };
+        let ev = pipeline::finish(stage, &mut engine, &recent, &mut counts, rep);
         let results = ev.results;
         fresh_steps += ev.steps;
         let (computed, copied) = (ev.computed, ev.copied);
-        for ((source, r), key) in plan.iter().zip(&results).zip(&keys) {
-            if let (Source::Compute, Ok(m), Some(key)) = (source, r, key) {
-                cache.insert(key.clone(), m);
+        let mut finished = std::collections::HashMap::new();
+        let mut seen = std::collections::HashSet::new();
+        for ((&c, r), key) in computes.iter().zip(&results).zip(&keys) {
+            if let (true, Some(key)) = (c, key) {
+                // The first occurrence of a computed key is the computation.
+                if !seen.insert(key.clone()) {
+                    continue;
+                }
+                in_flight.remove(key);
+                if let Ok(m) = r {
+                    cache.insert(key.clone(), m);
+                    if depth > 1 {
+                        finished.insert(key.clone(), m.clone());
+                    }
+                }
             }
+        }
+        if depth > 1 {
+            recent.push(finished, depth);
         }
         text.clear();
         for ((&id, pt), r) in ids.iter().zip(&points).zip(&results) {
@@ -891,6 +948,19 @@ pub fn run_with(
     journal.sync()?;
     drop(journal);
     rep.finished();
+    if accelerated && counts.on_cpu() > 0 {
+        rep.note(&format!(
+            "gpu: {} variants integrated on the GPU, {} on the CPU ({} beyond the GPU's bounds, {} reversal-stack overflows, {} A95 beyond the top-k, {} non-finite, {} after a GPU failure, {} trips)",
+            counts.accelerated,
+            counts.on_cpu(),
+            counts.cpu_refused,
+            counts.cpu_fatigue_stack,
+            counts.cpu_a95,
+            counts.cpu_non_finite,
+            counts.cpu_after_failure,
+            counts.cpu_trips
+        ));
+    }
     let wall = start.elapsed().as_secs_f64();
     let run = RunInfo {
         backend: engine_name(&engine, &backend_name),
@@ -906,88 +976,23 @@ pub fn run_with(
         } else {
             0.0
         },
+        accelerator: accelerated.then_some(counts),
     };
     manifest.backend = run.backend.clone();
     finish_folder(dir, &mut manifest, run)
 }
 
-/// One batch evaluated.
-struct Evaluated {
-    results: Vec<Result<Metrics, String>>,
-    /// Variants integrated.
-    computed: u64,
-    /// Rows whose metrics were copied.
-    copied: u64,
-    /// Steps of the integrated variants that succeeded.
-    steps: f64,
-}
-
-/// Metrics (or errors) of one batch following the dedupe plan. A non-finite metric is
-/// an error of that variant, naming the metric.
-fn evaluate(
-    engine: &mut Engine,
-    params: &[Result<Params, String>],
-    travel: &[bool],
-    plan: &[Source],
-    rep: &mut dyn Reporter,
-) -> Evaluated {
-    let n = params.len();
-    let mut out: Vec<Option<Result<Metrics, String>>> = vec![None; n];
-    let first: Vec<usize> = (0..n)
-        .filter(|&i| matches!(plan[i], Source::Compute) && params[i].is_ok())
-        .collect();
-    let mut computed = 0u64;
-    let mut copied = 0u64;
-    let mut steps = 0.0;
-    let mut integrate = |idx: &[usize], out: &mut Vec<Option<Result<Metrics, String>>>| {
-        let batch: Vec<Result<Params, String>> = idx.iter().map(|&i| params[i].clone()).collect();
-        let trips: Vec<bool> = idx.iter().map(|&i| travel[i]).collect();
-        let results =
-            crate::simulate::run_batch_split(&trips, &batch, |rest| run_batch(engine, rest, rep));
-        for (&i, r) in idx.iter().zip(results) {
-            let checked = r.and_then(|m| {
-                let p = params[i].as_ref().map_err(Clone::clone)?;
-                crate::diagnose::check_finite(&m, p)
-                    .map(|_| m)
-                    .map_err(|e| e.to_string())
-            });
-            if let Ok(m) = &checked {
-                steps += m.steps as f64;
-            }
-            out[i] = Some(checked);
+/// The first fixed-position variant among the next few of the shard, prepared (what the
+/// backend probes measure); `None` when there is none.
+fn sample_variant(spec: &SweepSpec, from: u64, total: u64, (k, n): (u64, u64)) -> Option<Prepared> {
+    (from..total.min(from + 64)).find_map(|i| {
+        let (vals, sc) = spec.point((k - 1) + i * n)?;
+        if sc == crate::excitation::Scenario::Travel {
+            return None;
         }
-        idx.len() as u64
-    };
-    computed += integrate(&first, &mut out);
-    let mut again = Vec::new();
-    for i in 0..n {
-        match (&plan[i], &params[i]) {
-            (_, Err(e)) => out[i] = Some(Err(e.clone())),
-            (Source::Compute, _) => {}
-            (Source::Cached(m), _) => {
-                out[i] = Some(Ok((**m).clone()));
-                copied += 1;
-            }
-            (Source::Batch(j), _) => match out[*j].clone() {
-                Some(Ok(m)) => {
-                    out[i] = Some(Ok(m));
-                    copied += 1;
-                }
-                _ => again.push(i),
-            },
-        }
-    }
-    computed += integrate(&again, &mut out);
-    let results = out
-        .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err("internal: variant not evaluated".into())))
-        .collect();
-    Evaluated {
-        results,
-        computed,
-        copied,
-        steps,
-    }
+        let p = spec.params(&vals, sc).ok()?;
+        Prepared::new(&p).ok()
+    })
 }
 
 fn engine_name(e: &Engine, requested: &str) -> String {
@@ -998,98 +1003,19 @@ fn engine_name(e: &Engine, requested: &str) -> String {
     }
 }
 
-fn choose_engine(choice: BackendChoice) -> Result<(Engine, String), Error> {
-    match choice {
-        BackendChoice::Cpu => Ok((Engine::Cpu, "cpu".into())),
-        BackendChoice::Auto | BackendChoice::Gpu => {
-            crate::backend::gpu_engine(choice).map(|found| match found {
-                Some((ctx, name)) => (Engine::Accelerated(Box::new(ctx)), name),
-                None => (Engine::Cpu, "cpu".into()),
-            })
-        }
-    }
-}
-
-fn run_batch(
-    engine: &mut Engine,
-    params: &[Result<Params, String>],
+fn choose_engine(
+    opts: &SweepOptions,
+    sample: Option<&Prepared>,
     rep: &mut dyn Reporter,
-) -> Vec<Result<Metrics, String>> {
-    if params.is_empty() {
-        return Vec::new();
+) -> Result<(Engine, String, String), Error> {
+    let c = crate::backend::gpu_engine(opts.backend, opts.gpu, sample, false)?;
+    for w in &c.warnings {
+        rep.warning(w);
     }
-    let prepared = cpu::prepare_all(params);
-    if let Engine::Accelerated(ctx) = engine {
-        // Variants the accelerator cannot take (too many modes) go to the CPU.
-        let on_gpu: Vec<bool> = prepared
-            .iter()
-            .map(|p| p.as_ref().is_ok_and(|p| ctx.accepts(p)))
-            .collect();
-        let batch: Vec<&crate::simulate::Prepared> = prepared
-            .iter()
-            .zip(&on_gpu)
-            .filter_map(|(p, &g)| if g { p.as_ref().ok() } else { None })
-            .collect();
-        let gpu = if batch.is_empty() {
-            Ok(Vec::new())
-        } else {
-            ctx.run(&batch)
-        };
-        match gpu {
-            Ok(metrics) if metrics.len() == batch.len() => {
-                // A GPU result with a non-finite metric (an A95 beyond its top-k buffer is
-                // NaN by design) is computed again on the CPU, which has no such limit.
-                let mut gpu_it = metrics.into_iter();
-                let mut to_cpu = on_gpu.clone();
-                let mut gpu_results: Vec<Option<Metrics>> = Vec::with_capacity(on_gpu.len());
-                for (slot, &g) in to_cpu.iter_mut().zip(&on_gpu) {
-                    let m = if g { gpu_it.next() } else { None };
-                    match m {
-                        Some(m) if crate::diagnose::first_non_finite(&m).is_none() => {
-                            *slot = false;
-                            gpu_results.push(Some(m));
-                        }
-                        _ => {
-                            *slot = true;
-                            gpu_results.push(None);
-                        }
-                    }
-                }
-                let rest: Vec<Result<crate::simulate::Prepared, String>> = prepared
-                    .iter()
-                    .zip(&to_cpu)
-                    .filter(|(_, &c)| c)
-                    .map(|(p, _)| p.clone())
-                    .collect();
-                let mut cpu_it = cpu::run_prepared(&rest).into_iter();
-                return gpu_results
-                    .into_iter()
-                    .map(|g| {
-                        let next = match g {
-                            Some(m) => Some(Ok(m)),
-                            None => cpu_it.next(),
-                        };
-                        next.unwrap_or_else(|| Err("internal: result count mismatch".into()))
-                    })
-                    .collect();
-            }
-            Ok(metrics) => {
-                rep.warning(&format!(
-                    "the GPU returned {} results for {} variants; finished variants are kept, the rest runs on the CPU",
-                    metrics.len(),
-                    batch.len()
-                ));
-                *engine = Engine::Cpu;
-            }
-            Err(e) => {
-                rep.warning(&format!(
-                    "the GPU failed ({e}); finished variants are kept, the rest runs on the CPU"
-                ));
-                *engine = Engine::Cpu;
-            }
-        }
-    }
-    cpu::run_prepared(&prepared)
+    Ok(match c.gpu {
+        Some(ctx) => (Engine::Accelerated(Box::new(ctx)), c.name, c.why),
+        None => (Engine::Cpu, c.name, c.why),
+    })
 }
 
 /// Merges the shard folders of one sweep into `out`: every manifest verified and of one

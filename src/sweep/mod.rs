@@ -1,9 +1,11 @@
 //! Design sweeps: sweep files and their identity ([`spec`]), designs ([`design`]), the
-//! run, resume and merge of a results folder ([`exec`]), each distinct computation once
+//! run, resume and merge of a results folder ([`exec`], its batches pipelined through
+//! [`pipeline`]), each distinct computation once
 //! ([`dedupe`]) and the results files with their verification ([`results`]).
 
 pub mod dedupe;
 pub mod design;
 pub mod exec;
+pub mod pipeline;
 pub mod results;
 pub mod spec;

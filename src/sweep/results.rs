@@ -322,6 +322,43 @@ pub struct RunInfo {
     pub wall_s: f64,
     pub variants_per_s: f64,
     pub variant_steps_per_s: f64,
+    /// Where the variants of an accelerated (GPU) run were integrated; absent for a CPU
+    /// run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accelerator: Option<AcceleratorCounts>,
+}
+
+/// How the integrated variants of an accelerated run split between the accelerator and
+/// the CPU, and why each CPU one ran there (this process's run only).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct AcceleratorCounts {
+    /// Finished on the accelerator.
+    pub accelerated: u64,
+    /// Beyond what the accelerator takes (the GPU: more than MAX_SLOTS modes or
+    /// MAX_OUTPUTS outputs, n > 47).
+    pub cpu_refused: u64,
+    /// Rerun on the CPU: a rope segment's reversal stack overflowed on the GPU.
+    pub cpu_fatigue_stack: u64,
+    /// Rerun on the CPU: more P-P values than the GPU's top-k resolves the A95 from.
+    pub cpu_a95: u64,
+    /// Rerun on the CPU: a non-finite metric from the accelerator.
+    pub cpu_non_finite: u64,
+    /// Run on the CPU after the accelerator failed (device lost).
+    pub cpu_after_failure: u64,
+    /// Trips (travel): always on the CPU travel integrator.
+    pub cpu_trips: u64,
+}
+
+impl AcceleratorCounts {
+    /// Variants run on the CPU, for any reason.
+    pub fn on_cpu(&self) -> u64 {
+        self.cpu_refused
+            + self.cpu_fatigue_stack
+            + self.cpu_a95
+            + self.cpu_non_finite
+            + self.cpu_after_failure
+            + self.cpu_trips
+    }
 }
 
 /// `summary.json`.
@@ -1031,6 +1068,7 @@ mod tests {
                 wall_s: 0.0,
                 variants_per_s: 0.0,
                 variant_steps_per_s: 0.0,
+                accelerator: None,
             },
         );
         let pts = &s.axes["car.load"]["eccentric"];

@@ -82,6 +82,21 @@ pub async fn request_device(
     }
 }
 
+/// The name of a software adapter when that is the only kind there is (`None` when a
+/// hardware adapter exists or none at all): for `auto`'s message.
+pub fn software_only() -> Option<String> {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+        backends: wgpu::Backends::VULKAN | wgpu::Backends::GL,
+        ..wgpu::InstanceDescriptor::new_without_display_handle()
+    });
+    let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+    let infos: Vec<wgpu::AdapterInfo> = adapters.iter().map(|a| a.get_info()).collect();
+    if infos.iter().any(|i| i.device_type != wgpu::DeviceType::Cpu) {
+        return None;
+    }
+    infos.first().map(|i| i.name.clone())
+}
+
 /// Sticky error reports from wgpu callbacks.
 #[derive(Debug, Default)]
 pub struct Faults {
@@ -128,27 +143,59 @@ impl Faults {
 }
 
 /// Which kernel runs the steps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Kernel {
-    /// One variant per invocation (`rk4_thread`).
-    Thread,
-    /// One variant per workgroup (`rk4_group`).
+    /// One variant per invocation, a workgroup of variants sharing a model (`rk4_lanes`).
+    Lanes,
+    /// One variant per workgroup, lanes over slots and outputs (`rk4_group`).
     Group,
 }
 
 impl Kernel {
+    pub const ALL: [Kernel; 2] = [Kernel::Lanes, Kernel::Group];
+
     pub fn entry(self) -> &'static str {
         match self {
-            Kernel::Thread => "rk4_thread",
+            Kernel::Lanes => "rk4_lanes",
             Kernel::Group => "rk4_group",
         }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Lanes => "lanes",
+            Kernel::Group => "group",
+        }
+    }
+}
+
+/// What `--kernel` asks for: one kernel, or `auto` (the faster on a probe of the first
+/// batch).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KernelChoice {
+    Auto,
+    Fixed(Kernel),
+}
+
+impl KernelChoice {
+    pub const NAMES: &'static str = "auto, lanes or group";
+
+    pub fn parse(s: &str) -> Option<KernelChoice> {
+        Some(match s {
+            "auto" => KernelChoice::Auto,
+            "lanes" => KernelChoice::Fixed(Kernel::Lanes),
+            "group" => KernelChoice::Fixed(Kernel::Group),
+            _ => return None,
+        })
     }
 }
 
 /// Objects built once per device.
 pub struct Kernels {
     pub layout: wgpu::BindGroupLayout,
-    pub thread: wgpu::ComputePipeline,
+    pub init: wgpu::ComputePipeline,
+    pub lanes: wgpu::ComputePipeline,
     pub group: wgpu::ComputePipeline,
 }
 
@@ -187,8 +234,9 @@ impl Kernels {
                 },
                 storage(1, true),
                 storage(2, true),
-                storage(3, false),
-                storage(4, false),
+                storage(3, true),
+                storage(4, true),
+                storage(5, false),
             ],
         });
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -207,7 +255,8 @@ impl Kernels {
             })
         };
         Kernels {
-            thread: pipeline(Kernel::Thread.entry()),
+            init: pipeline("init"),
+            lanes: pipeline(Kernel::Lanes.entry()),
             group: pipeline(Kernel::Group.entry()),
             layout,
         }
@@ -215,7 +264,7 @@ impl Kernels {
 
     pub fn pipeline(&self, k: Kernel) -> &wgpu::ComputePipeline {
         match k {
-            Kernel::Thread => &self.thread,
+            Kernel::Lanes => &self.lanes,
             Kernel::Group => &self.group,
         }
     }

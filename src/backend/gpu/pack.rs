@@ -1,16 +1,22 @@
 //! Owns what crosses the host / shader boundary: the `#[repr(C)]` + `Pod` mirrors of the
-//! WGSL structs in `shaders/rk4.wgsl`, the f64 -> f32 conversion of the packed variants
-//! (as-is, one stride per batch = the longest variant), the per-variant host-computed
-//! constants, the initial state, the bound checks, and the conversion of a read-back
-//! [`Summary`] into [`Metrics`].
+//! WGSL structs in `shaders/rk4.wgsl`, the per-variant host work before a batch (bound
+//! checks, f64 -> f32, the split of the packed layout into the per-variant header and the
+//! shared dynamics and model blocks, the initial state, the host-computed constants), and
+//! the conversion of a variant's read-back words into [`Metrics`] (the parts the CPU's
+//! `metrics::Accumulator::finish` does at the end: the open P-P pair, A95, the stress
+//! folds, the spectrum of the decimated record, the duration, the rainflow residue).
 
 use bytemuck::{Pod, Zeroable};
 
+use super::regions::{self, c, f, F_LEN};
 use super::shader::{MAX_OUTPUTS, MAX_SLOTS, TOPK};
 use super::wk::WkModal;
 use crate::error::Error;
 use crate::excitation::Jumps;
-use crate::metrics::{Metrics, StressFold};
+use crate::metrics::fatigue::{ChannelState, Counter};
+use crate::metrics::signal::{Decimator, Spectrum};
+use crate::metrics::{Metrics, StressFold, WindowSpec};
+use crate::params::{MeanCorrection, Residue};
 use crate::reduced::complex_modes::C64;
 use crate::reduced::layout::{h, Layout, OUT_CABIN, OUT_STRESS};
 use crate::simulate::Prepared;
@@ -20,72 +26,65 @@ const F32_EXACT_INT: f64 = 16_777_216.0;
 
 /// WGSL `Params` (uniform).
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Eq)]
 pub struct Params {
     pub count: u32,
-    pub stride: u32,
+    pub tiles: u32,
+    pub groups: u32,
     pub chunk: u32,
-    pub _pad: u32,
 }
 
-/// WGSL `Aux`: constants computed on the host in f64, then rounded.
+/// WGSL `VarRec`: where a variant's data lies and its host-computed constants.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct Aux {
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+pub struct VarRec {
+    pub inp: u32,
+    pub dynb: u32,
+    pub modb: u32,
+    pub cold: u32,
+    pub rec: u32,
+    pub rec_cap: u32,
+    pub hot: u32,
+    pub hs: u32,
+    pub slots: u32,
+    pub outputs: u32,
+    pub cs: u32,
+    pub steps: u32,
+    pub ws: u32,
+    pub fw: u32,
+    pub first: u32,
+    pub dec_k: u32,
+    pub vd_first: u32,
+    pub vd_end: u32,
+    pub flags: u32,
+    pub jflags0: u32,
+    pub railm0: u32,
+    pub dt: f32,
+    pub ecc_inc_hi: f32,
+    pub ecc_inc_lo: f32,
+    pub ph0_hi: f32,
+    pub ph0_lo: f32,
+    pub fat_m: f32,
+    pub fat_inv_sref: f32,
+    pub fat_inv_nref: f32,
+    pub fat_endurance: f32,
+    pub strength: [f32; 4],
     pub wk_p_re: [f32; 4],
     pub wk_p_im: [f32; 4],
     pub wk_r_re: [f32; 4],
     pub wk_r_im: [f32; 4],
     pub wk_c: [f32; 4],
-    pub wk_on: u32,
-    pub ecc_inc_hi: f32,
-    pub ecc_inc_lo: f32,
-    pub _pad: u32,
-}
-
-/// WGSL `DynState`: the integration state carried across dispatches.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct DynState {
-    pub zr: [f32; MAX_SLOTS],
-    pub zi: [f32; MAX_SLOTS],
-    pub wk_s: [f32; 8],
-    pub ph_hi: f32,
-    pub ph_lo: f32,
-    pub done: u32,
-    /// `excitation::Jumps`: bit 0 rectangular rail pulse up, bit 1 braking torque cut.
-    pub jump_flags: u32,
-    /// `Jumps::rail_m`, the joint index of the next rail edge.
-    pub rail_m: u32,
-    pub _pad: [u32; 3],
-}
-
-/// WGSL `Summary`: the metric accumulators read back per variant.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct Summary {
-    pub acc_max: f32,
-    pub acc_min: f32,
-    pub acc_sq: f32,
-    pub acc_sq_c: f32,
-    pub count: u32,
-    pub pp_sign: i32,
-    pub _pp_unused: u32,
-    pub pp_cur: f32,
-    pub pp_prev: f32,
-    pub pp_count: u32,
-    pub pp_max: f32,
-    pub status: u32,
-    pub _pad: [u32; 4],
-    pub topk: [f32; TOPK],
-    pub dmax: [f32; MAX_OUTPUTS],
-    pub dmin: [f32; MAX_OUTPUTS],
+    pub wk_s0: [f32; 8],
 }
 
 const _: () = assert!(std::mem::size_of::<Params>() == 16);
-const _: () = assert!(std::mem::size_of::<Aux>() == 96);
-const _: () = assert!(std::mem::size_of::<DynState>() == 4 * (2 * MAX_SLOTS + 16));
-const _: () = assert!(std::mem::size_of::<Summary>() == 4 * (16 + TOPK + 2 * MAX_OUTPUTS));
+const _: () = assert!(std::mem::size_of::<VarRec>() == 4 * 62);
+
+/// `VarRec::flags` bits (the shader's FLAG_*).
+pub const FLAG_WK: u32 = 1;
+pub const FLAG_REPEAT: u32 = 2;
+pub const FLAG_GOODMAN: u32 = 4;
+pub const FLAG_ENDURANCE: u32 = 8;
 
 /// Splits `x` into f32 `hi + lo` (a float-float pair).
 fn split(x: f64) -> (f32, f32) {
@@ -146,70 +145,17 @@ pub fn check(index: usize, p: &Prepared) -> Result<Layout, Error> {
     Ok(l)
 }
 
-/// f32 elements per variant for this batch: the longest packed variant.
-pub fn stride(variants: &[&Prepared]) -> Result<usize, Error> {
-    let mut s = 0;
-    for (i, p) in variants.iter().enumerate() {
-        s = s.max(check(i, p)?.len());
-    }
-    Ok(s)
-}
-
-/// The host-side inputs of one sub-batch, ready for `write_buffer`.
-pub struct Packed {
-    pub data: Vec<f32>,
-    pub aux: Vec<Aux>,
-    pub state: Vec<DynState>,
-    pub summary: Vec<Summary>,
-    /// Longest run in the sub-batch, steps integrated.
-    pub max_steps: u64,
-    /// Largest slot and output counts in the sub-batch.
-    pub max_slots: usize,
-    pub max_outputs: usize,
-    /// Largest mean number of input jumps per step (rail edges: 2 dt / period): n steps
-    /// hold at most jump_rate n + `dispatch::JUMPS_ANY_SPAN` jumps.
-    pub jump_rate: f64,
-}
-
-/// Host constants of one variant.
-pub fn aux(p: &Prepared) -> Aux {
-    let mut a = Aux::zeroed();
-    if let Some(wk) = WkModal::new(p.grid.dt) {
-        a.wk_on = 1;
-        for (q, s) in wk.sections.iter().enumerate() {
-            a.wk_p_re[q] = s.p[0] as f32;
-            a.wk_p_im[q] = s.p[1] as f32;
-            a.wk_r_re[q] = s.r[0] as f32;
-            a.wk_r_im[q] = s.r[1] as f32;
-            a.wk_c[q] = s.c as f32;
-        }
-    }
-    let e = &p.reduced.excitation;
-    let (hi, lo) = split(e.omega * p.grid.dt / (4.0 * std::f64::consts::PI));
-    a.ecc_inc_hi = hi;
-    a.ecc_inc_lo = lo;
-    a
-}
-
-/// The initial state of one variant at t = first_step dt, computed on the host in f64
-/// exactly as the CPU path starts (`integrate::steady_state`, `WkModal::steady_state`,
-/// `excitation::Jumps`): rest at step 0, or the periodic steady state of the eccentric
-/// input at the window opening with the steps before it skipped.
-pub fn initial_state(p: &Prepared) -> DynState {
-    let mut s = DynState::zeroed();
+/// The initial modal state of one variant at t = first_step dt (re then im, slots each)
+/// and the Wk modal states, computed on the host in f64 exactly as the CPU path starts
+/// (`integrate::steady_state`, `WkModal::steady_state`): rest, or the periodic steady
+/// state of the eccentric input at the window opening with the steps before it skipped.
+pub fn initial_state(p: &Prepared) -> (Vec<f32>, [f32; 8]) {
     let g = &p.grid;
     let e = &p.reduced.excitation;
-    let t_start = g.first_step as f64 * g.dt;
-    s.done = g.first_step as u32;
-    let turns = e.eccentric_angle(t_start) / (2.0 * std::f64::consts::PI);
-    let (hi, lo) = split(turns - turns.floor());
-    s.ph_hi = hi;
-    s.ph_lo = lo;
-    let j = Jumps::new(e, t_start);
-    s.jump_flags = u32::from(j.rail_up) | (u32::from(j.brake_cut) << 1);
-    s.rail_m = j.rail_m as u32;
+    let (n, o) = (p.reduced.slots(), p.reduced.outputs());
+    let mut z = vec![0.0f32; 2 * n];
+    let mut wk_s = [0.0f32; 8];
     if g.steady && e.eccentric {
-        let (n, o) = (p.reduced.slots(), p.reduced.outputs());
         let (mut zre, mut zim) = (vec![0.0; n], vec![0.0; n]);
         let mut amp = vec![C64::new(0.0, 0.0); o];
         // The steady state of the recursion the shader runs: its coefficients rounded to
@@ -217,83 +163,204 @@ pub fn initial_state(p: &Prepared) -> DynState {
         // 4e-4 at 2 m/s, and decay only with the least-damped mode); the time and phase
         // stay exact, as the shader's float-float phase is.
         let mut rounded: Vec<f64> = p.packed.iter().map(|&x| x as f32 as f64).collect();
-        for f in [h::DT, h::OMEGA, h::PHASE, h::ECC_T0] {
-            rounded[f] = p.packed[f];
+        for fld in [h::DT, h::OMEGA, h::PHASE, h::ECC_T0] {
+            rounded[fld] = p.packed[fld];
         }
         // `Prepared::new` has checked that the steady state exists.
         if let Some(rot) =
             crate::integrate::steady_state(&rounded, g.first_step, &mut zre, &mut zim, &mut amp)
         {
-            for j in 0..n.min(MAX_SLOTS) {
-                s.zr[j] = zre[j] as f32;
-                s.zi[j] = zim[j] as f32;
+            for j in 0..n {
+                z[j] = zre[j] as f32;
+                z[n + j] = zim[j] as f32;
             }
             if let Some(wk) = WkModal::new(g.dt).map(WkModal::rounded_to_f32) {
                 let a = amp[OUT_CABIN];
                 let states = wk.steady_state([a.re, a.im], rot.arg());
-                for (d, v) in s.wk_s.iter_mut().zip(states) {
+                for (d, v) in wk_s.iter_mut().zip(states) {
                     *d = v as f32;
                 }
             }
         }
     }
-    s
+    (z, wk_s)
 }
 
-/// Empty accumulators.
-pub fn initial_summary() -> Summary {
-    let mut s = Summary::zeroed();
-    s.acc_max = f32::NEG_INFINITY;
-    s.acc_min = f32::INFINITY;
-    s.dmax = [f32::NEG_INFINITY; MAX_OUTPUTS];
-    s.dmin = [f32::INFINITY; MAX_OUTPUTS];
-    s
+/// Steps [first, end) whose cabin acceleration enters the vibration duration, and the
+/// onset index and lag of `Accumulator::finish` (none for a periodic run).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DurationSpan {
+    pub first: u64,
+    pub end: u64,
+    /// Sample index of `first` in the window.
+    pub onset_index: u64,
+    /// Time from the onset to that sample, s.
+    pub lag: f64,
 }
 
-/// Converts a (checked) sub-batch to f32 with the given stride.
-pub fn pack(variants: &[&Prepared], stride: usize) -> Packed {
-    let mut data = vec![0.0f32; variants.len() * stride];
-    for (dst, p) in data.chunks_exact_mut(stride.max(1)).zip(variants) {
-        for (d, &x) in dst.iter_mut().zip(&p.packed) {
-            *d = x as f32;
+/// The span of `Accumulator::finish`'s duration (same arithmetic), for a window of
+/// `samples` samples from step `window_start`.
+pub fn duration_span(w: &WindowSpec, samples: u64) -> Option<DurationSpan> {
+    if w.periodic {
+        return None;
+    }
+    let window_t0 = w.window_start as f64 * w.dt;
+    let from = ((w.onset - window_t0) / w.dt - 1e-9).ceil().max(0.0);
+    let onset_index = from as u64;
+    let end = match w.rail_period {
+        Some(span) => {
+            let last_t = w.onset + span;
+            let n = ((last_t - window_t0) / w.dt + 1e-9).floor().max(0.0) as u64 + 1;
+            n.min(samples)
+        }
+        None => samples,
+    };
+    Some(DurationSpan {
+        first: w.window_start + onset_index,
+        end: w.window_start + end.max(onset_index),
+        onset_index,
+        lag: window_t0 + from * w.dt - w.onset,
+    })
+}
+
+/// Window samples of a run: steps window_start..=steps that are integrated.
+pub fn window_samples(p: &Prepared) -> u64 {
+    let g = &p.grid;
+    let first_window = g.window_start.max(g.first_step + 1);
+    (g.steps + 1).saturating_sub(first_window)
+}
+
+/// Block means the decimated record of a run holds.
+pub fn record_len(p: &Prepared) -> usize {
+    (window_samples(p) / Decimator::factor(p.grid.dt).max(1) as u64) as usize
+}
+
+/// Everything one variant sends to the device, computed on the host (in parallel).
+#[derive(Debug, Clone)]
+pub struct HostVariant {
+    /// Offsets left zero, filled in by the batch layout.
+    pub rec: VarRec,
+    /// The layout header then the initial z (re, im).
+    pub inp: Vec<f32>,
+    /// The layout's dynamics and model blocks in f32, with a hash of their bits (shared,
+    /// so copies of one variant cost nothing).
+    pub dynamics: std::sync::Arc<[f32]>,
+    pub dynamics_hash: u64,
+    pub model: std::sync::Arc<[f32]>,
+    pub model_hash: u64,
+    pub slots: usize,
+    pub stresses: usize,
+}
+
+/// A hash of the bits of a block (the arena compares the contents on a match).
+pub fn block_hash(b: &[f32]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut s = std::collections::hash_map::DefaultHasher::new();
+    b.len().hash(&mut s);
+    bytemuck::cast_slice::<f32, u32>(b).hash(&mut s);
+    s.finish()
+}
+
+/// The host part of one (checked) variant.
+pub fn host_variant(p: &Prepared, l: Layout) -> HostVariant {
+    let d = &p.packed;
+    let g = &p.grid;
+    let e = &p.reduced.excitation;
+    let w = p.window();
+    let f32s = |r: std::ops::Range<usize>| d[r].iter().map(|&x| x as f32).collect::<Vec<f32>>();
+    let (z0, wk_s0) = initial_state(p);
+    let mut inp = f32s(l.header());
+    inp.extend_from_slice(&z0);
+    let dynamics = f32s(l.dynamics_block());
+    let model = f32s(l.model_block());
+    let mut r = VarRec::zeroed();
+    r.slots = l.slots as u32;
+    r.outputs = l.outputs as u32;
+    r.cs = l.cz_stride() as u32;
+    r.steps = g.steps as u32;
+    r.ws = g.window_start as u32;
+    r.first = g.first_step as u32;
+    r.fw = g.window_start.max(g.first_step + 1) as u32;
+    r.dec_k = Decimator::factor(g.dt);
+    r.rec_cap = record_len(p) as u32;
+    if let Some(span) = duration_span(&w, window_samples(p)) {
+        r.vd_first = span.first as u32;
+        r.vd_end = span.end as u32;
+    }
+    r.dt = g.dt as f32;
+    let (hi, lo) = split(e.omega * g.dt / (4.0 * std::f64::consts::PI));
+    r.ecc_inc_hi = hi;
+    r.ecc_inc_lo = lo;
+    let t_start = g.first_step as f64 * g.dt;
+    let turns = e.eccentric_angle(t_start) / (2.0 * std::f64::consts::PI);
+    let (hi, lo) = split(turns - turns.floor());
+    r.ph0_hi = hi;
+    r.ph0_lo = lo;
+    let j = Jumps::new(e, t_start);
+    r.jflags0 = u32::from(j.rail_up) | (u32::from(j.brake_cut) << 1);
+    r.railm0 = j.rail_m as u32;
+    let fs = w.fatigue;
+    r.fat_m = fs.curve.exponent as f32;
+    r.fat_inv_sref = (1.0 / fs.curve.reference_range) as f32;
+    r.fat_inv_nref = (1.0 / fs.curve.reference_cycles) as f32;
+    if let Some(limit) = fs.curve.endurance_limit {
+        r.flags |= FLAG_ENDURANCE;
+        r.fat_endurance = limit as f32;
+    }
+    if fs.curve.mean_correction == MeanCorrection::Goodman {
+        r.flags |= FLAG_GOODMAN;
+    }
+    if fs.residue == Residue::Repeat {
+        r.flags |= FLAG_REPEAT;
+    }
+    r.strength = fs.strength.map(|s| s as f32);
+    if let Some(wk) = WkModal::new(g.dt) {
+        r.flags |= FLAG_WK;
+        for (q, s) in wk.sections.iter().enumerate() {
+            r.wk_p_re[q] = s.p[0] as f32;
+            r.wk_p_im[q] = s.p[1] as f32;
+            r.wk_r_re[q] = s.r[0] as f32;
+            r.wk_r_im[q] = s.r[1] as f32;
+            r.wk_c[q] = s.c as f32;
         }
     }
-    Packed {
-        data,
-        aux: variants.iter().map(|p| aux(p)).collect(),
-        state: variants.iter().map(|p| initial_state(p)).collect(),
-        summary: vec![initial_summary(); variants.len()],
-        max_steps: variants
-            .iter()
-            .map(|p| p.grid.integrated())
-            .max()
-            .unwrap_or(0),
-        max_slots: variants
-            .iter()
-            .map(|p| p.reduced.slots())
-            .max()
-            .unwrap_or(0),
-        max_outputs: variants
-            .iter()
-            .map(|p| Layout::outputs_for(p.reduced.segments))
-            .max()
-            .unwrap_or(0),
-        jump_rate: variants
-            .iter()
-            .map(|p| Jumps::rate(&p.reduced.excitation, p.grid.dt))
-            .fold(0.0, f64::max),
+    r.wk_s0 = wk_s0;
+    HostVariant {
+        rec: r,
+        inp,
+        dynamics_hash: block_hash(&dynamics),
+        dynamics: dynamics.into(),
+        model_hash: block_hash(&model),
+        model: model.into(),
+        slots: l.slots,
+        stresses: l.stresses(),
     }
+}
+
+/// Why a variant the GPU ran must be run again on the CPU.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rerun {
+    /// A segment's reversal stack (`regions::FATIGUE_STACK`) overflowed.
+    FatigueStack,
+    /// More P-P values than the top-k buffer resolves the A95 from.
+    A95,
 }
 
 /// The P-P values' count, max and largest values (descending) with the still open last
 /// pair of half-cycles added, as `HalfCyclePp::finish` counts it.
-fn pp_final(s: &Summary) -> (usize, f64, Vec<f32>) {
-    let n = s.pp_count as usize;
-    let mut top: Vec<f32> = s.topk[..n.min(TOPK)].to_vec();
-    let mut max = if n == 0 { 0.0 } else { s.pp_max };
-    let mut count = n;
-    if s.pp_sign != 0 {
-        let v = s.pp_prev + s.pp_cur;
+fn pp_final(
+    count: usize,
+    max: f32,
+    sign: i32,
+    prev: f32,
+    cur: f32,
+    topk: &[f32],
+) -> (usize, f64, Vec<f32>) {
+    let mut top: Vec<f32> = topk[..count.min(TOPK)].to_vec();
+    let mut max = if count == 0 { 0.0 } else { max };
+    let mut count = count;
+    if sign != 0 {
+        let v = prev + cur;
         count += 1;
         max = max.max(v);
         let at = top.iter().position(|&x| x < v).unwrap_or(top.len());
@@ -304,53 +371,146 @@ fn pp_final(s: &Summary) -> (usize, f64, Vec<f32>) {
 }
 
 /// The 95th percentile by nearest rank from the TOPK largest values (descending), as
-/// `HalfCyclePp::finish`; NaN when it is not among them (more than ~20 TOPK values).
-fn a95(count: usize, top: &[f32]) -> f64 {
+/// `HalfCyclePp::finish`; `None` when it is not among them (more than ~20 TOPK values).
+fn a95(count: usize, top: &[f32]) -> Option<f64> {
     if count == 0 {
-        return 0.0;
+        return Some(0.0);
     }
     let rank = (95 * count).div_ceil(100).clamp(1, count);
-    let idx = count - rank;
-    top.get(idx).map_or(f64::NAN, |&v| v as f64)
+    top.get(count - rank).map(|&v| v as f64)
 }
 
-/// The metrics of one variant from its read-back summary (stress folds in f64, as
-/// `metrics::Accumulator::finish`).
-pub fn metrics(p: &Prepared, s: &Summary) -> Metrics {
+/// A variant's read-back words: its cold + fatigue region, record and hot region.
+pub struct Words<'a> {
+    pub cold: &'a [u32],
+    pub record: &'a [u32],
+    /// Hot word k is `hot[k * hot_stride]`.
+    pub hot: &'a [u32],
+    pub hot_stride: usize,
+}
+
+fn fw(w: u32) -> f32 {
+    f32::from_bits(w)
+}
+
+/// The metrics of one variant from its words, finished on the host in f64 as
+/// `metrics::Accumulator::finish` does; `Err` when it must rerun on the CPU.
+pub fn metrics(p: &Prepared, w: &Words<'_>, spectrum: &mut Spectrum) -> Result<Metrics, Rerun> {
+    let cw = |i: usize| w.cold[i];
+    if cw(c::STATUS) & c::STATUS_FATIGUE_OVERFLOW != 0 {
+        return Err(Rerun::FatigueStack);
+    }
+    let spec = p.window();
+    let (s, stresses) = (p.reduced.slots(), 4 * p.reduced.segments);
+    let hot = |k: usize| fw(w.hot[k * w.hot_stride]);
+    let seg = |k: usize| 2 * s + 4 * k;
     let stress = StressFold::new(
         p.reduced.segments,
         &p.reduced.static_top,
         &p.reduced.static_bottom,
-        |k| (s.dmax[OUT_STRESS + k] as f64, s.dmin[OUT_STRESS + k] as f64),
+        |k| (hot(seg(k)) as f64, hot(seg(k) + 1) as f64),
         p.reduced.breaking_strength,
     );
-    let (amax, amin) = (s.acc_max as f64, s.acc_min as f64);
-    let count = s.count.max(1) as f64;
-    let (pp_count, pp_max, top) = pp_final(s);
+    let (amax, amin) = (fw(cw(c::ACC_MAX)) as f64, fw(cw(c::ACC_MIN)) as f64);
+    let count = cw(c::COUNT) as u64;
+    let topk: Vec<f32> = w.cold[c::TOPK..c::TOPK + TOPK]
+        .iter()
+        .map(|&x| fw(x))
+        .collect();
+    let (pp_count, pp_max, top) = pp_final(
+        cw(c::PP_COUNT) as usize,
+        fw(cw(c::PP_MAX)),
+        cw(c::PP_SIGN) as i32,
+        fw(cw(c::PP_PREV)),
+        fw(cw(c::PP_CUR)),
+        &topk,
+    );
     // As on the CPU: never an unweighted value under a weighted name.
     let weighted = WkModal::new(p.grid.dt).is_some();
-    Metrics {
+    let (wk_max, wk_a95) = if weighted {
+        (pp_max, a95(pp_count, &top).ok_or(Rerun::A95)?)
+    } else {
+        (f64::NAN, f64::NAN)
+    };
+    // The spectrum of the decimated record, as the CPU takes it.
+    let n_rec = (cw(c::REC_N) as usize).min(w.record.len());
+    let record: Vec<f64> = w.record[..n_rec].iter().map(|&x| fw(x) as f64).collect();
+    let rate = 1.0 / (Decimator::factor(spec.dt) as f64 * spec.dt);
+    let dominant_freq_hz = spectrum.dominant_frequency(&record, rate);
+    let vib_duration_s = duration(&spec, window_samples(p), w.cold);
+    // Rainflow: the GPU's stacks (dynamic stress) plus the constant static stress are the
+    // CPU counter's state; the residue and the folds are the CPU's own code.
+    let mut counter = Counter::new();
+    counter.reset(p.reduced.segments, spec.fatigue);
+    let mut depth = 0usize;
+    let channels: Vec<ChannelState> = (0..stresses)
+        .map(|k| {
+            let fb = c::LEN + k * F_LEN;
+            let n = (w.cold[fb + f::DEPTH] as usize).min(regions::FATIGUE_STACK);
+            depth = depth.max(w.cold[fb + f::MAX_DEPTH] as usize);
+            let st = p.reduced.static_top[k];
+            ChannelState {
+                stack: w.cold[fb + f::STACK..fb + f::STACK + n]
+                    .iter()
+                    .map(|&x| st + fw(x) as f64)
+                    .collect(),
+                damage: fw(w.cold[fb + f::DAMAGE]) as f64,
+                cycles: fw(w.cold[fb + f::CYCLES]) as f64,
+                max_range: fw(w.cold[fb + f::MAX_RANGE]) as f64,
+                undefined: w.cold[fb + f::FLAGS] & f::UNDEFINED != 0,
+                last: st + hot(seg(k) + 2) as f64,
+                dir: hot(seg(k) + 3) as f64,
+            }
+        })
+        .collect();
+    counter.restore(count > 0, depth, &channels);
+    let fatigue = counter.finish(count as f64 * spec.dt);
+    Ok(Metrics {
         acc_peak: amax.abs().max(amin.abs()),
         acc_pp: amax - amin,
-        acc_rms: (s.acc_sq as f64 / count).sqrt(),
-        acc_wk_max_pp: if weighted { pp_max } else { f64::NAN },
-        acc_wk_a95_pp: if weighted {
-            a95(pp_count, &top)
-        } else {
-            f64::NAN
-        },
-        dominant_freq_hz: None,
-        vib_duration_s: None,
+        acc_rms: (fw(cw(c::ACC_SQ)) as f64 / count.max(1) as f64).sqrt(),
+        acc_wk_max_pp: wk_max,
+        acc_wk_a95_pp: wk_a95,
+        dominant_freq_hz,
+        vib_duration_s,
         stress_max_mpa: stress.max_mpa,
         stress_min_mpa: stress.min_mpa,
         stress_dyn_pp_mpa: stress.dyn_pp_mpa,
         safety_factor_min: stress.safety_factor,
-        rope_code: crate::model::en81::RopeCode::new(&p.params),
-        // Rope fatigue is counted on the CPU only for now: empty columns (issue 13, item 4).
-        fatigue: None,
+        rope_code: spec.rope_code,
+        fatigue: Some(fatigue),
         dt: p.grid.dt,
         steps: p.grid.integrated(),
         sections: stress.sections,
         ride: None,
+    })
+}
+
+/// `vibration_duration` from the GPU's streamed tracker: the same peak, last exceedance
+/// of 10 % of it and interpolation to the next sample as the CPU's pass over the stored
+/// history.
+fn duration(spec: &WindowSpec, samples: u64, cold: &[u32]) -> Option<f64> {
+    let span = duration_span(spec, samples)?;
+    let flags = cold[c::VD_FLAGS];
+    if span.end <= span.first || flags & c::VD_ANY == 0 || flags & c::VD_NONFINITE != 0 {
+        return None;
     }
+    let peak = fw(cold[c::VD_PEAK]) as f64;
+    if !(peak > 0.0 && peak.is_finite()) {
+        return None;
+    }
+    let threshold = 0.1 * peak;
+    let last = cold[c::VD_LAST] as u64;
+    let a = fw(cold[c::VD_DLAST]) as f64;
+    let frac = if flags & c::VD_NEXT != 0 && last + 1 < span.end {
+        let b = fw(cold[c::VD_DNEXT]) as f64;
+        if a > b {
+            ((a - threshold) / (a - b)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    } else {
+        0.0
+    };
+    Some(((last - span.first) as f64 + frac) * spec.dt + span.lag)
 }
