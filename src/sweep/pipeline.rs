@@ -273,14 +273,14 @@ pub fn finish(
     }
     let mut computed = 0u64;
     let mut steps = 0.0;
-    for i in 0..n {
-        if let Some(r) = out[i].take() {
-            let c = checked(r, &stage.params[i]);
+    for (slot, params) in out.iter_mut().zip(&stage.params) {
+        if let Some(r) = slot.take() {
+            let c = checked(r, params);
             if let Ok(m) = &c {
                 steps += m.steps as f64;
             }
             computed += 1;
-            out[i] = Some(c);
+            *slot = Some(c);
         }
     }
     // Copies; a variant whose twin failed (or is no longer known) is integrated itself.

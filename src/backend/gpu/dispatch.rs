@@ -90,6 +90,9 @@ fn prefix(b: &wgpu::Buffer, size: u64) -> wgpu::BindingResource<'_> {
     })
 }
 
+/// A batch member and the arena offsets of its dynamics and model blocks.
+type Placed = (usize, (u32, u32));
+
 /// Distinct dynamics and model blocks, each uploaded once and found again by content.
 pub struct Arena {
     buffer: wgpu::Buffer,
@@ -466,7 +469,7 @@ impl Engine {
         &mut self,
         hosts: &[HostVariant],
         members: &[usize],
-    ) -> Result<Vec<(usize, (u32, u32))>, Error> {
+    ) -> Result<Vec<Placed>, Error> {
         for attempt in 0..2 {
             if self.arena.is_none() {
                 let need: usize = members
