@@ -255,43 +255,122 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
     })
 }
 
+/// Most distinct variants the GPU bench prepares; a larger batch reuses them in turn (the
+/// GPU uploads each variant's header, window and state whatever it shares, and each
+/// distinct model once, so the device work is that of a batch of distinct variants with
+/// the same models, without 1e6 preparations on the host).
+pub const GPU_DISTINCT: usize = 2000;
+
 /// GPU figure for the same batch.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct GpuTiming {
     pub adapter: String,
+    /// A software renderer (Mesa lavapipe): no hardware-GPU figure.
+    pub software: bool,
+    /// The kernel that ran (`--kernel`, or the probe's choice) and why.
+    pub kernel: String,
+    /// Variants per batch and batches in flight.
+    pub batch: usize,
+    pub depth: usize,
+    pub variants: usize,
+    /// Distinct prepared variants behind them ([`GPU_DISTINCT`] at most).
+    pub distinct: usize,
+    pub variant_steps: u64,
     pub median_s: f64,
     pub variant_steps_per_s: f64,
+    /// Variants the GPU could not finish exactly (a sweep reruns them on the CPU).
+    pub reruns: usize,
+    /// Distinct dynamics / model blocks uploaded (each once).
+    pub blocks_uploaded: usize,
+    /// The context's decisions (kernel and batch probes).
+    pub notes: Vec<String>,
+    /// What the user must know (a software adapter).
+    pub warnings: Vec<String>,
 }
 
-/// Times the GPU backend on the prepared batch (integration + readback).
-pub fn gpu(spec: &BenchSpec) -> Result<GpuTiming, Error> {
+/// Times the GPU backend on the bench batch through the sweep's pipeline (batches of the
+/// probed size, `options.depth` in flight; host work, transfers, dispatches, readback and
+/// the host's finishing of the metrics), after one warm-up batch that also runs the
+/// kernel probe.
+pub fn gpu(spec: &BenchSpec, options: crate::backend::gpu::GpuOptions) -> Result<GpuTiming, Error> {
+    use crate::backend::Accelerator;
     spec.check()?;
-    let chosen = crate::backend::gpu_engine(
-        crate::backend::BackendChoice::Gpu,
-        crate::backend::gpu::GpuOptions::default(),
-        None,
-        false,
-    )?;
-    let name = chosen.name;
+    let chosen =
+        crate::backend::gpu_engine(crate::backend::BackendChoice::Gpu, options, None, false)?;
+    let (name, warnings) = (chosen.name, chosen.warnings);
     let ctx = chosen
         .gpu
         .ok_or_else(|| Error::Gpu("no GPU adapter found".into()))?;
-    let prepared: Vec<Prepared> = cpu::prepare_all(&batch(spec))
+    let distinct = spec.variants.clamp(1, GPU_DISTINCT);
+    let sub = BenchSpec {
+        variants: distinct,
+        ..*spec
+    };
+    let prepared: Vec<Prepared> = cpu::prepare_all(&batch(&sub))
         .into_iter()
         .collect::<Result<_, _>>()
         .map_err(Error::Usage)?;
-    let refs: Vec<&Prepared> = prepared.iter().collect();
-    let steps: f64 = prepared.iter().map(|p| p.grid.integrated() as f64).sum();
+    let refs: Vec<&Prepared> = (0..spec.variants)
+        .map(|i| &prepared[i % distinct])
+        .collect();
+    let steps: u64 = refs.iter().map(|p| p.grid.integrated()).sum();
+    let per = ctx
+        .batch_variants(refs.first().copied())
+        .unwrap_or(refs.len())
+        .max(1);
+    let depth = ctx.depth();
+    let chunks: Vec<&[&Prepared]> = refs.chunks(per).collect();
+    let run_all = || -> Result<usize, Error> {
+        let mut queue = std::collections::VecDeque::new();
+        let (mut next, mut reruns) = (0, 0);
+        while next < chunks.len() || !queue.is_empty() {
+            while next < chunks.len() && queue.len() < depth {
+                queue.push_back((ctx.submit(chunks[next])?, next));
+                next += 1;
+            }
+            if let Some((p, i)) = queue.pop_front() {
+                reruns += ctx
+                    .collect(p, chunks[i])?
+                    .iter()
+                    .filter(|r| r.is_err())
+                    .count();
+            }
+        }
+        Ok(reruns)
+    };
+    // Warm-up: compiles the pipelines and runs the kernel probe outside the timing.
+    if let Some(first) = chunks.first() {
+        let p = ctx.submit(first)?;
+        ctx.collect(p, first)?;
+    }
     let mut t = Vec::new();
+    let mut reruns = 0;
     for _ in 0..spec.repeats.max(1) {
         let s = Instant::now();
-        ctx.run(&refs)?;
+        reruns = run_all()?;
         t.push(s.elapsed().as_secs_f64());
     }
     let m = median(t);
+    let d = ctx.decisions();
+    let kernel = match (ctx.options().kernel, d.kernel) {
+        (crate::backend::gpu::KernelChoice::Fixed(k), _) => format!("{} (--kernel)", k.name()),
+        (_, Some(k)) => format!("{} (auto)", k.name()),
+        (_, None) => "auto".into(),
+    };
     Ok(GpuTiming {
         adapter: name,
+        software: ctx.adapter().software,
+        kernel,
+        batch: per,
+        depth,
+        variants: spec.variants,
+        distinct,
+        variant_steps: steps,
         median_s: m,
-        variant_steps_per_s: steps / m,
+        variant_steps_per_s: steps as f64 / m.max(1e-12),
+        reruns,
+        blocks_uploaded: ctx.blocks_uploaded(),
+        notes: Accelerator::notes(&ctx),
+        warnings,
     })
 }

@@ -145,6 +145,15 @@ pub struct SweepArgs {
     /// Integrate every variant, also those identical to another for their scenario (same bytes, more time).
     #[arg(long)]
     pub no_dedupe: bool,
+    /// GPU kernel: lanes (a variant per invocation), group (a variant per workgroup), or auto (the faster on a probe of the first batch).
+    #[arg(long, default_value = "auto", value_name = "auto|lanes|group")]
+    pub kernel: String,
+    /// GPU: variants per batch (default: from the adapter's limits and a probe).
+    #[arg(long, value_name = "N")]
+    pub gpu_batch: Option<usize>,
+    /// GPU: batches in flight (default 2; 1: no overlap of host and device work).
+    #[arg(long, value_name = "N")]
+    pub gpu_depth: Option<usize>,
 }
 
 #[derive(Args)]
@@ -184,6 +193,12 @@ pub struct BenchArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// GPU kernel for --backend gpu: lanes, group, or auto (the faster on a probe).
+    #[arg(long, default_value = "auto", value_name = "auto|lanes|group")]
+    pub kernel: String,
+    /// With --backend gpu: time the GPU only (no CPU figure; for batches too large to run on the CPU).
+    #[arg(long)]
+    pub gpu_only: bool,
     /// Time the sensitivity analysis instead (bootstrap of 8 factors x 4096 base points;
     /// the analysis of a synthetic 1.3e6-row folder, ~400 MB in the temp dir, removed after).
     #[arg(long)]

@@ -59,6 +59,40 @@ fn simulate(a: SimulateArgs) -> Result<()> {
     cmd_simulate(&p, scenario, json, out, cycles, yes, plot)
 }
 
+/// The GPU options of `--kernel`, `--gpu-batch` and `--gpu-depth` (usage errors name the
+/// flag, the value and what is valid).
+fn gpu_options(
+    kernel: &str,
+    batch: Option<usize>,
+    depth: Option<usize>,
+) -> Result<elevib::backend::gpu::GpuOptions, elevib::Error> {
+    use elevib::backend::gpu::{GpuOptions, KernelChoice, MAX_DEPTH};
+    let choice = KernelChoice::parse(kernel).ok_or_else(|| {
+        let shown: String = kernel.chars().take(40).collect();
+        elevib::Error::Usage(format!(
+            "--kernel `{shown}` is not valid: use {}",
+            KernelChoice::NAMES
+        ))
+    })?;
+    if batch == Some(0) {
+        return Err(elevib::Error::Usage(
+            "--gpu-batch 0 is not valid: use at least 1 variant per batch".into(),
+        ));
+    }
+    if let Some(d) = depth.filter(|&d| d == 0 || d > MAX_DEPTH) {
+        return Err(elevib::Error::Usage(format!(
+            "--gpu-depth {d} is not valid: use 1 to {MAX_DEPTH} batches in flight"
+        )));
+    }
+    let default = GpuOptions::default();
+    Ok(GpuOptions {
+        kernel: choice,
+        batch,
+        depth: depth.unwrap_or(default.depth),
+        ..default
+    })
+}
+
 fn sweep(a: SweepArgs) -> Result<()> {
     use elevib::sweep::exec;
     let SweepArgs {
@@ -74,8 +108,12 @@ fn sweep(a: SweepArgs) -> Result<()> {
         quiet,
         no_analysis,
         no_dedupe,
+        kernel,
+        gpu_batch,
+        gpu_depth,
     } = a;
     set_threads(threads)?;
+    let gpu = gpu_options(&kernel, gpu_batch, gpu_depth)?;
     let spec = elevib::sweep::spec::SweepSpec::load(&file)?;
     for w in spec.design.warnings() {
         errln!("warning: {w}");
@@ -153,7 +191,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
         yes,
         progress: !quiet,
         dedupe: !no_dedupe,
-        gpu: Default::default(),
+        gpu,
     };
     let summary = exec::run(&spec, &opts)?;
     // The page is written before anything is printed, so a closed stdout cannot lose it.
@@ -318,6 +356,24 @@ fn merge(a: MergeArgs) -> Result<()> {
     results_page(&out)
 }
 
+/// The bench's GPU line (and its decisions), compared with the CPU figure when there is one.
+fn gpu_line(g: &elevib::bench::GpuTiming, cpu_rate: Option<f64>) -> String {
+    let vs = cpu_rate.map_or(String::new(), |c| {
+        format!(
+            ", {:.1}x the CPU integrate-only figure",
+            g.variant_steps_per_s / c
+        )
+    });
+    let mut s = format!(
+        "{}  {:.3e} variant-steps/s ({:.3} s for {} variants, {} distinct; kernel {}, batch {}, {} in flight, {} blocks uploaded, {} reruns){vs}",
+        g.adapter, g.variant_steps_per_s, g.median_s, g.variants, g.distinct, g.kernel, g.batch, g.depth, g.blocks_uploaded, g.reruns
+    );
+    for n in &g.notes {
+        s.push_str(&format!("\n  gpu: {n}"));
+    }
+    s
+}
+
 fn bench(a: BenchArgs) -> Result<()> {
     let BenchArgs {
         backend,
@@ -328,6 +384,8 @@ fn bench(a: BenchArgs) -> Result<()> {
         segments,
         json,
         sensitivity,
+        kernel,
+        gpu_only,
     } = a;
     set_threads(threads)?;
     if sensitivity {
@@ -347,10 +405,13 @@ fn bench(a: BenchArgs) -> Result<()> {
         repeats,
         segments,
     };
-    let cpu = elevib::bench::cpu(&spec)?;
+    let gpu_opts = gpu_options(&kernel, None, None)?;
     let gpu = match backend.as_str() {
+        "cpu" if gpu_only => {
+            return Err(elevib::Error::Usage("bench: --gpu-only needs --backend gpu".into()).into())
+        }
         "cpu" => None,
-        "gpu" => Some(elevib::bench::gpu(&spec)?),
+        "gpu" => Some(elevib::bench::gpu(&spec, gpu_opts)?),
         other => {
             return Err(elevib::Error::Usage(format!(
                 "--backend `{other}` is not valid for bench: use cpu or gpu"
@@ -358,6 +419,20 @@ fn bench(a: BenchArgs) -> Result<()> {
             .into())
         }
     };
+    if let Some(g) = &gpu {
+        for w in &g.warnings {
+            errln!("warning: {w}");
+        }
+    }
+    if let (true, Some(g)) = (gpu_only, &gpu) {
+        if json {
+            outln!("{}", serde_json::json!({"cpu": null, "gpu": g}));
+        } else {
+            outln!("{}", gpu_line(g, None));
+        }
+        return Ok(());
+    }
+    let cpu = elevib::bench::cpu(&spec)?;
     if json {
         outln!("{}", serde_json::json!({"cpu": cpu, "gpu": gpu}));
     } else {
@@ -388,13 +463,10 @@ fn bench(a: BenchArgs) -> Result<()> {
             ms(ph.total_s), ms(ph.model_s), ms(ph.modes_s), ms(ph.complex_modes_s), ms(ph.reduced_s), ms(ph.pack_s),
             ph.slots, ph.real_slots, ph.models_timed
         );
-        if let Some(g) = gpu {
+        if let Some(g) = &gpu {
             outln!(
-                "gpu  ({})  {:.3e} variant-steps/s ({:.3} s), {:.1}x the CPU integrate-only figure",
-                g.adapter,
-                g.variant_steps_per_s,
-                g.median_s,
-                g.variant_steps_per_s / cpu.integrate_only.variant_steps_per_s
+                "{}",
+                gpu_line(g, Some(cpu.integrate_only.variant_steps_per_s))
             );
         }
     }

@@ -465,11 +465,7 @@ impl Engine {
 
     /// Places the blocks of `members` in the arena (a fresh, larger one when they do not
     /// fit; in-flight batches keep the old one alive).
-    fn place(
-        &mut self,
-        hosts: &[HostVariant],
-        members: &[usize],
-    ) -> Result<Vec<Placed>, Error> {
+    fn place(&mut self, hosts: &[HostVariant], members: &[usize]) -> Result<Vec<Placed>, Error> {
         for attempt in 0..2 {
             if self.arena.is_none() {
                 let need: usize = members

@@ -95,6 +95,8 @@ use dispatch::{Engine, InFlight, Stepping};
 pub const DEFAULT_STEPS_PER_DISPATCH: u32 = 1024;
 /// Default batches in flight.
 pub const DEFAULT_DEPTH: usize = 2;
+/// Most batches in flight (`--gpu-depth`): each holds its own device buffers.
+pub const MAX_DEPTH: usize = 8;
 
 /// The documented GPU-vs-CPU tolerance of every metric column that the GPU computes
 /// (name, relative tolerance, absolute tolerance in the column's unit): a value passes
