@@ -686,3 +686,176 @@ fn a_travel_sweep_runs_its_trips_on_the_cpu_and_fills_the_ride_columns() {
         .metrics
         .contains_key("ride_acc_max"));
 }
+
+/// A pipelined stand-in for the GPU: `submit` computes a batch with the CPU's own numbers
+/// and hands it back as a pending batch, `collect` returns it; the batch size and the
+/// depth are the engine's. From the `fail_at`-th collect on, it fails like a lost device
+/// (with later batches already submitted); variants whose load is 1 come back as reruns
+/// (a reversal stack that overflowed on the GPU).
+struct Pipelined {
+    batch: usize,
+    depth: usize,
+    fail_at: Option<u32>,
+    collects: std::cell::Cell<u32>,
+    in_flight: std::rc::Rc<std::cell::Cell<usize>>,
+    most_in_flight: std::rc::Rc<std::cell::Cell<usize>>,
+}
+
+impl Pipelined {
+    fn new(batch: usize, depth: usize, fail_at: Option<u32>) -> Pipelined {
+        Pipelined {
+            batch,
+            depth,
+            fail_at,
+            collects: std::cell::Cell::new(0),
+            in_flight: Default::default(),
+            most_in_flight: Default::default(),
+        }
+    }
+}
+
+impl elevib::backend::Accelerator for Pipelined {
+    fn run(
+        &self,
+        v: &[&elevib::simulate::Prepared],
+    ) -> Result<Vec<elevib::metrics::Metrics>, elevib::Error> {
+        Ok(v.iter().map(|p| p.run()).collect())
+    }
+
+    fn submit(
+        &self,
+        v: &[&elevib::simulate::Prepared],
+    ) -> Result<elevib::backend::Pending, elevib::Error> {
+        self.in_flight.set(self.in_flight.get() + 1);
+        self.most_in_flight
+            .set(self.most_in_flight.get().max(self.in_flight.get()));
+        let out: Vec<elevib::backend::Outcome> = v
+            .iter()
+            .map(|p| {
+                if p.params.car.load == 1.0 {
+                    elevib::backend::Outcome::Rerun(elevib::backend::Rerun::FatigueStack)
+                } else {
+                    elevib::backend::Outcome::Done(Box::new(p.run()))
+                }
+            })
+            .collect();
+        Ok(elevib::backend::Pending::new(out))
+    }
+
+    fn collect(
+        &self,
+        pending: elevib::backend::Pending,
+        v: &[&elevib::simulate::Prepared],
+    ) -> Result<Vec<elevib::backend::Outcome>, elevib::Error> {
+        self.in_flight.set(self.in_flight.get() - 1);
+        self.collects.set(self.collects.get() + 1);
+        if self.fail_at.is_some_and(|k| self.collects.get() >= k) {
+            return Err(elevib::Error::Gpu("device lost (test)".into()));
+        }
+        let out: Vec<elevib::backend::Outcome> = pending.into_inner()?;
+        assert_eq!(out.len(), v.len());
+        Ok(out)
+    }
+
+    fn depth(&self) -> usize {
+        self.depth
+    }
+
+    fn batch_variants(&self, _sample: Option<&elevib::simulate::Prepared>) -> Option<usize> {
+        Some(self.batch)
+    }
+}
+
+/// SMALL with more variants (eccentric and braking, 5 loads x 6 speeds; braking does not
+/// read run.speed, so most braking rows are copies, some from batches still in flight).
+fn pipeline_spec() -> elevib::sweep::spec::SweepSpec {
+    let text = SMALL
+        .replace("steps = 3", "steps = 5")
+        .replace(
+            "values = [2.0, 6.0]",
+            "values = [2.0, 3.0, 4.0, 5.0, 6.0, 7.0]",
+        )
+        .replace("\"sim.duration\" = 1.5", "\"sim.duration\" = 0.3")
+        .replace("\"sim.settle\" = 0.5", "\"sim.settle\" = 0.1");
+    let spec =
+        elevib::sweep::spec::SweepSpec::parse(&text, Path::new("pipe.toml"), "h".into()).unwrap();
+    assert_eq!(spec.len(), 60);
+    spec
+}
+
+#[test]
+fn pipelined_rows_do_not_depend_on_the_batch_size_or_the_depth() {
+    use elevib::sweep::exec::{run_on, Engine};
+    let d = tempfile::tempdir().unwrap();
+    let spec = pipeline_spec();
+    let cpu = d.path().join("cpu");
+    run_on(&spec, &quiet_opts(&cpu), Engine::Cpu, "cpu".into()).unwrap();
+    let want = read(&cpu.join("variants.csv"));
+    for (batch, depth) in [(1, 1), (7, 1), (7, 3), (13, 4), (100, 2)] {
+        let out = d.path().join(format!("b{batch}-d{depth}"));
+        let fake = Pipelined::new(batch, depth, None);
+        let most = fake.most_in_flight.clone();
+        let s = run_on(
+            &spec,
+            &quiet_opts(&out),
+            Engine::Accelerated(Box::new(fake)),
+            "gpu".into(),
+        )
+        .unwrap();
+        assert_eq!(s.failed, 0);
+        assert_eq!(
+            read(&out.join("variants.csv")),
+            want,
+            "batch {batch}, depth {depth}"
+        );
+        // The pipeline kept as many batches in flight as the engine asked for.
+        let batches = 60usize.div_ceil(batch);
+        assert_eq!(
+            most.get(),
+            depth.min(batches),
+            "batch {batch}, depth {depth}"
+        );
+        // Every integrated variant is counted once: on the accelerator, or rerun on the
+        // CPU after a reversal-stack overflow (the load-1 ones).
+        let c = s.run.accelerator.expect("accelerator counts");
+        assert!(c.cpu_fatigue_stack > 0 && c.accelerated > 0, "{c:?}");
+        assert_eq!(c.on_cpu(), c.cpu_fatigue_stack, "{c:?}");
+        assert_eq!(c.accelerated + c.on_cpu(), s.computed, "{c:?}");
+        let json: serde_json::Value =
+            serde_json::from_str(&read(&out.join("summary.json"))).unwrap();
+        assert_eq!(
+            json["run"]["accelerator"]["cpu_fatigue_stack"],
+            c.cpu_fatigue_stack
+        );
+    }
+}
+
+#[test]
+fn a_device_lost_mid_pipeline_loses_no_finished_variant_and_the_rest_runs_on_the_cpu() {
+    use elevib::sweep::exec::{run_on, Engine};
+    let d = tempfile::tempdir().unwrap();
+    let spec = pipeline_spec();
+    let cpu = d.path().join("cpu");
+    run_on(&spec, &quiet_opts(&cpu), Engine::Cpu, "cpu".into()).unwrap();
+    let out = d.path().join("lost");
+    // Batches of 7, 3 in flight; the third collect fails with batches 4 and 5 submitted.
+    let fake = Pipelined::new(7, 3, Some(3));
+    let s = run_on(
+        &spec,
+        &quiet_opts(&out),
+        Engine::Accelerated(Box::new(fake)),
+        "gpu".into(),
+    )
+    .unwrap();
+    assert!(s.run.backend.contains("fallback"), "{}", s.run.backend);
+    assert_eq!((s.variants, s.failed), (60, 0));
+    assert_eq!(
+        read(&out.join("variants.csv")),
+        read(&cpu.join("variants.csv"))
+    );
+    let c = s.run.accelerator.expect("accelerator counts");
+    // The two batches collected before the loss count as the accelerator's; the lost one
+    // and those in flight ran on the CPU.
+    assert!(c.accelerated > 0 && c.cpu_after_failure > 0, "{c:?}");
+    assert_eq!(c.accelerated + c.on_cpu(), s.computed, "{c:?}");
+}

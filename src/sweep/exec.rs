@@ -864,7 +864,7 @@ pub fn run_with(
                 &cache,
                 &in_flight,
                 &mut engine,
-                &mut counts,
+                accelerated.then_some(&mut counts),
                 rep,
             );
             for key in stage.computed_keys() {

@@ -95,7 +95,9 @@ impl Recent {
 }
 
 /// Builds batch `ids` and submits its accelerator share. `in_flight` holds the keys
-/// computed by batches planned before and not finished yet.
+/// computed by batches planned before and not finished yet. `counts` is `Some` in a run
+/// that started on an accelerator (after a failure its batches count as run on the CPU
+/// after the failure).
 #[allow(clippy::too_many_arguments)]
 pub fn prepare(
     spec: &SweepSpec,
@@ -104,7 +106,7 @@ pub fn prepare(
     cache: &Cache,
     in_flight: &HashMap<Key, u64>,
     engine: &mut Engine,
-    counts: &mut AcceleratorCounts,
+    counts: Option<&mut AcceleratorCounts>,
     rep: &mut dyn Reporter,
 ) -> Stage {
     let points: Vec<Option<(Vec<f64>, Scenario)>> = ids.iter().map(|&id| spec.point(id)).collect();
@@ -156,8 +158,14 @@ pub fn prepare(
         pending: None,
         trips,
     };
+    let Some(counts) = counts else {
+        return stage;
+    };
+    counts.cpu_trips += stage.trips.len() as u64;
+    if let Engine::Cpu = engine {
+        counts.cpu_after_failure += stage.prepared.iter().filter(|p| p.is_ok()).count() as u64;
+    }
     if let Engine::Accelerated(acc) = engine {
-        counts.cpu_trips += stage.trips.len() as u64;
         let mut refs = Vec::new();
         for (pos, p) in stage.prepared.iter().enumerate() {
             if let Ok(p) = p {
