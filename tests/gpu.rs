@@ -489,3 +489,160 @@ fn rectangular_pulses_match_the_cpu_path() {
     assert!(variants[2].reduced.excitation.pulse < variants[2].grid.dt);
     matches_cpu(&mut ctx, "rectangular", &variants);
 }
+
+/// Four scenarios x 3 loads x 2 speeds, short runs: every metric column, fatigue included.
+const SWEEP: &str = r#"
+name = "gpu-parity"
+scenarios = ["eccentric", "rail", "braking", "combined"]
+[set]
+"sim.duration" = 1.5
+"sim.settle" = 0.5
+[[axis]]
+key = "car.load"
+values = [0.0, 0.5, 1.0]
+[[axis]]
+key = "run.speed"
+values = [2.0, 6.0]
+"#;
+
+fn sweep_on(
+    dir: &std::path::Path,
+    name: &str,
+    backend: elevib::backend::BackendChoice,
+    gpu: elevib::backend::gpu::GpuOptions,
+) -> (std::path::PathBuf, elevib::sweep::results::Summary) {
+    let spec = elevib::sweep::spec::SweepSpec::parse(
+        SWEEP,
+        std::path::Path::new("parity.toml"),
+        "h".into(),
+    )
+    .expect("valid sweep");
+    let out = dir.join(name);
+    let mut opts = elevib::sweep::exec::SweepOptions::new(&out);
+    opts.backend = backend;
+    opts.gpu = gpu;
+    let s = elevib::sweep::exec::run(&spec, &opts).expect("sweep runs");
+    (out, s)
+}
+
+#[test]
+fn a_gpu_sweep_fills_every_cell_the_cpu_fills_within_the_tolerances() {
+    use elevib::backend::gpu::GpuOptions;
+    use elevib::backend::BackendChoice;
+    if context().is_none() {
+        return;
+    }
+    let d = tempfile::tempdir().expect("temp dir");
+    let (cpu_dir, _) = sweep_on(d.path(), "cpu", BackendChoice::Cpu, GpuOptions::default());
+    let (gpu_dir, s) = sweep_on(d.path(), "gpu", BackendChoice::Gpu, GpuOptions::default());
+    assert!(s.run.backend.starts_with("gpu"), "{}", s.run.backend);
+    assert_eq!(s.failed, 0);
+    // Every integrated variant ran on the GPU (none beyond its bounds, no reruns).
+    let c = s.run.accelerator.expect("accelerator counts");
+    assert_eq!((c.accelerated, c.on_cpu()), (s.computed, 0), "{c:?}");
+    let cpu = elevib::sweep::results::read_rows(&cpu_dir).expect("cpu rows");
+    let gpu = elevib::sweep::results::read_rows(&gpu_dir).expect("gpu rows");
+    assert_eq!(cpu.len(), 24);
+    assert_eq!(cpu.len(), gpu.len());
+    let mut filled = vec![0usize; Metrics::COLUMNS.len()];
+    for (g, c) in gpu.iter().zip(&cpu) {
+        assert_eq!((g.id, &g.values, g.scenario), (c.id, &c.values, c.scenario));
+        for (k, col) in Metrics::COLUMNS.iter().enumerate() {
+            match (g.metrics[k], c.metrics[k]) {
+                (Some(gv), Some(cv)) => {
+                    filled[k] += 1;
+                    let (rel_tol, abs_tol) = TOLERANCES
+                        .iter()
+                        .find(|(n, _, _)| *n == col.name)
+                        .map_or((0.0, 0.0), |&(_, r, a)| (r, a));
+                    assert!(
+                        (gv - cv).abs() <= (rel_tol * cv.abs()).max(abs_tol),
+                        "id {}: {} gpu {gv} cpu {cv}",
+                        c.id,
+                        col.name
+                    );
+                }
+                (None, None) => {}
+                (gv, cv) => panic!("id {}: {} gpu {gv:?} cpu {cv:?}", c.id, col.name),
+            }
+        }
+    }
+    // The sweep exercises the columns the GPU used to leave empty.
+    for name in ["dominant_freq_hz", "vib_duration_s", "fatigue_damage"] {
+        let k = Metrics::COLUMNS
+            .iter()
+            .position(|c| c.name == name)
+            .expect("column");
+        assert!(filled[k] >= 6, "{name} filled in only {} rows", filled[k]);
+    }
+}
+
+#[test]
+fn gpu_sweep_rows_are_identical_whatever_the_batch_size_depth_or_kernel() {
+    use elevib::backend::gpu::{GpuOptions, KernelChoice};
+    use elevib::backend::BackendChoice;
+    if context().is_none() {
+        return;
+    }
+    let d = tempfile::tempdir().expect("temp dir");
+    let mut first: Option<String> = None;
+    for (name, kernel, batch, depth) in [
+        ("auto", KernelChoice::Auto, None, 2),
+        ("lanes-5-1", KernelChoice::Fixed(Kernel::Lanes), Some(5), 1),
+        ("group-7-3", KernelChoice::Fixed(Kernel::Group), Some(7), 3),
+        (
+            "lanes-24-4",
+            KernelChoice::Fixed(Kernel::Lanes),
+            Some(24),
+            4,
+        ),
+    ] {
+        let opts = GpuOptions {
+            kernel,
+            batch,
+            depth,
+            ..GpuOptions::default()
+        };
+        let (dir, s) = sweep_on(d.path(), name, BackendChoice::Gpu, opts);
+        assert_eq!(s.failed, 0, "{name}");
+        let text = std::fs::read_to_string(dir.join("variants.csv")).expect("variants.csv");
+        match &first {
+            None => first = Some(text),
+            Some(f) => assert!(*f == text, "{name}: rows differ from the first run"),
+        }
+    }
+}
+
+#[test]
+fn backend_choice_is_honest_about_a_software_adapter() {
+    use elevib::backend::gpu::GpuOptions;
+    use elevib::backend::{gpu_engine, BackendChoice};
+    let Some(ctx) = context() else { return };
+    if !ctx.adapter().software {
+        eprintln!("SKIPPED: a hardware adapter; the software-adapter messages are not shown");
+        return;
+    }
+    drop(ctx);
+    // --backend gpu takes it, with a warning that it is slower than the CPU.
+    let c = gpu_engine(BackendChoice::Gpu, GpuOptions::default(), None, false).expect("gpu");
+    assert!(c.gpu.is_some() && c.name.contains("software"), "{}", c.name);
+    assert!(
+        c.warnings
+            .iter()
+            .any(|w| w.contains("software") && w.contains("slower")),
+        "{:?}",
+        c.warnings
+    );
+    // auto does not even consider it, and says so.
+    let c = gpu_engine(BackendChoice::Auto, GpuOptions::default(), None, false).expect("auto");
+    assert!(c.gpu.is_none() && c.name == "cpu", "{}", c.name);
+    assert!(c.why.contains("software"), "{}", c.why);
+    // Allowed to probe it, auto measures it slower than the CPU and keeps the CPU.
+    let c = gpu_engine(BackendChoice::Auto, GpuOptions::default(), None, true).expect("auto");
+    assert!(c.gpu.is_none() && c.name == "cpu", "{} {}", c.name, c.why);
+    assert!(
+        c.why.contains("probe") && c.why.contains("CPU"),
+        "{}",
+        c.why
+    );
+}
