@@ -505,6 +505,10 @@ key = "run.speed"
 values = [2.0, 6.0]
 "#;
 
+fn gpu_adapter_name() -> String {
+    context().map_or(String::new(), |c| c.adapter().name.clone())
+}
+
 fn sweep_on(
     dir: &std::path::Path,
     name: &str,
@@ -545,12 +549,17 @@ fn a_gpu_sweep_fills_every_cell_the_cpu_fills_within_the_tolerances() {
     assert_eq!(cpu.len(), 24);
     assert_eq!(cpu.len(), gpu.len());
     let mut filled = vec![0usize; Metrics::COLUMNS.len()];
+    // Worst |gpu - cpu| and relative difference per column (printed for gpu-check.sh).
+    let mut worst = vec![(0.0f64, 0.0f64); Metrics::COLUMNS.len()];
     for (g, c) in gpu.iter().zip(&cpu) {
         assert_eq!((g.id, &g.values, g.scenario), (c.id, &c.values, c.scenario));
         for (k, col) in Metrics::COLUMNS.iter().enumerate() {
             match (g.metrics[k], c.metrics[k]) {
                 (Some(gv), Some(cv)) => {
                     filled[k] += 1;
+                    let diff = (gv - cv).abs();
+                    worst[k].0 = worst[k].0.max(diff);
+                    worst[k].1 = worst[k].1.max(diff / cv.abs().max(1e-300));
                     let (rel_tol, abs_tol) = TOLERANCES
                         .iter()
                         .find(|(n, _, _)| *n == col.name)
@@ -567,6 +576,23 @@ fn a_gpu_sweep_fills_every_cell_the_cpu_fills_within_the_tolerances() {
             }
         }
     }
+    let columns: Vec<serde_json::Value> = TOLERANCES
+        .iter()
+        .map(|&(name, rel_tol, abs_tol)| {
+            let k = Metrics::COLUMNS
+                .iter()
+                .position(|c| c.name == name)
+                .expect("a tolerance names a column");
+            serde_json::json!({
+                "column": name, "rel_tol": rel_tol, "abs_tol": abs_tol,
+                "worst_abs": worst[k].0, "worst_rel": worst[k].1, "rows": filled[k],
+            })
+        })
+        .collect();
+    eprintln!(
+        "gpu-parity: {}",
+        serde_json::json!({"adapter": gpu_adapter_name(), "sweep": "tests/gpu.rs SWEEP (24 variants)", "columns": columns})
+    );
     // The sweep exercises the columns the GPU used to leave empty.
     for name in ["dominant_freq_hz", "vib_duration_s", "fatigue_damage"] {
         let k = Metrics::COLUMNS
