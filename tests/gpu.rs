@@ -672,3 +672,24 @@ fn backend_choice_is_honest_about_a_software_adapter() {
         c.why
     );
 }
+
+#[test]
+fn forty_segments_run_on_the_gpu_and_match_the_cpu() {
+    let Some(mut ctx) = context() else { return };
+    let mut variants = Vec::new();
+    // Short (lavapipe steps 301 slots x 162 outputs slowly): a steady eccentric start.
+    for sc in [Scenario::Eccentric] {
+        let mut p = params(0.5, 4.0, 2.0, sc);
+        p.hoistway.segments = 40;
+        p.sim.duration = 0.15;
+        p.sim.settle = 0.05;
+        variants.push(Prepared::new(&p).expect("valid"));
+    }
+    let l = variants[0].reduced.layout();
+    eprintln!("n = 40: {} slots, {} outputs", l.slots, l.outputs);
+    assert!(
+        variants.iter().all(|v| ctx.accepts(v)),
+        "n = 40 is the GPU's"
+    );
+    matches_cpu(&mut ctx, "n = 40", &variants);
+}
