@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # GPU check for a machine with a GPU (or, with small sizes, Mesa lavapipe): builds, runs
-# the GPU-vs-CPU accuracy tests (tests/gpu.rs, which print the measured worst deviation
-# of every column beside its documented tolerance), then `elevib bench --backend gpu
+# the GPU-vs-CPU accuracy tests (tests/gpu.rs, sweeps/paper.toml included; they print the
+# measured worst deviation of every column beside its documented tolerance), then `elevib bench --backend gpu
 # --gpu-only` for each kernel at each size, and writes ONE JSON file with the adapter,
 # the figures and the tolerances. Meant to finish in under 8 minutes: a run that would
 # start after GPU_CHECK_BUDGET_S is skipped (and listed as skipped), each run has its own
@@ -58,13 +58,14 @@ parity=null
 if $build_ok && [ "${GPU_CHECK_SKIP_TESTS:-0}" != 1 ]; then
     echo "[gpu-check $(elapsed)s] cargo test --release --test gpu" >&2
     tlog="$out/gpu-tests.log"
-    if cargo test --release --test gpu -- --nocapture --test-threads 1 >"$tlog" 2>&1; then
+    # --include-ignored: the parity of the main job, sweeps/paper.toml, too.
+    if cargo test --release --test gpu -- --include-ignored --nocapture --test-threads 1 >"$tlog" 2>&1; then
         tests_status=passed
     else
         tests_status=failed
     fi
-    line=$(grep -m1 '^gpu-parity: ' "$tlog" | sed 's/^gpu-parity: //')
-    [ -n "$line" ] && parity=$line
+    lines=$(grep '^gpu-parity: ' "$tlog" | sed 's/^gpu-parity: //' | paste -sd, -)
+    [ -n "$lines" ] && parity="[$lines]"
 fi
 
 runs=""

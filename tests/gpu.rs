@@ -521,24 +521,74 @@ fn sweep_on(
         "h".into(),
     )
     .expect("valid sweep");
+    sweep_spec_on(&spec, dir, name, backend, gpu)
+}
+
+fn sweep_spec_on(
+    spec: &elevib::sweep::spec::SweepSpec,
+    dir: &std::path::Path,
+    name: &str,
+    backend: elevib::backend::BackendChoice,
+    gpu: elevib::backend::gpu::GpuOptions,
+) -> (std::path::PathBuf, elevib::sweep::results::Summary) {
     let out = dir.join(name);
     let mut opts = elevib::sweep::exec::SweepOptions::new(&out);
     opts.backend = backend;
     opts.gpu = gpu;
-    let s = elevib::sweep::exec::run(&spec, &opts).expect("sweep runs");
+    let s = elevib::sweep::exec::run(spec, &opts).expect("sweep runs");
     (out, s)
 }
 
 #[test]
 fn a_gpu_sweep_fills_every_cell_the_cpu_fills_within_the_tolerances() {
-    use elevib::backend::gpu::GpuOptions;
-    use elevib::backend::BackendChoice;
     if context().is_none() {
         return;
     }
+    let spec = elevib::sweep::spec::SweepSpec::parse(
+        SWEEP,
+        std::path::Path::new("parity.toml"),
+        "h".into(),
+    )
+    .expect("valid sweep");
+    let rows = sweep_parity(&spec, "tests/gpu.rs SWEEP");
+    assert_eq!(rows, 24);
+}
+
+/// The main job (264 variants x 10 s at the auto dt; about 40 s on lavapipe on 2 cores):
+/// `cargo test --release --test gpu -- --ignored` (scripts/gpu-check.sh runs it).
+#[test]
+#[ignore]
+fn the_paper_sweep_on_the_gpu_is_within_the_tolerances() {
+    if context().is_none() {
+        return;
+    }
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/paper.toml");
+    let spec = elevib::sweep::spec::SweepSpec::load(&path).expect("sweeps/paper.toml");
+    assert_eq!(sweep_parity(&spec, "sweeps/paper.toml"), 264);
+}
+
+/// Runs `spec` on the CPU and on the GPU and checks every cell of the GPU's rows against
+/// the CPU's: filled exactly where the CPU's is, within [`TOLERANCES`] (other columns
+/// equal); prints the worst deviation per column (`gpu-parity: {json}`, for
+/// scripts/gpu-check.sh). Returns the row count.
+fn sweep_parity(spec: &elevib::sweep::spec::SweepSpec, label: &str) -> usize {
+    use elevib::backend::gpu::GpuOptions;
+    use elevib::backend::BackendChoice;
     let d = tempfile::tempdir().expect("temp dir");
-    let (cpu_dir, _) = sweep_on(d.path(), "cpu", BackendChoice::Cpu, GpuOptions::default());
-    let (gpu_dir, s) = sweep_on(d.path(), "gpu", BackendChoice::Gpu, GpuOptions::default());
+    let (cpu_dir, _) = sweep_spec_on(
+        spec,
+        d.path(),
+        "cpu",
+        BackendChoice::Cpu,
+        GpuOptions::default(),
+    );
+    let (gpu_dir, s) = sweep_spec_on(
+        spec,
+        d.path(),
+        "gpu",
+        BackendChoice::Gpu,
+        GpuOptions::default(),
+    );
     assert!(s.run.backend.starts_with("gpu"), "{}", s.run.backend);
     assert_eq!(s.failed, 0);
     // Every integrated variant ran on the GPU (none beyond its bounds, no reruns).
@@ -546,7 +596,6 @@ fn a_gpu_sweep_fills_every_cell_the_cpu_fills_within_the_tolerances() {
     assert_eq!((c.accelerated, c.on_cpu()), (s.computed, 0), "{c:?}");
     let cpu = elevib::sweep::results::read_rows(&cpu_dir).expect("cpu rows");
     let gpu = elevib::sweep::results::read_rows(&gpu_dir).expect("gpu rows");
-    assert_eq!(cpu.len(), 24);
     assert_eq!(cpu.len(), gpu.len());
     let mut filled = vec![0usize; Metrics::COLUMNS.len()];
     // Worst |gpu - cpu| and relative difference per column (printed for gpu-check.sh).
@@ -591,7 +640,7 @@ fn a_gpu_sweep_fills_every_cell_the_cpu_fills_within_the_tolerances() {
         .collect();
     eprintln!(
         "gpu-parity: {}",
-        serde_json::json!({"adapter": gpu_adapter_name(), "sweep": "tests/gpu.rs SWEEP (24 variants)", "columns": columns})
+        serde_json::json!({"adapter": gpu_adapter_name(), "sweep": label, "rows": cpu.len(), "columns": columns})
     );
     // The sweep exercises the columns the GPU used to leave empty.
     for name in ["dominant_freq_hz", "vib_duration_s", "fatigue_damage"] {
@@ -601,6 +650,7 @@ fn a_gpu_sweep_fills_every_cell_the_cpu_fills_within_the_tolerances() {
             .expect("column");
         assert!(filled[k] >= 6, "{name} filled in only {} rows", filled[k]);
     }
+    cpu.len()
 }
 
 #[test]
