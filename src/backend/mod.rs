@@ -166,7 +166,7 @@ pub struct Chosen {
 /// The warning for a software adapter.
 pub fn software_warning(a: &gpu::AdapterSummary) -> String {
     format!(
-        "the GPU adapter `{}` ({}) is a software renderer that runs on the CPU: expect it to be far slower than --backend cpu (50-100x on Mesa lavapipe)",
+        "the GPU adapter `{}` ({}) is a software renderer that runs on the CPU: expect it to be far slower than --backend cpu (20-100x on Mesa lavapipe)",
         a.name, a.backend
     )
 }

@@ -360,7 +360,7 @@ fn merge(a: MergeArgs) -> Result<()> {
 fn gpu_line(g: &elevib::bench::GpuTiming, cpu_rate: Option<f64>) -> String {
     let vs = cpu_rate.map_or(String::new(), |c| {
         format!(
-            ", {:.1}x the CPU integrate-only figure",
+            ", {:.3}x the CPU integrate-only figure",
             g.variant_steps_per_s / c
         )
     });
