@@ -726,15 +726,12 @@ fn backend_choice_is_honest_about_a_software_adapter() {
 #[test]
 fn forty_segments_run_on_the_gpu_and_match_the_cpu() {
     let Some(mut ctx) = context() else { return };
-    let mut variants = Vec::new();
     // Short (lavapipe steps 301 slots x 162 outputs slowly): a steady eccentric start.
-    for sc in [Scenario::Eccentric] {
-        let mut p = params(0.5, 4.0, 2.0, sc);
-        p.hoistway.segments = 40;
-        p.sim.duration = 0.15;
-        p.sim.settle = 0.05;
-        variants.push(Prepared::new(&p).expect("valid"));
-    }
+    let mut p = params(0.5, 4.0, 2.0, Scenario::Eccentric);
+    p.hoistway.segments = 40;
+    p.sim.duration = 0.15;
+    p.sim.settle = 0.05;
+    let variants = vec![Prepared::new(&p).expect("valid")];
     let l = variants[0].reduced.layout();
     eprintln!("n = 40: {} slots, {} outputs", l.slots, l.outputs);
     assert!(
