@@ -448,3 +448,246 @@ fn results_page_reads_labelled_and_bare_axis_envelopes() {
     let svg = std::fs::read_to_string(out.join("plots/acc_pp_vs_car_load_rail.svg")).unwrap();
     assert!(svg.contains("COLUMN-MEANING (m/s^2)"));
 }
+
+/// The value of an envelope polyline at x: the largest (`upper`) or smallest y of the
+/// segments over x, so a vertical step counts with its outer end.
+fn envelope_at(line: &[(f64, f64)], x: f64, upper: bool) -> Option<f64> {
+    let mut best: Option<f64> = None;
+    for w in line.windows(2) {
+        let ((xa, ya), (xb, yb)) = (w[0], w[1]);
+        if x < xa.min(xb) || x > xa.max(xb) {
+            continue;
+        }
+        let y = if xb == xa {
+            if upper {
+                ya.max(yb)
+            } else {
+                ya.min(yb)
+            }
+        } else {
+            ya + (yb - ya) * (x - xa) / (xb - xa)
+        };
+        best = Some(match best {
+            None => y,
+            Some(b) if upper => b.max(y),
+            Some(b) => b.min(y),
+        });
+    }
+    // A one-vertex line (one distinct value) is that point.
+    best.or_else(|| line.iter().find(|p| p.0 == x).map(|p| p.1))
+}
+
+/// Deterministic noise in [0, 1) (xorshift of the row number; independent of elevib).
+fn noise(i: u64) -> f64 {
+    let mut s = i.wrapping_mul(0x2545_F491_4F6C_DD1D) | 1;
+    for _ in 0..3 {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+    }
+    (s >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// Rows of the synthetic sweep: 50 speeds (a grid: exact envelope points) x 4000
+/// eccentricities (dense: binned), every 997th row failed.
+const SYN_ROWS: u64 = 200_000;
+
+fn syn_row(i: u64) -> (f64, f64, Option<(f64, f64)>) {
+    let speed = 1.0 + (i % 50) as f64 * 0.1;
+    let ecc = 0.0005 + (i / 50) as f64 * 1e-6;
+    let ok = i % 997 != 13;
+    let stress = 300.0 + 2.0 * speed + 1e4 * ecc + 5.0 * noise(i);
+    let acc = 0.01 * speed * (1.0 + noise(i + SYN_ROWS));
+    (speed, ecc, ok.then_some((stress, acc)))
+}
+
+/// Issue 10 item 4 for the page step: the plots of a large `variants.csv` hold a bounded
+/// sample of points and bounded envelopes (sizes asserted, not RSS or time), while the
+/// envelope is still exact over every row, checked here against the rows themselves.
+#[test]
+fn sweep_plots_of_a_large_csv_hold_a_bounded_sample_and_an_exact_envelope() {
+    use elevib::report::plot::SWEEP_METRICS;
+    use elevib::report::sweep_plot::{
+        SweepScan, ENVELOPE_BINS, MAX_ENVELOPE_POINTS, MAX_PLOT_POINTS,
+    };
+    use std::io::Write as _;
+    let dir = tempfile::tempdir().unwrap();
+    let keys = ["run.speed", "excitation.eccentric.eccentricity"];
+    {
+        let f = std::fs::File::create(dir.path().join("variants.csv")).unwrap();
+        let mut w = std::io::BufWriter::new(f);
+        writeln!(
+            w,
+            "id,{},{},scenario,stress_max_mpa,acc_pp,error,check",
+            keys[0], keys[1]
+        )
+        .unwrap();
+        for i in 0..SYN_ROWS {
+            let (s, e, m) = syn_row(i);
+            match m {
+                Some((y1, y2)) => writeln!(w, "{i},{s},{e},eccentric,{y1},{y2},,0").unwrap(),
+                None => writeln!(w, "{i},{s},{e},eccentric,,,\"bad\",0").unwrap(),
+            }
+        }
+    }
+    let ok = (0..SYN_ROWS).filter(|&i| syn_row(i).2.is_some()).count() as u64;
+    let scan = SweepScan::read(dir.path()).unwrap();
+    let held = scan.held();
+    assert_eq!(held.rows, SYN_ROWS);
+    assert_eq!(held.scenarios, 1);
+    assert!(!held.ranges_from_manifest, "there is no manifest here");
+    // Two plotted metrics, each with one bounded sample shared by its plots.
+    assert_eq!(held.points_max, MAX_PLOT_POINTS);
+    assert_eq!(held.points_total, 2 * MAX_PLOT_POINTS);
+    assert!(held.envelope_slots_max <= MAX_ENVELOPE_POINTS, "{held:?}");
+    assert!(held.distinct_max <= 9, "{held:?}");
+
+    // Exact over every successful row: at each speed the upper and lower lines go
+    // through that speed's extremes; along the eccentricity (binned) no row is outside.
+    let speed_env = scan
+        .envelope("eccentric", "stress_max_mpa", keys[0])
+        .unwrap();
+    let ecc_env = scan
+        .envelope("eccentric", "stress_max_mpa", keys[1])
+        .unwrap();
+    assert!(!speed_env.binned() && speed_env.slots() == 50);
+    assert!(ecc_env.binned() && ecc_env.slots() == ENVELOPE_BINS);
+    let (su, sl) = speed_env.lines();
+    let (eu, el) = ecc_env.lines();
+    let mut hi = [f64::NEG_INFINITY; 50];
+    let mut lo = [f64::INFINITY; 50];
+    for i in 0..SYN_ROWS {
+        let (_, e, m) = syn_row(i);
+        let Some((y, _)) = m else { continue };
+        let k = (i % 50) as usize;
+        hi[k] = hi[k].max(y);
+        lo[k] = lo[k].min(y);
+        assert!(y <= envelope_at(&eu, e, true).unwrap(), "row {i} above");
+        assert!(y >= envelope_at(&el, e, false).unwrap(), "row {i} below");
+    }
+    for k in 0..50 {
+        assert_eq!(su[k], (1.0 + k as f64 * 0.1, hi[k]), "upper at speed {k}");
+        assert_eq!(sl[k], (1.0 + k as f64 * 0.1, lo[k]), "lower at speed {k}");
+    }
+
+    // The plots: every one a sample of MAX_PLOT_POINTS that says so, of a bounded size.
+    let plots = scan.plot(dir.path()).unwrap();
+    assert_eq!(plots.plots.len(), 2 * 2);
+    for p in &plots.plots {
+        assert!(SWEEP_METRICS.contains(&p.metric.as_str()));
+        assert_eq!((p.variants, p.shown), (ok, MAX_PLOT_POINTS));
+        assert!(p.sampled());
+        let svg = std::fs::read_to_string(&p.path).unwrap();
+        let circles = svg.matches("<circle").count();
+        // The points plus one legend marker per colour.
+        assert!(
+            (MAX_PLOT_POINTS..=MAX_PLOT_POINTS + 8).contains(&circles),
+            "{}: {circles} circles",
+            p.path.display()
+        );
+        assert!(svg.contains(&format!("{MAX_PLOT_POINTS} of {ok} variants shown")));
+        assert!(
+            svg.len() < 1_000_000,
+            "{}: {} bytes",
+            p.path.display(),
+            svg.len()
+        );
+    }
+    // The same sample on every read.
+    let again = SweepScan::read(dir.path())
+        .unwrap()
+        .plot(dir.path())
+        .unwrap();
+    for (a, b) in plots.plots.iter().zip(&again.plots) {
+        assert_eq!(
+            std::fs::read(&a.path).unwrap(),
+            std::fs::read(&b.path).unwrap()
+        );
+    }
+}
+
+/// A real sweep of more variants than a plot shows, with an axis of more than 64 values:
+/// the bins come from the manifest's axis ranges, the page says the plots are samples and
+/// the envelope still bounds every row of `variants.csv`.
+#[test]
+fn a_sampled_sweep_plot_bounds_every_row_with_the_manifest_ranges() {
+    use elevib::report::sweep_plot::{SweepScan, MAX_PLOT_POINTS};
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("dense.toml");
+    std::fs::write(
+        &file,
+        r#"
+name = "dense"
+scenario = "eccentric"
+[set]
+"sim.duration" = 0.02
+"sim.settle" = 0.01
+"sim.dt" = 0.001
+[[axis]]
+key = "run.speed"
+min = 1.0
+max = 7.0
+steps = 100
+[[axis]]
+key = "excitation.eccentric.eccentricity"
+min = 0.0005
+max = 0.004
+steps = 60
+"#,
+    )
+    .unwrap();
+    let out = dir.path().join("r");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_elevib"))
+        .args(["sweep", file.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .args(["--quiet", "--backend", "cpu"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let scan = SweepScan::read(&out).unwrap();
+    assert!(scan.held().ranges_from_manifest);
+    assert_eq!(scan.held().points_max, MAX_PLOT_POINTS);
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(
+        html.contains(&format!(
+            "{MAX_PLOT_POINTS} of 6000 variants shown, envelope over all"
+        )),
+        "the page says the plots are samples"
+    );
+    // Every row of the file under the envelope along both keys.
+    let mut rdr = csv::Reader::from_path(out.join("variants.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (cs, ce) = (col("run.speed"), col("excitation.eccentric.eccentricity"));
+    let metric_cols: Vec<(&str, usize)> = ["stress_max_mpa", "acc_pp", "acc_peak"]
+        .iter()
+        .map(|&m| (m, col(m)))
+        .collect();
+    let mut lines = Vec::new();
+    for &(m, _) in &metric_cols {
+        for (k, c) in [("run.speed", cs), ("excitation.eccentric.eccentricity", ce)] {
+            let e = scan.envelope("eccentric", m, k).unwrap();
+            assert_eq!(e.binned(), k == "run.speed", "{m} vs {k}");
+            lines.push((m, c, e.lines()));
+        }
+    }
+    let mut rows = 0;
+    for rec in rdr.records() {
+        let rec = rec.unwrap();
+        rows += 1;
+        for (m, xc, (upper, lower)) in &lines {
+            let mc = metric_cols.iter().find(|q| q.0 == *m).unwrap().1;
+            let x: f64 = rec[*xc].parse().unwrap();
+            let y: f64 = rec[mc].parse().unwrap();
+            assert!(
+                y <= envelope_at(upper, x, true).unwrap(),
+                "{m} above at {x}"
+            );
+            assert!(
+                y >= envelope_at(lower, x, false).unwrap(),
+                "{m} below at {x}"
+            );
+        }
+    }
+    assert_eq!(rows, 6000);
+}

@@ -16,6 +16,7 @@ pub mod page;
 pub mod paper;
 pub mod plot;
 pub mod rope_code;
+pub mod sweep_plot;
 
 mod fig09;
 mod fig10_11;

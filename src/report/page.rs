@@ -2,7 +2,7 @@
 //! script, plots referenced by relative path) that opens from disk with no server. It
 //! shows the run's facts (`summary.json`, `manifest.json`), the envelope of every metric
 //! with units and the ids where it occurs, the envelopes along each axis, the plots
-//! ([`super::plot::plot_sweep_detailed`]) and what every CSV column means.
+//! ([`super::sweep_plot::plot_sweep_detailed`]) and what every CSV column means.
 //!
 //! `summary.json` is read loosely (as JSON values) so both forms of the per-axis
 //! envelopes are shown: labelled `{"min","max","min_id","max_id","unit"}` and the older
@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use serde_json::Value;
 
 use super::columns::Columns;
-use super::plot::{plot_sweep_detailed, SweepPlots};
+use super::sweep_plot::{plot_sweep_detailed, SweepPlots, MAX_PLOT_POINTS};
 use crate::error::Error;
 
 /// What [`results_page`] wrote.
@@ -265,7 +265,7 @@ fn failures(h: &mut String, dir: &Path, s: &Value) {
     let Ok(mut rdr) = csv::Reader::from_path(dir.join("variants.csv")) else {
         return;
     };
-    let Ok(header) = rdr.headers().cloned() else {
+    let Ok(header) = rdr.headers() else {
         return;
     };
     let (Some(idc), Some(ec)) = (
@@ -275,18 +275,19 @@ fn failures(h: &mut String, dir: &Path, s: &Value) {
         return;
     };
     h.push_str("<table>\n<tr><th>id</th><th>error</th></tr>\n");
-    for rec in rdr
-        .records()
-        .filter_map(Result::ok)
-        .filter(|r| r.get(ec).is_some_and(|e| !e.trim().is_empty()))
-        .take(10)
-    {
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"n\">{}</td><td>{}</td></tr>",
-            escape(rec.get(idc).unwrap_or("")),
-            escape(rec.get(ec).unwrap_or(""))
-        );
+    // One reused record: the file may hold millions of rows before the tenth failure.
+    let mut rec = csv::StringRecord::new();
+    let mut shown = 0;
+    while shown < 10 && rdr.read_record(&mut rec).unwrap_or(false) {
+        if rec.get(ec).is_some_and(|e| !e.trim().is_empty()) {
+            shown += 1;
+            let _ = writeln!(
+                h,
+                "<tr><td class=\"n\">{}</td><td>{}</td></tr>",
+                escape(rec.get(idc).unwrap_or("")),
+                escape(rec.get(ec).unwrap_or(""))
+            );
+        }
     }
     h.push_str("</table>\n");
 }
@@ -335,9 +336,13 @@ fn plots_section(h: &mut String, plots: &SweepPlots) {
     if plots.plots.is_empty() {
         h.push_str("<p>No plots.</p>\n");
     } else {
-        h.push_str(
+        let _ = writeln!(
+            h,
             "<p class=\"note\">Each variant is a point, coloured by a second swept key; the \
-             black lines are the envelope (max solid, min dashed) over the other keys.</p>\n",
+             black lines are the envelope (max solid, min dashed) over the other keys. A plot \
+             of more than {MAX_PLOT_POINTS} variants shows {MAX_PLOT_POINTS} of them (the same \
+             ones on every run: a sample by id) and says so; its envelope is over all of \
+             them.</p>",
         );
         let mut scenarios: Vec<&str> = plots.plots.iter().map(|p| p.scenario.as_str()).collect();
         scenarios.dedup();
@@ -353,12 +358,21 @@ fn plots_section(h: &mut String, plots: &SweepPlots) {
                     .map(|f| f.to_string_lossy().into_owned())
                     .unwrap_or_default();
                 let src = format!("plots/{file}");
+                let sample = if p.sampled() {
+                    format!(
+                        "; {} of {} variants shown, envelope over all",
+                        p.shown, p.variants
+                    )
+                } else {
+                    String::new()
+                };
                 let _ = writeln!(
                     h,
                     "<figure><a href=\"{s}\"><img src=\"{s}\" alt=\"{t}\" loading=\"lazy\"></a>\
-                     <figcaption>{t}</figcaption></figure>",
+                     <figcaption>{t}{c}</figcaption></figure>",
                     s = escape(&src),
-                    t = escape(&p.title)
+                    t = escape(&p.title),
+                    c = escape(&sample)
                 );
             }
             h.push_str("</div>\n");
