@@ -402,8 +402,10 @@ fn sweep_writes_a_results_page_whose_references_exist() {
     );
 }
 
+/// The page shows the labelled envelopes of `summary.json` (units and ids from the
+/// file, not recomputed) and no longer reads the old bare `[min, max]` pair.
 #[test]
-fn results_page_reads_labelled_and_bare_axis_envelopes() {
+fn results_page_reads_labelled_axis_envelopes() {
     let dir = tempfile::tempdir().unwrap();
     let out = run_sweep(dir.path());
     let path = out.join("summary.json");
@@ -424,6 +426,15 @@ fn results_page_reads_labelled_and_bare_axis_envelopes() {
             }
         }
     }
+    // One envelope in the old bare form, with numbers found nowhere else.
+    let (_, per) = v["axes"]
+        .as_object_mut()
+        .unwrap()
+        .iter_mut()
+        .next()
+        .unwrap();
+    let (_, points) = per.as_object_mut().unwrap().iter_mut().next().unwrap();
+    points[0]["metrics"]["acc_pp"] = serde_json::json!([111111.0, 222222.0]);
     std::fs::write(&path, serde_json::to_string(&v).unwrap()).unwrap();
     std::fs::write(
         out.join("columns.json"),
@@ -444,6 +455,10 @@ fn results_page_reads_labelled_and_bare_axis_envelopes() {
     ] {
         assert!(html.contains(needle), "page lacks {needle:?}");
     }
+    assert!(
+        !html.contains("1.111e5") && !html.contains("2.222e5"),
+        "a bare [min, max] pair is shown as an envelope"
+    );
     // The y label of the acc_pp plots comes from columns.json.
     let svg = std::fs::read_to_string(out.join("plots/acc_pp_vs_car_load_rail.svg")).unwrap();
     assert!(svg.contains("COLUMN-MEANING (m/s^2)"));

@@ -4,9 +4,9 @@
 //! with units and the ids where it occurs, the envelopes along each axis, the plots
 //! ([`super::sweep_plot::plot_sweep_detailed`]) and what every CSV column means.
 //!
-//! `summary.json` is read loosely (as JSON values) so both forms of the per-axis
-//! envelopes are shown: labelled `{"min","max","min_id","max_id","unit"}` and the older
-//! bare `[min, max]`.
+//! `summary.json` is read loosely (as JSON values), so a page is still written for a
+//! folder whose summary lacks a field; an envelope is the labelled
+//! `{"min","max","min_id","max_id","unit"}` the sweep writes (anything else shows as `-`).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -110,25 +110,16 @@ struct Env {
     unit: Option<String>,
 }
 
-/// One envelope in either form: `{"min","max","min_id","max_id","unit"}` or `[min, max]`.
+/// One labelled envelope `{"min","max","min_id","max_id","unit"}` (ids and unit optional).
 fn envelope_of(v: &Value) -> Option<Env> {
-    match v {
-        Value::Array(a) if a.len() == 2 => Some(Env {
-            min: a[0].as_f64()?,
-            max: a[1].as_f64()?,
-            min_id: None,
-            max_id: None,
-            unit: None,
-        }),
-        Value::Object(o) => Some(Env {
-            min: o.get("min")?.as_f64()?,
-            max: o.get("max")?.as_f64()?,
-            min_id: o.get("min_id").and_then(Value::as_u64),
-            max_id: o.get("max_id").and_then(Value::as_u64),
-            unit: o.get("unit").and_then(Value::as_str).map(str::to_string),
-        }),
-        _ => None,
-    }
+    let o = v.as_object()?;
+    Some(Env {
+        min: o.get("min")?.as_f64()?,
+        max: o.get("max")?.as_f64()?,
+        min_id: o.get("min_id").and_then(Value::as_u64),
+        max_id: o.get("max_id").and_then(Value::as_u64),
+        unit: o.get("unit").and_then(Value::as_str).map(str::to_string),
+    })
 }
 
 fn unit_cell(u: &str) -> String {
@@ -397,8 +388,7 @@ fn axes(h: &mut String, s: &Value, columns: &Columns) {
     h.push_str(
         "<h2>Along each axis</h2>\n<p class=\"note\">For each value of a swept key (or bin, \
          when it takes more than 64 values), the range of each metric over the other keys, \
-         and the ids where the extremes occur when <code>summary.json</code> records them.\
-         </p>\n",
+         and the ids where the extremes occur.</p>\n",
     );
     for (key, per) in axes {
         let Some(per) = per.as_object() else {
@@ -557,13 +547,15 @@ mod tests {
     }
 
     #[test]
-    fn both_envelope_forms_are_read() {
-        let old: Value = serde_json::json!([1.0, 2.0]);
+    fn labelled_envelopes_are_read_and_nothing_else() {
         let new: Value =
             serde_json::json!({"min": 1.0, "max": 2.0, "min_id": 3, "max_id": 4, "unit": "MPa"});
-        let bare = envelope_of(&old).unwrap();
-        assert_eq!((bare.min, bare.max, bare.min_id), (1.0, 2.0, None));
-        assert_eq!(bare.unit, None);
+        // The old bare pair is no envelope any more; nor is a label without its numbers.
+        assert_eq!(envelope_of(&serde_json::json!([1.0, 2.0])), None);
+        assert_eq!(
+            envelope_of(&serde_json::json!({"min": 1.0, "unit": "MPa"})),
+            None
+        );
         let labelled = envelope_of(&new).unwrap();
         assert_eq!(
             labelled,
