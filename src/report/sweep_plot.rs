@@ -1032,17 +1032,30 @@ mod tests {
             .all(|k| k.y == k.id as f64 && k.axes[0] == k.y));
     }
 
-    /// A stride would alias with a grid; the scattered sample shows every column of it.
+    /// A stride would alias with a grid (a stride of 200 over 1000 x 1000 shows 5 of the
+    /// fast axis' values), the first ids show 5 of the slow axis'; the scattered sample
+    /// shows nearly every value of both.
     #[test]
-    fn the_sample_of_a_grid_covers_its_fast_axis() {
+    fn the_sample_of_a_grid_covers_both_its_axes() {
         let mut s = Sample::default();
         for id in 0..1_000_000u64 {
-            s.offer(scatter(id), id, 0.0, &[(id % 1000) as f64]);
+            s.offer(
+                scatter(id),
+                id,
+                0.0,
+                &[(id % 1000) as f64, (id / 1000) as f64],
+            );
         }
-        let mut cols: Vec<u64> = s.rows().iter().map(|k| k.axes[0] as u64).collect();
-        cols.sort();
-        cols.dedup();
-        // 5000 draws from 1000 columns leave about 1000 e^-5 = 7 empty.
-        assert!(cols.len() > 970, "{} of 1000 columns", cols.len());
+        for axis in 0..2 {
+            let mut seen: Vec<u64> = s.rows().iter().map(|k| k.axes[axis] as u64).collect();
+            seen.sort();
+            seen.dedup();
+            // 5000 draws from 1000 values leave about 1000 e^-5 = 7 unseen.
+            assert!(
+                seen.len() > 970,
+                "axis {axis}: {} of 1000 values",
+                seen.len()
+            );
+        }
     }
 }
