@@ -2,11 +2,11 @@
 //! script, plots referenced by relative path) that opens from disk with no server. It
 //! shows the run's facts (`summary.json`, `manifest.json`), the envelope of every metric
 //! with units and the ids where it occurs, the envelopes along each axis, the plots
-//! ([`super::plot::plot_sweep_detailed`]) and what every CSV column means.
+//! ([`super::sweep_plot::plot_sweep_detailed`]) and what every CSV column means.
 //!
-//! `summary.json` is read loosely (as JSON values) so both forms of the per-axis
-//! envelopes are shown: labelled `{"min","max","min_id","max_id","unit"}` and the older
-//! bare `[min, max]`.
+//! `summary.json` is read loosely (as JSON values), so a page is still written for a
+//! folder whose summary lacks a field; an envelope is the labelled
+//! `{"min","max","min_id","max_id","unit"}` the sweep writes (anything else shows as `-`).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use serde_json::Value;
 
 use super::columns::Columns;
-use super::plot::{plot_sweep_detailed, SweepPlots};
+use super::sweep_plot::{plot_sweep_detailed, SweepPlots, MAX_PLOT_POINTS};
 use crate::error::Error;
 
 /// What [`results_page`] wrote.
@@ -110,25 +110,16 @@ struct Env {
     unit: Option<String>,
 }
 
-/// One envelope in either form: `{"min","max","min_id","max_id","unit"}` or `[min, max]`.
+/// One labelled envelope `{"min","max","min_id","max_id","unit"}` (ids and unit optional).
 fn envelope_of(v: &Value) -> Option<Env> {
-    match v {
-        Value::Array(a) if a.len() == 2 => Some(Env {
-            min: a[0].as_f64()?,
-            max: a[1].as_f64()?,
-            min_id: None,
-            max_id: None,
-            unit: None,
-        }),
-        Value::Object(o) => Some(Env {
-            min: o.get("min")?.as_f64()?,
-            max: o.get("max")?.as_f64()?,
-            min_id: o.get("min_id").and_then(Value::as_u64),
-            max_id: o.get("max_id").and_then(Value::as_u64),
-            unit: o.get("unit").and_then(Value::as_str).map(str::to_string),
-        }),
-        _ => None,
-    }
+    let o = v.as_object()?;
+    Some(Env {
+        min: o.get("min")?.as_f64()?,
+        max: o.get("max")?.as_f64()?,
+        min_id: o.get("min_id").and_then(Value::as_u64),
+        max_id: o.get("max_id").and_then(Value::as_u64),
+        unit: o.get("unit").and_then(Value::as_str).map(str::to_string),
+    })
 }
 
 fn unit_cell(u: &str) -> String {
@@ -265,7 +256,7 @@ fn failures(h: &mut String, dir: &Path, s: &Value) {
     let Ok(mut rdr) = csv::Reader::from_path(dir.join("variants.csv")) else {
         return;
     };
-    let Ok(header) = rdr.headers().cloned() else {
+    let Ok(header) = rdr.headers() else {
         return;
     };
     let (Some(idc), Some(ec)) = (
@@ -275,18 +266,19 @@ fn failures(h: &mut String, dir: &Path, s: &Value) {
         return;
     };
     h.push_str("<table>\n<tr><th>id</th><th>error</th></tr>\n");
-    for rec in rdr
-        .records()
-        .filter_map(Result::ok)
-        .filter(|r| r.get(ec).is_some_and(|e| !e.trim().is_empty()))
-        .take(10)
-    {
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"n\">{}</td><td>{}</td></tr>",
-            escape(rec.get(idc).unwrap_or("")),
-            escape(rec.get(ec).unwrap_or(""))
-        );
+    // One reused record: the file may hold millions of rows before the tenth failure.
+    let mut rec = csv::StringRecord::new();
+    let mut shown = 0;
+    while shown < 10 && rdr.read_record(&mut rec).unwrap_or(false) {
+        if rec.get(ec).is_some_and(|e| !e.trim().is_empty()) {
+            shown += 1;
+            let _ = writeln!(
+                h,
+                "<tr><td class=\"n\">{}</td><td>{}</td></tr>",
+                escape(rec.get(idc).unwrap_or("")),
+                escape(rec.get(ec).unwrap_or(""))
+            );
+        }
     }
     h.push_str("</table>\n");
 }
@@ -335,9 +327,13 @@ fn plots_section(h: &mut String, plots: &SweepPlots) {
     if plots.plots.is_empty() {
         h.push_str("<p>No plots.</p>\n");
     } else {
-        h.push_str(
+        let _ = writeln!(
+            h,
             "<p class=\"note\">Each variant is a point, coloured by a second swept key; the \
-             black lines are the envelope (max solid, min dashed) over the other keys.</p>\n",
+             black lines are the envelope (max solid, min dashed) over the other keys. A plot \
+             of more than {MAX_PLOT_POINTS} variants shows {MAX_PLOT_POINTS} of them (the same \
+             ones on every run: a sample by id) and says so; its envelope is over all of \
+             them.</p>",
         );
         let mut scenarios: Vec<&str> = plots.plots.iter().map(|p| p.scenario.as_str()).collect();
         scenarios.dedup();
@@ -353,12 +349,21 @@ fn plots_section(h: &mut String, plots: &SweepPlots) {
                     .map(|f| f.to_string_lossy().into_owned())
                     .unwrap_or_default();
                 let src = format!("plots/{file}");
+                let sample = if p.sampled() {
+                    format!(
+                        "; {} of {} variants shown, envelope over all",
+                        p.shown, p.variants
+                    )
+                } else {
+                    String::new()
+                };
                 let _ = writeln!(
                     h,
                     "<figure><a href=\"{s}\"><img src=\"{s}\" alt=\"{t}\" loading=\"lazy\"></a>\
-                     <figcaption>{t}</figcaption></figure>",
+                     <figcaption>{t}{c}</figcaption></figure>",
                     s = escape(&src),
-                    t = escape(&p.title)
+                    t = escape(&p.title),
+                    c = escape(&sample)
                 );
             }
             h.push_str("</div>\n");
@@ -383,8 +388,7 @@ fn axes(h: &mut String, s: &Value, columns: &Columns) {
     h.push_str(
         "<h2>Along each axis</h2>\n<p class=\"note\">For each value of a swept key (or bin, \
          when it takes more than 64 values), the range of each metric over the other keys, \
-         and the ids where the extremes occur when <code>summary.json</code> records them.\
-         </p>\n",
+         and the ids where the extremes occur.</p>\n",
     );
     for (key, per) in axes {
         let Some(per) = per.as_object() else {
@@ -543,13 +547,15 @@ mod tests {
     }
 
     #[test]
-    fn both_envelope_forms_are_read() {
-        let old: Value = serde_json::json!([1.0, 2.0]);
+    fn labelled_envelopes_are_read_and_nothing_else() {
         let new: Value =
             serde_json::json!({"min": 1.0, "max": 2.0, "min_id": 3, "max_id": 4, "unit": "MPa"});
-        let bare = envelope_of(&old).unwrap();
-        assert_eq!((bare.min, bare.max, bare.min_id), (1.0, 2.0, None));
-        assert_eq!(bare.unit, None);
+        // The old bare pair is no envelope any more; nor is a label without its numbers.
+        assert_eq!(envelope_of(&serde_json::json!([1.0, 2.0])), None);
+        assert_eq!(
+            envelope_of(&serde_json::json!({"min": 1.0, "unit": "MPa"})),
+            None
+        );
         let labelled = envelope_of(&new).unwrap();
         assert_eq!(
             labelled,
