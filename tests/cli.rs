@@ -1,17 +1,7 @@
 //! The real executable: outputs, exports and the exit code 2 + message for bad input.
 
-use std::process::{Command, Output};
-
-fn elevib(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_elevib"))
-        .args(args)
-        .output()
-        .expect("run elevib")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::{elevib, stderr};
 
 /// Exit code 2, no panic, and every `needle` in the message.
 fn rejects(args: &[&str], needles: &[&str]) {

@@ -5,71 +5,19 @@
 //! 2 with a message naming what is wrong).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
 
 use elevib::sweep::exec::{run_with, Engine, Held, Progress, Reporter, SweepOptions};
 use elevib::sweep::results::{self, Manifest};
 use elevib::sweep::spec::SweepSpec;
 
-fn cmd(args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_elevib"));
-    c.args(args).env_remove(elevib::io::failpoint::VAR);
-    c
-}
-
-fn elevib(args: &[&str]) -> Output {
-    cmd(args).output().expect("run elevib")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn ok(o: &Output) {
-    assert!(o.status.success(), "{}", stderr(o));
-}
-
-fn err_with(o: &Output, needles: &[&str]) {
-    let e = stderr(o);
-    assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(!e.contains("panicked"), "{e}");
-    for n in needles {
-        assert!(e.contains(n), "expected {n:?} in {e:?}");
-    }
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.to_str().unwrap().to_string()
-}
-
-fn read(p: &Path) -> String {
-    std::fs::read_to_string(p).unwrap()
-}
+mod common;
+use common::{cmd, elevib, err_with, ok, read, stderr, write, SMALL};
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
-
-/// 12 variants of 1.5 s.
-const SMALL: &str = r#"
-name = "small"
-scenarios = ["eccentric", "braking"]
-[set]
-"sim.duration" = 1.5
-"sim.settle" = 0.5
-"sim.dt" = 0.001
-[[axis]]
-key = "car.load"
-min = 0.0
-max = 1.0
-steps = 3
-[[axis]]
-key = "run.speed"
-values = [2.0, 6.0]
-"#;
 
 /// `speeds` x 16 eccentricities x 2 scenarios of 0.1 s: one model, many cheap variants,
 /// 64 to a batch with one thread; braking reads neither axis (deduplicated).

@@ -5,36 +5,8 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-fn elevib(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_elevib"))
-        .args(args)
-        .env_remove(elevib::io::failpoint::VAR)
-        .output()
-        .expect("run elevib")
-}
-
-fn ok(o: &Output) {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-}
-
-fn err_with(o: &Output, needles: &[&str]) {
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(!e.contains("panicked"), "{e}");
-    for n in needles {
-        assert!(e.contains(n), "expected {n:?} in {e:?}");
-    }
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.to_str().unwrap().to_string()
-}
-
-fn read(p: &Path) -> String {
-    std::fs::read_to_string(p).unwrap()
-}
+mod common;
+use common::{elevib, err_with, ok, read, write};
 
 /// 4 base points x (2 + 2) rows x 2 scenarios = 32 short variants.
 const SALTELLI: &str = r#"

@@ -2,55 +2,9 @@
 //! thread counts, resume, shards + merge, per-variant errors and bad sweep files.
 
 use std::path::Path;
-use std::process::{Command, Output};
 
-fn elevib(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_elevib"))
-        .args(args)
-        .output()
-        .expect("run elevib")
-}
-
-fn ok(o: &Output) {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-}
-
-fn err_with(o: &Output, needles: &[&str]) {
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(!e.contains("panicked"), "{e}");
-    for n in needles {
-        assert!(e.contains(n), "expected {n:?} in {e:?}");
-    }
-}
-
-/// A small, fast sweep: 3 loads x 2 speeds x 2 scenarios = 12 variants of 1.5 s.
-const SMALL: &str = r#"
-name = "small"
-scenarios = ["eccentric", "braking"]
-[set]
-"sim.duration" = 1.5
-"sim.settle" = 0.5
-"sim.dt" = 0.001
-[[axis]]
-key = "car.load"
-min = 0.0
-max = 1.0
-steps = 3
-[[axis]]
-key = "run.speed"
-values = [2.0, 6.0]
-"#;
-
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.to_str().unwrap().to_string()
-}
-
-fn read(p: &Path) -> String {
-    std::fs::read_to_string(p).unwrap()
-}
+mod common;
+use common::{elevib, err_with, ok, read, write, SMALL};
 
 #[test]
 fn results_files_have_the_documented_shape() {
