@@ -177,13 +177,17 @@ pub fn markdown(rep: &Report) -> String {
         };
         match ind {
             Indices::Sobol(res) => {
+                // A dimensionless metric (safety factor) has no unit to print.
+                let unit = if r.unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" {}", r.unit)
+                };
                 let _ = writeln!(
                     s,
-                    "Mean {} {}, standard deviation {} {} over the A and B rows.\n",
+                    "Mean {}{unit}, standard deviation {}{unit} over the A and B rows.\n",
                     sig(res.mean),
-                    r.unit,
                     sig(res.variance.max(0.0).sqrt()),
-                    r.unit
                 );
                 let _ = writeln!(
                     s,
