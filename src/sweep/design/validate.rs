@@ -1,0 +1,528 @@
+//! Axis and method validation, point counts: why a set of axes and a method do not
+//! make a design, said with the axis and the value.
+
+use super::*;
+
+/// Why a set of axes and a method do not make a design.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DesignError {
+    #[error("the design has no axes; add at least one axis to sweep")]
+    NoAxes,
+    #[error("axis #{index} has an empty key; every axis needs a non-empty, unique key")]
+    EmptyKey { index: usize },
+    #[error(
+        "axis `{key}` is defined twice (axes #{first} and #{second}); axis keys must be unique"
+    )]
+    DuplicateKey {
+        key: String,
+        first: usize,
+        second: usize,
+    },
+    #[error("axis `{key}`: the value list is empty; give at least one value")]
+    EmptyList { key: String },
+    #[error(
+        "axis `{key}`: {field} is {value}; values must be finite numbers (not NaN or infinite)"
+    )]
+    NonFinite {
+        key: String,
+        field: String,
+        value: f64,
+    },
+    #[error(
+        "axis `{key}`: value {value} is listed twice (entries #{first} and #{second}); list values must be distinct"
+    )]
+    DuplicateListValue {
+        key: String,
+        value: f64,
+        first: usize,
+        second: usize,
+    },
+    #[error("axis `{key}`: range is inverted (min {min} > max {max}); use min <= max")]
+    InvertedRange { key: String, min: f64, max: f64 },
+    #[error("axis `{key}`: max - min ({max} - {min}) overflows f64; use a narrower range")]
+    SpanOverflow { key: String, min: f64, max: f64 },
+    #[error(
+        "axis `{key}`: log spacing needs min > 0, got min = {min}; use a positive min or linear spacing"
+    )]
+    LogNonPositive { key: String, min: f64 },
+    #[error(
+        "axis `{key}`: steps = 0; a grid range needs steps >= 2 (or steps = 1 with min == max)"
+    )]
+    ZeroSteps { key: String },
+    #[error(
+        "axis `{key}`: steps = 1 but min ({min}) != max ({max}); use steps >= 2 to span the range, or min == max for a single value"
+    )]
+    SingleStepSpan { key: String, min: f64, max: f64 },
+    #[error(
+        "axis `{key}`: min == max == {value} with steps = {steps} repeats one value; use steps = 1 or widen the range"
+    )]
+    DegenerateRange {
+        key: String,
+        value: f64,
+        steps: usize,
+    },
+    #[error("{method}: count = 0; count must be at least 1")]
+    ZeroCount { method: &'static str },
+    #[error(
+        "{method}: count = {count} is too large for {axes} axes; at most {max} points are supported"
+    )]
+    CountTooLarge {
+        method: &'static str,
+        count: u64,
+        axes: usize,
+        max: u64,
+    },
+    #[error(
+        "grid: the point count overflows u64 at axis `{key}` ({so_far} points so far x {len} values); use fewer steps or axes"
+    )]
+    GridTooLarge { key: String, so_far: u64, len: u64 },
+    #[error(
+        "sobol: axis `{key}` would be dimension {dimension}, but at most {max} axes are supported; use lhs or fewer axes"
+    )]
+    TooManySobolAxes {
+        key: String,
+        dimension: usize,
+        max: usize,
+    },
+    #[error("lhs: cannot allocate the permutation table ({cells} entries); use a smaller count")]
+    Allocation { cells: u64 },
+    #[error(
+        "{method}: {found} factor(s); a sensitivity design needs at least 2 axes (factors) to compare"
+    )]
+    TooFewFactors { method: &'static str, found: usize },
+    #[error(
+        "saltelli: {found} factors need Sobol points of dimension {dimension}, but the direction table has {max_dims}; use at most {max} factors (or morris to screen more)"
+    )]
+    TooManySaltelliFactors {
+        found: usize,
+        dimension: usize,
+        max_dims: usize,
+        max: usize,
+    },
+    #[error("morris: levels = {levels}; a Morris grid needs levels >= 2 (4 is usual)")]
+    MorrisLevels { levels: usize },
+    #[error(
+        "morris: trajectories = {trajectories}; at least 2 are needed for the spread sigma and a confidence interval (10 to 50 is usual)"
+    )]
+    MorrisTrajectories { trajectories: usize },
+    #[error(
+        "morris: optimise = {candidates} candidates is fewer than trajectories = {trajectories}; draw at least as many candidates as trajectories kept (Campolongo 2007 used 500 to 1000)"
+    )]
+    MorrisCandidates {
+        candidates: usize,
+        trajectories: usize,
+    },
+    #[error(
+        "morris: optimise = {candidates} with {factors} factors needs {work} distance evaluations; at most {max} are allowed: use fewer candidates"
+    )]
+    MorrisOptimiseTooLarge {
+        candidates: usize,
+        factors: usize,
+        work: u64,
+        max: u64,
+    },
+    #[error(
+        "axis `{key}`: dist = \"{dist}\" applies to sampled designs (lhs, sobol, saltelli, morris); a grid takes `values` or `min`/`max`/`steps`"
+    )]
+    DistOnGrid { key: String, dist: &'static str },
+    #[error("axis `{key}`: {dist} {field} = {value}; {valid}")]
+    DistParam {
+        key: String,
+        dist: &'static str,
+        field: &'static str,
+        value: f64,
+        valid: &'static str,
+    },
+    #[error(
+        "axis `{key}`: a Morris design needs bounded factors (its levels include both ends), but this {dist} is unbounded; give `min` and `max` to truncate it"
+    )]
+    MorrisUnbounded { key: String, dist: &'static str },
+}
+
+/// Validate axes for a method without generating anything.
+pub fn validate(axes: &[Axis], method: &Method) -> Result<(), DesignError> {
+    point_count(axes, method).map(|_| ())
+}
+
+/// Number of points without generating them.
+pub fn point_count(axes: &[Axis], method: &Method) -> Result<u64, DesignError> {
+    if axes.is_empty() {
+        return Err(DesignError::NoAxes);
+    }
+    let mut seen: HashMap<&str, usize> = HashMap::with_capacity(axes.len());
+    for (index, axis) in axes.iter().enumerate() {
+        if axis.key.trim().is_empty() {
+            return Err(DesignError::EmptyKey { index });
+        }
+        if let Some(&first) = seen.get(axis.key.as_str()) {
+            return Err(DesignError::DuplicateKey {
+                key: axis.key.clone(),
+                first,
+                second: index,
+            });
+        }
+        seen.insert(&axis.key, index);
+        validate_axis(
+            axis,
+            matches!(method, Method::Grid),
+            matches!(method, Method::Morris { .. }),
+        )?;
+    }
+    match *method {
+        Method::Grid => grid_count(axes),
+        Method::Lhs { count, .. } => {
+            let count = nonzero_count(count, method)?;
+            let dims = axes.len() as u64;
+            if count.saturating_mul(dims) > MAX_LHS_CELLS {
+                return Err(DesignError::CountTooLarge {
+                    method: method.name(),
+                    count,
+                    axes: axes.len(),
+                    max: MAX_LHS_CELLS / dims,
+                });
+            }
+            Ok(count)
+        }
+        Method::Sobol { count, .. } => {
+            let count = nonzero_count(count, method)?;
+            if let Some(axis) = axes.get(MAX_SOBOL_AXES) {
+                return Err(DesignError::TooManySobolAxes {
+                    key: axis.key.clone(),
+                    dimension: MAX_SOBOL_AXES + 1,
+                    max: MAX_SOBOL_AXES,
+                });
+            }
+            if count > MAX_SOBOL_COUNT {
+                return Err(DesignError::CountTooLarge {
+                    method: method.name(),
+                    count,
+                    axes: axes.len(),
+                    max: MAX_SOBOL_COUNT,
+                });
+            }
+            Ok(count)
+        }
+        Method::Saltelli {
+            count,
+            second_order,
+            ..
+        } => {
+            let k = axes.len();
+            if k < 2 {
+                return Err(DesignError::TooFewFactors {
+                    method: method.name(),
+                    found: k,
+                });
+            }
+            if 2 * k > MAX_SOBOL_AXES {
+                return Err(DesignError::TooManySaltelliFactors {
+                    found: k,
+                    dimension: 2 * k,
+                    max_dims: MAX_SOBOL_AXES,
+                    max: MAX_SALTELLI_FACTORS,
+                });
+            }
+            let count = nonzero_count(count, method)?;
+            let rows = saltelli_rows(k, second_order) as u64;
+            let max = MAX_SOBOL_COUNT.min(u64::MAX / rows);
+            if count > max {
+                return Err(DesignError::CountTooLarge {
+                    method: method.name(),
+                    count,
+                    axes: k,
+                    max,
+                });
+            }
+            Ok(count * rows)
+        }
+        Method::Morris {
+            trajectories,
+            levels,
+            candidates,
+            ..
+        } => {
+            let k = axes.len();
+            if k < 2 {
+                return Err(DesignError::TooFewFactors {
+                    method: method.name(),
+                    found: k,
+                });
+            }
+            if levels < 2 {
+                return Err(DesignError::MorrisLevels { levels });
+            }
+            if trajectories < 2 {
+                return Err(DesignError::MorrisTrajectories { trajectories });
+            }
+            let per = k as u64 + 1;
+            let max = MAX_MORRIS_POINTS / per;
+            if trajectories as u64 > max {
+                return Err(DesignError::CountTooLarge {
+                    method: method.name(),
+                    count: trajectories as u64,
+                    axes: k,
+                    max,
+                });
+            }
+            if let Some(m) = candidates {
+                if m < trajectories {
+                    return Err(DesignError::MorrisCandidates {
+                        candidates: m,
+                        trajectories,
+                    });
+                }
+                let pairs = (m as u128) * (m as u128 - 1) / 2;
+                let work = pairs * u128::from(per * per) * k as u128;
+                if work > u128::from(MAX_MORRIS_OPTIMISE_WORK) {
+                    return Err(DesignError::MorrisOptimiseTooLarge {
+                        candidates: m,
+                        factors: k,
+                        work: u64::try_from(work).unwrap_or(u64::MAX),
+                        max: MAX_MORRIS_OPTIMISE_WORK,
+                    });
+                }
+            }
+            Ok(trajectories as u64 * per)
+        }
+    }
+}
+
+/// Points per Saltelli base point: `k + 2`, or `2k + 2` with second order.
+pub(super) fn saltelli_rows(k: usize, second_order: bool) -> usize {
+    if second_order {
+        2 * k + 2
+    } else {
+        k + 2
+    }
+}
+
+pub(super) fn nonzero_count(count: usize, method: &Method) -> Result<u64, DesignError> {
+    if count == 0 {
+        return Err(DesignError::ZeroCount {
+            method: method.name(),
+        });
+    }
+    // usize is at most 64 bits on every Rust target.
+    Ok(count as u64)
+}
+
+pub(super) fn validate_axis(axis: &Axis, grid: bool, morris: bool) -> Result<(), DesignError> {
+    let key = || axis.key.clone();
+    match &axis.values {
+        AxisValues::Dist(dist) => {
+            if grid {
+                return Err(DesignError::DistOnGrid {
+                    key: key(),
+                    dist: dist.name(),
+                });
+            }
+            validate_dist(&axis.key, dist)?;
+            if morris && !dist.is_bounded() {
+                return Err(DesignError::MorrisUnbounded {
+                    key: key(),
+                    dist: dist.name(),
+                });
+            }
+        }
+        AxisValues::List(values) => {
+            if values.is_empty() {
+                return Err(DesignError::EmptyList { key: key() });
+            }
+            if let Some((i, &value)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(DesignError::NonFinite {
+                    key: key(),
+                    field: format!("list entry #{i}"),
+                    value,
+                });
+            }
+            // Sort indices rather than values so the error can name both entries.
+            let mut order: Vec<usize> = (0..values.len()).collect();
+            order.sort_by(|&a, &b| values[a].total_cmp(&values[b]).then(a.cmp(&b)));
+            if let Some(pair) = order.windows(2).find(|w| values[w[0]] == values[w[1]]) {
+                let (first, second) = (pair[0].min(pair[1]), pair[0].max(pair[1]));
+                return Err(DesignError::DuplicateListValue {
+                    key: key(),
+                    value: values[first],
+                    first,
+                    second,
+                });
+            }
+        }
+        &AxisValues::Range {
+            min,
+            max,
+            steps,
+            spacing,
+        } => {
+            for (field, value) in [("min", min), ("max", max)] {
+                if !value.is_finite() {
+                    return Err(DesignError::NonFinite {
+                        key: key(),
+                        field: field.to_string(),
+                        value,
+                    });
+                }
+            }
+            if min > max {
+                return Err(DesignError::InvertedRange {
+                    key: key(),
+                    min,
+                    max,
+                });
+            }
+            if !(max - min).is_finite() {
+                return Err(DesignError::SpanOverflow {
+                    key: key(),
+                    min,
+                    max,
+                });
+            }
+            if spacing == Spacing::Log && min <= 0.0 {
+                return Err(DesignError::LogNonPositive { key: key(), min });
+            }
+            if grid {
+                match steps {
+                    0 => return Err(DesignError::ZeroSteps { key: key() }),
+                    1 if min != max => {
+                        return Err(DesignError::SingleStepSpan {
+                            key: key(),
+                            min,
+                            max,
+                        })
+                    }
+                    s if s > 1 && min == max => {
+                        return Err(DesignError::DegenerateRange {
+                            key: key(),
+                            value: min,
+                            steps,
+                        })
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Least share of its tail's CDF value a truncated normal / lognormal may keep
+/// between its bounds (below it the inverse CDF has no digits left to resolve the
+/// interval; bounds beyond ~38 sd underflow to no mass at all).
+pub(super) const MIN_TRUNCATED_MASS: f64 = 1e-9;
+
+pub(super) fn validate_dist(key: &str, dist: &Distribution) -> Result<(), DesignError> {
+    let name = dist.name();
+    let bad = |field: &'static str, value: f64, valid: &'static str| DesignError::DistParam {
+        key: key.to_string(),
+        dist: name,
+        field,
+        value,
+        valid,
+    };
+    let finite = |field: &'static str, value: f64| {
+        if value.is_finite() {
+            Ok(())
+        } else {
+            Err(bad(field, value, "it must be a finite number"))
+        }
+    };
+    let bounds = |min: Option<f64>, max: Option<f64>| -> Result<(), DesignError> {
+        if let Some(v) = min {
+            finite("min", v)?;
+        }
+        if let Some(v) = max {
+            finite("max", v)?;
+        }
+        if let (Some(lo), Some(hi)) = (min, max) {
+            if lo >= hi {
+                return Err(bad("min", lo, "the truncation needs min < max"));
+            }
+        }
+        Ok(())
+    };
+    match *dist {
+        Distribution::Normal { mean, sd, min, max } => {
+            finite("mean", mean)?;
+            finite("sd", sd)?;
+            if sd <= 0.0 {
+                return Err(bad("sd", sd, "the standard deviation must be > 0"));
+            }
+            bounds(min, max)?;
+        }
+        Distribution::LogNormal {
+            median,
+            sigma,
+            min,
+            max,
+        } => {
+            finite("median", median)?;
+            finite("sigma", sigma)?;
+            if median <= 0.0 {
+                return Err(bad("median", median, "a lognormal median must be > 0"));
+            }
+            if sigma <= 0.0 {
+                return Err(bad(
+                    "sigma",
+                    sigma,
+                    "sigma (standard deviation of ln x) must be > 0",
+                ));
+            }
+            bounds(min, max)?;
+            if let Some(lo) = min.filter(|&lo| lo < 0.0) {
+                return Err(bad("min", lo, "a lognormal is positive: use min >= 0"));
+            }
+        }
+        Distribution::Triangular { min, mode, max } => {
+            finite("min", min)?;
+            finite("mode", mode)?;
+            finite("max", max)?;
+            if min >= max {
+                return Err(bad("min", min, "a triangular distribution needs min < max"));
+            }
+            if !(min..=max).contains(&mode) {
+                return Err(bad("mode", mode, "the mode must lie in [min, max]"));
+            }
+        }
+    }
+    if let Some((_, mass)) = truncated_normal(dist) {
+        if mass < MIN_TRUNCATED_MASS {
+            let (field, value) = match *dist {
+                Distribution::Normal { min, max, .. }
+                | Distribution::LogNormal { min, max, .. } => min
+                    .map(|v| ("min", v))
+                    .or(max.map(|v| ("max", v)))
+                    .unwrap_or(("min", f64::NAN)),
+                Distribution::Triangular { min, .. } => ("min", min),
+            };
+            return Err(bad(
+                field,
+                value,
+                "the truncation bounds keep too little of the distribution to sample (bounds beyond ~38 sd, or closer than 1e-9 of the tail's mass); move them towards the centre",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Values per axis on a grid.
+pub(super) fn grid_len(values: &AxisValues) -> u64 {
+    match values {
+        AxisValues::List(v) => v.len() as u64,
+        AxisValues::Range { steps, .. } => *steps as u64,
+        // Rejected for grids by validation.
+        AxisValues::Dist(_) => 0,
+    }
+}
+
+pub(super) fn grid_count(axes: &[Axis]) -> Result<u64, DesignError> {
+    axes.iter().try_fold(1u64, |so_far, axis| {
+        let len = grid_len(&axis.values);
+        so_far
+            .checked_mul(len)
+            .ok_or_else(|| DesignError::GridTooLarge {
+                key: axis.key.clone(),
+                so_far,
+                len,
+            })
+    })
+}
