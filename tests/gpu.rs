@@ -740,3 +740,29 @@ fn forty_segments_run_on_the_gpu_and_match_the_cpu() {
     );
     matches_cpu(&mut ctx, "n = 40", &variants);
 }
+
+#[test]
+fn a_variant_the_gpu_cannot_finish_exactly_is_returned_for_a_cpu_rerun() {
+    use elevib::backend::gpu::Rerun;
+    let Some(ctx) = context() else { return };
+    // 6 m/s eccentric (3.2 Hz) for 150 s: about 960 Wk half-cycles, more than the 32
+    // largest values resolve the A95 from (about 20 x 32), beside a short variant.
+    let mut long = params(0.5, 6.0, 2.0, Scenario::Eccentric);
+    long.sim.duration = 150.0;
+    long.sim.settle = 1.0;
+    // A coarse step keeps it short (modes above the Nyquist limit dropped by f_cut).
+    long.sim.dt = Some(0.004);
+    long.sim.f_cut = Some(40.0);
+    let variants = vec![
+        Prepared::new(&params(0.5, 6.0, 2.0, Scenario::Eccentric)).expect("valid"),
+        Prepared::new(&long).expect("valid"),
+    ];
+    let refs: Vec<&Prepared> = variants.iter().collect();
+    let pending = ctx.submit(&refs).expect("submit");
+    let out = ctx.collect(pending, &refs).expect("collect");
+    assert!(out[0].is_ok(), "{:?}", out[0]);
+    assert_eq!(out[1].as_ref().err(), Some(&Rerun::A95));
+    // `run` reruns it on the CPU: the CPU's own numbers.
+    let m = ctx.run(&refs).expect("run");
+    assert_eq!(m[1].values(), variants[1].run().values());
+}
