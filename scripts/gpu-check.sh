@@ -17,7 +17,13 @@
 #   GPU_CHECK_REPEATS   timed repetitions per run, median reported (default 1)
 #   GPU_CHECK_RUN_TIMEOUT_S  timeout of one bench run (default 120)
 #   GPU_CHECK_BUDGET_S  no bench run starts after this many seconds (default 420)
-#   GPU_CHECK_SKIP_BUILD=1   use the binary already in target/release (no cargo build)
+#   GPU_CHECK_SKIP_BUILD=1   use the binary already built (no cargo build)
+#   GPU_CHECK_BIN       the elevib binary (default target/release/elevib)
+#
+# The build and the tests need cargo with the crates at hand (network, or a vendored /
+# cached registry). On a machine that has neither, carry a stripped release binary and run
+# GPU_CHECK_SKIP_BUILD=1 GPU_CHECK_SKIP_TESTS=1 GPU_CHECK_BIN=path/elevib (figures only;
+# the accuracy tests then need a build).
 #   GPU_CHECK_SKIP_TESTS=1   skip the accuracy tests (figures only)
 #   GPU_CHECK_OUT       output folder (default $OUT if set, else target/gpu-check)
 set -u
@@ -50,7 +56,7 @@ if [ "${GPU_CHECK_SKIP_BUILD:-0}" != 1 ]; then
         build_ok=false
     fi
 fi
-bin=target/release/elevib
+bin=${GPU_CHECK_BIN:-target/release/elevib}
 [ -x "$bin" ] || build_ok=false
 
 tests_status=skipped
