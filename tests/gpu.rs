@@ -766,3 +766,59 @@ fn a_variant_the_gpu_cannot_finish_exactly_is_returned_for_a_cpu_rerun() {
     let m = ctx.run(&refs).expect("run");
     assert_eq!(m[1].values(), variants[1].run().values());
 }
+
+/// Reorders the slots (complex modes) of a packed variant: new slot j is old slot
+/// `perm[j]`, in every slot-indexed array of `reduced::layout`.
+fn permute_slots(p: &mut Prepared, perm: &[usize]) {
+    use elevib::reduced::layout::Weight;
+    let l = p.reduced.layout();
+    let s = l.slots;
+    assert_eq!(perm.len(), s);
+    let old = p.packed.clone();
+    let mut starts = vec![l.p_re(), l.p_im(), l.lam_re(), l.lam_im()];
+    for w in [Weight::Start, Weight::Half, Weight::End] {
+        for i in 0..elevib::excitation::INPUTS {
+            for imag in [false, true] {
+                starts.push(l.a(w, i, imag));
+            }
+        }
+    }
+    for b in starts {
+        for (j, &from) in perm.iter().enumerate() {
+            p.packed[b + j] = old[b + from];
+        }
+    }
+    let stride = l.cz_stride();
+    for b in [l.cz_re(), l.cz_im()] {
+        for (j, &from) in perm.iter().enumerate() {
+            p.packed[b + j * stride..b + (j + 1) * stride]
+                .copy_from_slice(&old[b + from * stride..b + (from + 1) * stride]);
+        }
+    }
+}
+
+#[test]
+fn the_gpu_results_do_not_depend_on_the_slot_order() {
+    let Some(mut ctx) = context() else { return };
+    let mut original = Vec::new();
+    for sc in [Scenario::Eccentric, Scenario::Combined, Scenario::Braking] {
+        original.push(Prepared::new(&params(0.5, 4.0, 2.0, sc)).expect("valid"));
+    }
+    let cpu: Vec<Metrics> = original.iter().map(|p| p.run()).collect();
+    let mut permuted = original.clone();
+    for p in &mut permuted {
+        let s = p.reduced.layout().slots;
+        // Reversed, then rotated: no slot keeps its place.
+        let perm: Vec<usize> = (0..s).rev().cycle().skip(s / 3).take(s).collect();
+        permute_slots(p, &perm);
+    }
+    assert_ne!(permuted[0].packed, original[0].packed);
+    let refs: Vec<&Prepared> = permuted.iter().collect();
+    for kernel in [Kernel::Lanes, Kernel::Group] {
+        ctx.set_kernel(kernel);
+        let gpu = ctx.run(&refs).expect("gpu run");
+        for (i, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
+            every_column_within_tolerance(i, g, c);
+        }
+    }
+}
