@@ -753,7 +753,7 @@ fn a_variant_the_gpu_cannot_finish_exactly_is_returned_for_a_cpu_rerun() {
     // A coarse step keeps it short (modes above the Nyquist limit dropped by f_cut).
     long.sim.dt = Some(0.004);
     long.sim.f_cut = Some(40.0);
-    let variants = vec![
+    let variants = [
         Prepared::new(&params(0.5, 6.0, 2.0, Scenario::Eccentric)).expect("valid"),
         Prepared::new(&long).expect("valid"),
     ];
