@@ -4,10 +4,11 @@
 
 use std::time::Instant;
 
-use elevib::backend::gpu::pack::{self, Aux, DynState, Params as GpuParams, Summary};
+use elevib::backend::gpu::dispatch::{variant_bytes, Engine};
+use elevib::backend::gpu::pack::{self, Params as GpuParams, VarRec};
 use elevib::backend::gpu::shader::{self, MAX_OUTPUTS};
 use elevib::backend::gpu::wk::WkModal;
-use elevib::backend::gpu::{bench, GpuContext, Kernel};
+use elevib::backend::gpu::{bench, GpuContext, Kernel, TOLERANCES};
 use elevib::excitation::Scenario;
 use elevib::metrics::signal::WkFilter;
 use elevib::metrics::Metrics;
@@ -71,12 +72,7 @@ fn host_structs_match_wgsl_struct_sizes() {
             .unwrap_or_else(|| panic!("struct {name} not in rk4.wgsl"))
     };
     assert_eq!(size_of("Params") as usize, std::mem::size_of::<GpuParams>());
-    assert_eq!(size_of("Aux") as usize, std::mem::size_of::<Aux>());
-    assert_eq!(
-        size_of("DynState") as usize,
-        std::mem::size_of::<DynState>()
-    );
-    assert_eq!(size_of("Summary") as usize, std::mem::size_of::<Summary>());
+    assert_eq!(size_of("VarRec") as usize, std::mem::size_of::<VarRec>());
 }
 
 #[test]
@@ -235,7 +231,30 @@ fn compare(i: usize, gpu: &Metrics, cpu: &Metrics, w: &mut Worst) {
     );
     assert_eq!((gpu.dt, gpu.steps), (cpu.dt, cpu.steps));
     assert_eq!(gpu.sections.len(), cpu.sections.len());
-    assert!(gpu.dominant_freq_hz.is_none() && gpu.vib_duration_s.is_none());
+    every_column_within_tolerance(i, gpu, cpu);
+}
+
+/// Every scalar column: filled on the GPU exactly where the CPU fills it, within the
+/// documented tolerance ([`TOLERANCES`]); columns not listed there must be equal.
+fn every_column_within_tolerance(i: usize, gpu: &Metrics, cpu: &Metrics) {
+    for ((col, g), c) in Metrics::COLUMNS.iter().zip(gpu.values()).zip(cpu.values()) {
+        match (g, c) {
+            (None, None) => {}
+            (Some(g), Some(c)) => {
+                let (rel_tol, abs_tol) = TOLERANCES
+                    .iter()
+                    .find(|(n, _, _)| *n == col.name)
+                    .map_or((0.0, 0.0), |&(_, r, a)| (r, a));
+                let ok = g == c || (g - c).abs() <= (rel_tol * c.abs()).max(abs_tol);
+                assert!(
+                    ok,
+                    "variant {i}: {} gpu {g} cpu {c} (tolerance rel {rel_tol:e}, abs {abs_tol})",
+                    col.name
+                );
+            }
+            (g, c) => panic!("variant {i}: {} gpu {g:?} cpu {c:?}", col.name),
+        }
+    }
 }
 
 #[test]
@@ -249,7 +268,7 @@ fn batch_of_256_matches_the_cpu_path() {
     let t_cpu = t.elapsed() - t_prep;
     let steps: u64 = prepared.iter().map(|p| p.grid.integrated()).sum();
     // The faster kernel on all 256 variants, the other on every 4th (CI time).
-    for (kernel, every) in [(Kernel::Thread, 1), (Kernel::Group, 4)] {
+    for (kernel, every) in [(Kernel::Lanes, 1), (Kernel::Group, 4)] {
         ctx.set_kernel(kernel);
         let sub: Vec<&Prepared> = refs.iter().copied().step_by(every).collect();
         let t = Instant::now();
@@ -320,28 +339,32 @@ fn split_batches_are_reassembled_in_order() {
         prepared.push(Prepared::new(&p).expect("valid variant"));
     }
     let refs: Vec<&Prepared> = prepared.iter().collect();
-    let whole = ctx.run(&refs).expect("unsplit run");
-    let stride = pack::stride(&refs).expect("packable");
-    assert!(ctx.variants_per_sub_batch(stride).expect("fits") >= refs.len());
-    // The packed data binding is the largest per variant: allow 5 variants per binding.
-    ctx.set_max_binding_for_tests((5 * stride * 4) as u64);
-    let per = ctx.variants_per_sub_batch(stride).expect("fits");
-    assert_eq!(per, 5, "forced sub-batch size");
-    for kernel in [Kernel::Thread, Kernel::Group] {
+    // The largest per-variant binding: allow about 5 variants per binding.
+    let hosts = Engine::host(&refs).expect("packable");
+    let per_variant = hosts
+        .iter()
+        .map(|h| {
+            let (b, a) = variant_bytes(h);
+            b.into_iter().chain([a]).max().unwrap_or(0)
+        })
+        .max()
+        .expect("variants");
+    for kernel in [Kernel::Lanes, Kernel::Group] {
+        ctx.set_max_binding_for_tests(u64::MAX);
         ctx.set_kernel(kernel);
+        let whole = ctx.run(&refs).expect("unsplit run");
+        ctx.set_max_binding_for_tests(5 * per_variant);
         ctx.set_steps_per_dispatch(100);
         let split = ctx.run(&refs).expect("split run");
         assert_eq!(split.len(), whole.len());
         for (i, (s, w)) in split.iter().zip(&whole).enumerate() {
-            let close = |a: f64, b: f64| (a - b).abs() <= 1e-5 * b.abs().max(1e-9);
+            // Same bits: the slicing and the dispatch length change no arithmetic.
             assert!(
-                close(s.acc_pp, w.acc_pp)
-                    && close(s.stress_max_mpa, w.stress_max_mpa)
-                    && close(s.acc_wk_max_pp, w.acc_wk_max_pp)
-                    && s.steps == w.steps,
+                s.values() == w.values() && s.sections == w.sections,
                 "{kernel:?} variant {i}: split {s:?} vs whole {w:?}"
             );
         }
+        ctx.set_steps_per_dispatch(elevib::backend::gpu::DEFAULT_STEPS_PER_DISPATCH);
     }
     // Too small for even one variant: a clear error.
     ctx.set_max_binding_for_tests(64);
@@ -399,7 +422,7 @@ fn mesa_gets_a_runtime_dir_in_tests_and_in_the_binary() {
 fn matches_cpu(ctx: &mut GpuContext, what: &str, variants: &[Prepared]) {
     let refs: Vec<&Prepared> = variants.iter().collect();
     let cpu: Vec<Metrics> = variants.iter().map(|p| p.run()).collect();
-    for kernel in [Kernel::Thread, Kernel::Group] {
+    for kernel in [Kernel::Lanes, Kernel::Group] {
         ctx.set_kernel(kernel);
         let gpu = ctx.run(&refs).expect("gpu run");
         let mut w = Worst::default();
@@ -408,7 +431,7 @@ fn matches_cpu(ctx: &mut GpuContext, what: &str, variants: &[Prepared]) {
         }
         eprintln!("{what}, {kernel:?}: worst {w:?}");
     }
-    ctx.set_kernel(Kernel::Thread);
+    ctx.set_kernel(Kernel::Lanes);
 }
 
 #[test]
@@ -465,4 +488,337 @@ fn rectangular_pulses_match_the_cpu_path() {
     }
     assert!(variants[2].reduced.excitation.pulse < variants[2].grid.dt);
     matches_cpu(&mut ctx, "rectangular", &variants);
+}
+
+/// Four scenarios x 3 loads x 2 speeds, short runs: every metric column, fatigue included.
+const SWEEP: &str = r#"
+name = "gpu-parity"
+scenarios = ["eccentric", "rail", "braking", "combined"]
+[set]
+"sim.duration" = 1.5
+"sim.settle" = 0.5
+[[axis]]
+key = "car.load"
+values = [0.0, 0.5, 1.0]
+[[axis]]
+key = "run.speed"
+values = [2.0, 6.0]
+"#;
+
+fn gpu_adapter_name() -> String {
+    context().map_or(String::new(), |c| c.adapter().name.clone())
+}
+
+fn sweep_on(
+    dir: &std::path::Path,
+    name: &str,
+    backend: elevib::backend::BackendChoice,
+    gpu: elevib::backend::gpu::GpuOptions,
+) -> (std::path::PathBuf, elevib::sweep::results::Summary) {
+    let spec = elevib::sweep::spec::SweepSpec::parse(
+        SWEEP,
+        std::path::Path::new("parity.toml"),
+        "h".into(),
+    )
+    .expect("valid sweep");
+    sweep_spec_on(&spec, dir, name, backend, gpu)
+}
+
+fn sweep_spec_on(
+    spec: &elevib::sweep::spec::SweepSpec,
+    dir: &std::path::Path,
+    name: &str,
+    backend: elevib::backend::BackendChoice,
+    gpu: elevib::backend::gpu::GpuOptions,
+) -> (std::path::PathBuf, elevib::sweep::results::Summary) {
+    let out = dir.join(name);
+    let mut opts = elevib::sweep::exec::SweepOptions::new(&out);
+    opts.backend = backend;
+    opts.gpu = gpu;
+    let s = elevib::sweep::exec::run(spec, &opts).expect("sweep runs");
+    (out, s)
+}
+
+#[test]
+fn a_gpu_sweep_fills_every_cell_the_cpu_fills_within_the_tolerances() {
+    if context().is_none() {
+        return;
+    }
+    let spec = elevib::sweep::spec::SweepSpec::parse(
+        SWEEP,
+        std::path::Path::new("parity.toml"),
+        "h".into(),
+    )
+    .expect("valid sweep");
+    let rows = sweep_parity(&spec, "tests/gpu.rs SWEEP");
+    assert_eq!(rows, 24);
+}
+
+/// The main job (264 variants x 10 s at the auto dt; about 40 s on lavapipe on 2 cores):
+/// `cargo test --release --test gpu -- --ignored` (scripts/gpu-check.sh runs it).
+#[test]
+#[ignore]
+fn the_paper_sweep_on_the_gpu_is_within_the_tolerances() {
+    if context().is_none() {
+        return;
+    }
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("sweeps/paper.toml");
+    let spec = elevib::sweep::spec::SweepSpec::load(&path).expect("sweeps/paper.toml");
+    assert_eq!(sweep_parity(&spec, "sweeps/paper.toml"), 264);
+}
+
+/// Runs `spec` on the CPU and on the GPU and checks every cell of the GPU's rows against
+/// the CPU's: filled exactly where the CPU's is, within [`TOLERANCES`] (other columns
+/// equal); prints the worst deviation per column (`gpu-parity: {json}`, for
+/// scripts/gpu-check.sh). Returns the row count.
+fn sweep_parity(spec: &elevib::sweep::spec::SweepSpec, label: &str) -> usize {
+    use elevib::backend::gpu::GpuOptions;
+    use elevib::backend::BackendChoice;
+    let d = tempfile::tempdir().expect("temp dir");
+    let (cpu_dir, _) = sweep_spec_on(
+        spec,
+        d.path(),
+        "cpu",
+        BackendChoice::Cpu,
+        GpuOptions::default(),
+    );
+    let (gpu_dir, s) = sweep_spec_on(
+        spec,
+        d.path(),
+        "gpu",
+        BackendChoice::Gpu,
+        GpuOptions::default(),
+    );
+    assert!(s.run.backend.starts_with("gpu"), "{}", s.run.backend);
+    assert_eq!(s.failed, 0);
+    // Every integrated variant ran on the GPU (none beyond its bounds, no reruns).
+    let c = s.run.accelerator.expect("accelerator counts");
+    assert_eq!((c.accelerated, c.on_cpu()), (s.computed, 0), "{c:?}");
+    let cpu = elevib::sweep::results::read_rows(&cpu_dir).expect("cpu rows");
+    let gpu = elevib::sweep::results::read_rows(&gpu_dir).expect("gpu rows");
+    assert_eq!(cpu.len(), gpu.len());
+    let mut filled = vec![0usize; Metrics::COLUMNS.len()];
+    // Worst |gpu - cpu| and relative difference per column (printed for gpu-check.sh).
+    let mut worst = vec![(0.0f64, 0.0f64); Metrics::COLUMNS.len()];
+    for (g, c) in gpu.iter().zip(&cpu) {
+        assert_eq!((g.id, &g.values, g.scenario), (c.id, &c.values, c.scenario));
+        for (k, col) in Metrics::COLUMNS.iter().enumerate() {
+            match (g.metrics[k], c.metrics[k]) {
+                (Some(gv), Some(cv)) => {
+                    filled[k] += 1;
+                    let diff = (gv - cv).abs();
+                    worst[k].0 = worst[k].0.max(diff);
+                    worst[k].1 = worst[k].1.max(diff / cv.abs().max(1e-300));
+                    let (rel_tol, abs_tol) = TOLERANCES
+                        .iter()
+                        .find(|(n, _, _)| *n == col.name)
+                        .map_or((0.0, 0.0), |&(_, r, a)| (r, a));
+                    assert!(
+                        (gv - cv).abs() <= (rel_tol * cv.abs()).max(abs_tol),
+                        "id {}: {} gpu {gv} cpu {cv}",
+                        c.id,
+                        col.name
+                    );
+                }
+                (None, None) => {}
+                (gv, cv) => panic!("id {}: {} gpu {gv:?} cpu {cv:?}", c.id, col.name),
+            }
+        }
+    }
+    let columns: Vec<serde_json::Value> = TOLERANCES
+        .iter()
+        .map(|&(name, rel_tol, abs_tol)| {
+            let k = Metrics::COLUMNS
+                .iter()
+                .position(|c| c.name == name)
+                .expect("a tolerance names a column");
+            serde_json::json!({
+                "column": name, "rel_tol": rel_tol, "abs_tol": abs_tol,
+                "worst_abs": worst[k].0, "worst_rel": worst[k].1, "rows": filled[k],
+            })
+        })
+        .collect();
+    eprintln!(
+        "gpu-parity: {}",
+        serde_json::json!({"adapter": gpu_adapter_name(), "sweep": label, "rows": cpu.len(), "columns": columns})
+    );
+    // The sweep exercises the columns the GPU used to leave empty.
+    for name in ["dominant_freq_hz", "vib_duration_s", "fatigue_damage"] {
+        let k = Metrics::COLUMNS
+            .iter()
+            .position(|c| c.name == name)
+            .expect("column");
+        assert!(filled[k] >= 6, "{name} filled in only {} rows", filled[k]);
+    }
+    cpu.len()
+}
+
+#[test]
+fn gpu_sweep_rows_are_identical_whatever_the_batch_size_depth_or_kernel() {
+    use elevib::backend::gpu::{GpuOptions, KernelChoice};
+    use elevib::backend::BackendChoice;
+    if context().is_none() {
+        return;
+    }
+    let d = tempfile::tempdir().expect("temp dir");
+    let mut first: Option<String> = None;
+    for (name, kernel, batch, depth) in [
+        ("auto", KernelChoice::Auto, None, 2),
+        ("lanes-5-1", KernelChoice::Fixed(Kernel::Lanes), Some(5), 1),
+        ("group-7-3", KernelChoice::Fixed(Kernel::Group), Some(7), 3),
+        (
+            "lanes-24-4",
+            KernelChoice::Fixed(Kernel::Lanes),
+            Some(24),
+            4,
+        ),
+    ] {
+        let opts = GpuOptions {
+            kernel,
+            batch,
+            depth,
+            ..GpuOptions::default()
+        };
+        let (dir, s) = sweep_on(d.path(), name, BackendChoice::Gpu, opts);
+        assert_eq!(s.failed, 0, "{name}");
+        let text = std::fs::read_to_string(dir.join("variants.csv")).expect("variants.csv");
+        match &first {
+            None => first = Some(text),
+            Some(f) => assert!(*f == text, "{name}: rows differ from the first run"),
+        }
+    }
+}
+
+#[test]
+fn backend_choice_is_honest_about_a_software_adapter() {
+    use elevib::backend::gpu::GpuOptions;
+    use elevib::backend::{gpu_engine, BackendChoice};
+    let Some(ctx) = context() else { return };
+    if !ctx.adapter().software {
+        eprintln!("SKIPPED: a hardware adapter; the software-adapter messages are not shown");
+        return;
+    }
+    drop(ctx);
+    // --backend gpu takes it, with a warning that it is slower than the CPU.
+    let c = gpu_engine(BackendChoice::Gpu, GpuOptions::default(), None, false).expect("gpu");
+    assert!(c.gpu.is_some() && c.name.contains("software"), "{}", c.name);
+    assert!(
+        c.warnings
+            .iter()
+            .any(|w| w.contains("software") && w.contains("slower")),
+        "{:?}",
+        c.warnings
+    );
+    // auto does not even consider it, and says so.
+    let c = gpu_engine(BackendChoice::Auto, GpuOptions::default(), None, false).expect("auto");
+    assert!(c.gpu.is_none() && c.name == "cpu", "{}", c.name);
+    assert!(c.why.contains("software"), "{}", c.why);
+    // Allowed to probe it, auto measures it slower than the CPU and keeps the CPU.
+    let c = gpu_engine(BackendChoice::Auto, GpuOptions::default(), None, true).expect("auto");
+    assert!(c.gpu.is_none() && c.name == "cpu", "{} {}", c.name, c.why);
+    assert!(
+        c.why.contains("probe") && c.why.contains("CPU"),
+        "{}",
+        c.why
+    );
+}
+
+#[test]
+fn forty_segments_run_on_the_gpu_and_match_the_cpu() {
+    let Some(mut ctx) = context() else { return };
+    // Short (lavapipe steps 301 slots x 162 outputs slowly): a steady eccentric start.
+    let mut p = params(0.5, 4.0, 2.0, Scenario::Eccentric);
+    p.hoistway.segments = 40;
+    p.sim.duration = 0.15;
+    p.sim.settle = 0.05;
+    let variants = vec![Prepared::new(&p).expect("valid")];
+    let l = variants[0].reduced.layout();
+    eprintln!("n = 40: {} slots, {} outputs", l.slots, l.outputs);
+    assert!(
+        variants.iter().all(|v| ctx.accepts(v)),
+        "n = 40 is the GPU's"
+    );
+    matches_cpu(&mut ctx, "n = 40", &variants);
+}
+
+#[test]
+fn a_variant_the_gpu_cannot_finish_exactly_is_returned_for_a_cpu_rerun() {
+    use elevib::backend::gpu::Rerun;
+    let Some(ctx) = context() else { return };
+    // 6 m/s eccentric (3.2 Hz) for 150 s: about 960 Wk half-cycles, more than the 32
+    // largest values resolve the A95 from (about 20 x 32), beside a short variant.
+    let mut long = params(0.5, 6.0, 2.0, Scenario::Eccentric);
+    long.sim.duration = 150.0;
+    long.sim.settle = 1.0;
+    // A coarse step keeps it short (modes above the Nyquist limit dropped by f_cut).
+    long.sim.dt = Some(0.004);
+    long.sim.f_cut = Some(40.0);
+    let variants = [
+        Prepared::new(&params(0.5, 6.0, 2.0, Scenario::Eccentric)).expect("valid"),
+        Prepared::new(&long).expect("valid"),
+    ];
+    let refs: Vec<&Prepared> = variants.iter().collect();
+    let pending = ctx.submit(&refs).expect("submit");
+    let out = ctx.collect(pending, &refs).expect("collect");
+    assert!(out[0].is_ok(), "{:?}", out[0]);
+    assert_eq!(out[1].as_ref().err(), Some(&Rerun::A95));
+    // `run` reruns it on the CPU: the CPU's own numbers.
+    let m = ctx.run(&refs).expect("run");
+    assert_eq!(m[1].values(), variants[1].run().values());
+}
+
+/// Reorders the slots (complex modes) of a packed variant: new slot j is old slot
+/// `perm[j]`, in every slot-indexed array of `reduced::layout`.
+fn permute_slots(p: &mut Prepared, perm: &[usize]) {
+    use elevib::reduced::layout::Weight;
+    let l = p.reduced.layout();
+    let s = l.slots;
+    assert_eq!(perm.len(), s);
+    let old = p.packed.clone();
+    let mut starts = vec![l.p_re(), l.p_im(), l.lam_re(), l.lam_im()];
+    for w in [Weight::Start, Weight::Half, Weight::End] {
+        for i in 0..elevib::excitation::INPUTS {
+            for imag in [false, true] {
+                starts.push(l.a(w, i, imag));
+            }
+        }
+    }
+    for b in starts {
+        for (j, &from) in perm.iter().enumerate() {
+            p.packed[b + j] = old[b + from];
+        }
+    }
+    let stride = l.cz_stride();
+    for b in [l.cz_re(), l.cz_im()] {
+        for (j, &from) in perm.iter().enumerate() {
+            p.packed[b + j * stride..b + (j + 1) * stride]
+                .copy_from_slice(&old[b + from * stride..b + (from + 1) * stride]);
+        }
+    }
+}
+
+#[test]
+fn the_gpu_results_do_not_depend_on_the_slot_order() {
+    let Some(mut ctx) = context() else { return };
+    let mut original = Vec::new();
+    for sc in [Scenario::Eccentric, Scenario::Combined, Scenario::Braking] {
+        original.push(Prepared::new(&params(0.5, 4.0, 2.0, sc)).expect("valid"));
+    }
+    let cpu: Vec<Metrics> = original.iter().map(|p| p.run()).collect();
+    let mut permuted = original.clone();
+    for p in &mut permuted {
+        let s = p.reduced.layout().slots;
+        // Reversed, then rotated: no slot keeps its place.
+        let perm: Vec<usize> = (0..s).rev().cycle().skip(s / 3).take(s).collect();
+        permute_slots(p, &perm);
+    }
+    assert_ne!(permuted[0].packed, original[0].packed);
+    let refs: Vec<&Prepared> = permuted.iter().collect();
+    for kernel in [Kernel::Lanes, Kernel::Group] {
+        ctx.set_kernel(kernel);
+        let gpu = ctx.run(&refs).expect("gpu run");
+        for (i, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
+            every_column_within_tolerance(i, g, c);
+        }
+    }
 }
