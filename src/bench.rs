@@ -1,8 +1,10 @@
 //! `elevib bench`: a fixed batch of the paper model (n = 5 segments unless asked, eccentric
 //! scenario, fixed dt = 1 ms at n = 5, the auto step otherwise) timed on the CPU backend
 //! (and the GPU when asked), reported as variant-steps per second, with the preparation
-//! of one model timed phase by phase on one core. A benchmark prints figures; nothing here
-//! asserts a speed.
+//! of one model timed phase by phase on one core, and the batch's time split into
+//! prepare / integrate / metrics / write. The CPU model is part of the report so figures
+//! from different machines are never compared silently. A benchmark prints figures;
+//! nothing here asserts a speed.
 
 use std::time::Instant;
 
@@ -11,7 +13,8 @@ use rayon::prelude::*;
 use crate::backend::cpu;
 use crate::error::Error;
 use crate::excitation::Scenario;
-use crate::integrate::Scratch;
+use crate::excitation::INPUTS;
+use crate::integrate::{self, Observer, Scratch};
 use crate::metrics::Accumulator;
 use crate::modal::{self, Solver};
 use crate::model::Model;
@@ -86,6 +89,8 @@ pub struct Timing {
 
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct BenchReport {
+    /// The CPU the figures were measured on (see [`cpu_model`]).
+    pub cpu_model: String,
     pub variants: usize,
     pub segments: u32,
     /// Mean steps integrated per variant (the steady start skips the steps before the
@@ -102,6 +107,50 @@ pub struct BenchReport {
     pub prepare_s_per_variant: f64,
     /// One model prepared from scratch on one core, phase by phase.
     pub prepare: PreparePhases,
+    /// The batch's wall time split by phase (all threads).
+    pub phases: BatchPhases,
+}
+
+/// What a sweep of the batch pays per phase, s, medians over the repeats, all threads:
+/// `prepare` (models, modes, packing: `cpu::prepare_all`), `integrate` (the RK4 recursion
+/// and the outputs, observed by a sink that only keeps them alive), `metrics` (the
+/// integration with the metrics accumulator and its finish, less `integrate`), `write`
+/// (the CSV rows of the batch with their checks, formatted and written to a temp file).
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct BatchPhases {
+    pub prepare_s: f64,
+    pub integrate_s: f64,
+    pub metrics_s: f64,
+    pub write_s: f64,
+}
+
+/// The CPU's model name: Linux's /proc/cpuinfo `model name` (x86) or `Model` / `Hardware`
+/// (Arm boards), else the architecture and "unknown CPU". Plus the logical core count.
+pub fn cpu_model() -> String {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let name = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|info| {
+            ["model name", "Model", "Hardware"].iter().find_map(|key| {
+                info.lines().find_map(|l| {
+                    let (k, v) = l.split_once(':')?;
+                    (k.trim() == *key && !v.trim().is_empty()).then(|| v.trim().to_string())
+                })
+            })
+        })
+        .unwrap_or_else(|| format!("unknown {} CPU", std::env::consts::ARCH));
+    format!("{name}, {cores} logical cores")
+}
+
+/// An observer that only keeps the outputs alive (so the compiler cannot drop their sums):
+/// the integration without the metrics.
+struct Sink;
+
+impl Observer for Sink {
+    #[inline(always)]
+    fn observe(&mut self, _step: u64, _t: f64, y: &[f64], _u: &[f64; INPUTS]) {
+        std::hint::black_box(y);
+    }
 }
 
 /// Preparation of one model from scratch on the calling thread, per phase, s: medians over
@@ -235,8 +284,29 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
         integ.push(t.elapsed().as_secs_f64());
         debug_assert_eq!(n as f64, total_steps);
     }
+    let mut bare = Vec::new();
+    for _ in 0..reps {
+        let t = Instant::now();
+        prepared
+            .par_iter()
+            .for_each_init(Scratch::default, |scratch, p| {
+                let _ = integrate::run(&p.packed, scratch, &mut Sink);
+            });
+        bare.push(t.elapsed().as_secs_f64());
+    }
+    let results: Vec<Result<crate::metrics::Metrics, String>> =
+        cpu::run_prepared(&prepared.iter().cloned().map(Ok).collect::<Vec<_>>());
+    let mut write = Vec::new();
+    for _ in 0..reps {
+        let t = Instant::now();
+        write_rows(&params, &results)?;
+        write.push(t.elapsed().as_secs_f64());
+    }
     let (e, i) = (median(e2e), median(integ));
+    let integrate_s = median(bare);
+    let prepare_s = median(prep_t);
     Ok(BenchReport {
+        cpu_model: cpu_model(),
         variants: spec.variants,
         segments: spec.segments,
         steps_per_variant: (total_steps / spec.variants as f64).round() as u64,
@@ -250,9 +320,49 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
             median_s: i,
             variant_steps_per_s: total_steps / i,
         },
-        prepare_s_per_variant: median(prep_t) / spec.variants as f64,
+        prepare_s_per_variant: prepare_s / spec.variants as f64,
         prepare: phases,
+        phases: BatchPhases {
+            prepare_s,
+            integrate_s,
+            metrics_s: (i - integrate_s).max(0.0),
+            write_s: median(write),
+        },
     })
+}
+
+/// The sweep's CSV rows of the batch (the swept keys the batch varies, its checks), written
+/// to a temp file as a sweep writes `variants.csv`; the file is removed after.
+fn write_rows(
+    params: &[Result<Params, String>],
+    results: &[Result<crate::metrics::Metrics, String>],
+) -> Result<(), Error> {
+    use crate::sweep::results::{header_line, push_row};
+    use std::io::Write;
+    let keys = ["car.load", "run.speed", "excitation.eccentric.eccentricity"].map(String::from);
+    let mut text = header_line(&keys);
+    for (id, (p, r)) in params.iter().zip(results).enumerate() {
+        let values = match p {
+            Ok(p) => [p.car.load, p.run.speed, p.excitation.eccentric.eccentricity],
+            Err(_) => [f64::NAN; 3],
+        };
+        push_row(
+            &mut text,
+            "bench",
+            id as u64,
+            &values,
+            Scenario::Eccentric,
+            r,
+        );
+    }
+    let path = std::env::temp_dir().join(format!("elevib-bench-{}.csv", std::process::id()));
+    let io = |e: std::io::Error| Error::io(format!("bench: writing {}", path.display()), e);
+    let mut f = std::fs::File::create(&path).map_err(io)?;
+    f.write_all(text.as_bytes()).map_err(io)?;
+    f.sync_data().map_err(io)?;
+    drop(f);
+    let _ = std::fs::remove_file(&path);
+    Ok(())
 }
 
 /// GPU figure for the same batch.

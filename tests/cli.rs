@@ -434,3 +434,30 @@ fn simulate_travel_prints_the_ride_report_and_writes_plot_and_documented_csv() {
         &["--plot", "--scenario travel"],
     );
 }
+
+/// `elevib bench` names the CPU (so figures from different machines are not compared
+/// silently) and splits the batch into prepare / integrate / metrics / write.
+#[test]
+fn bench_names_the_cpu_and_reports_phases() {
+    let small = ["--variants", "4", "--duration", "0.05", "--repeats", "1"];
+    let o = elevib(&[&["bench", "--json"][..], &small].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let cpu = &v["cpu"];
+    let model = cpu["cpu_model"].as_str().unwrap();
+    assert!(
+        model.contains("logical cores") && model.len() > 15,
+        "{model}"
+    );
+    for phase in ["prepare_s", "integrate_s", "metrics_s", "write_s"] {
+        let s = cpu["phases"][phase].as_f64().unwrap();
+        assert!(s.is_finite() && s >= 0.0, "{phase}: {s}");
+    }
+    assert!(cpu["phases"]["integrate_s"].as_f64().unwrap() > 0.0);
+    let o = elevib(&[&["bench"][..], &small].concat());
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.starts_with(&format!("cpu: {model}\n")), "{text}");
+    for phase in ["prepare", "integrate", "metrics", "write"] {
+        assert!(text.contains(&format!(" {phase} ")), "{phase} in {text}");
+    }
+}

@@ -393,6 +393,16 @@ fn mesa_gets_a_runtime_dir_in_tests_and_in_the_binary() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
+    // Issue 15 item 6: the adapter label once, a ratio that is never "0.0x".
+    let out = String::from_utf8_lossy(&o.stdout);
+    if let Some(line) = out.lines().find(|l| l.starts_with("gpu")) {
+        assert!(
+            !line.contains("gpu (gpu") && !line.contains("gpu  (gpu"),
+            "{line}"
+        );
+        assert!(!line.contains(" 0.0x") && !line.contains(" 0x"), "{line}");
+        assert!(line.contains("x the CPU"), "{line}");
+    }
 }
 
 /// Runs `variants` on both kernels and compares each with the CPU path.

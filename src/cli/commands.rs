@@ -364,6 +364,7 @@ fn bench(a: BenchArgs) -> Result<()> {
             Some(dt) => format!("dt = {} ms", dt * 1e3),
             None => format!("auto dt, median {:.3e} s", cpu.dt_s),
         };
+        outln!("cpu: {}", cpu.cpu_model);
         outln!(
             "bench: {} variants x {} steps (paper model, n = {}, eccentric, {step}), median of {repeats}",
             cpu.variants, cpu.steps_per_variant, cpu.segments
@@ -387,17 +388,38 @@ fn bench(a: BenchArgs) -> Result<()> {
             ms(ph.total_s), ms(ph.model_s), ms(ph.modes_s), ms(ph.complex_modes_s), ms(ph.reduced_s), ms(ph.pack_s),
             ph.slots, ph.real_slots, ph.models_timed
         );
+        let b = &cpu.phases;
+        let total = b.prepare_s + b.integrate_s + b.metrics_s + b.write_s;
+        let part = |s: f64| format!("{:.3} s ({:.0} %)", s, 100.0 * s / total);
+        outln!(
+            "cpu  phases of the batch, {} threads: prepare {}, integrate {}, metrics {}, write {}",
+            cpu.threads,
+            part(b.prepare_s),
+            part(b.integrate_s),
+            part(b.metrics_s),
+            part(b.write_s)
+        );
         if let Some(g) = gpu {
+            // The adapter text already reads "gpu (name, backend)".
             outln!(
-                "gpu  ({})  {:.3e} variant-steps/s ({:.3} s), {:.1}x the CPU integrate-only figure",
+                "{}  {:.3e} variant-steps/s ({:.3} s), {} the CPU integrate-only figure",
                 g.adapter,
                 g.variant_steps_per_s,
                 g.median_s,
-                g.variant_steps_per_s / cpu.integrate_only.variant_steps_per_s
+                ratio(g.variant_steps_per_s / cpu.integrate_only.variant_steps_per_s)
             );
         }
     }
     Ok(())
+}
+
+/// A speed ratio with two significant digits however small ("0.031x", not "0.0x").
+fn ratio(r: f64) -> String {
+    if !(r.is_finite() && r > 0.0) {
+        return format!("{r}x");
+    }
+    let decimals = (1.0 - r.log10().floor()).clamp(1.0, 12.0) as usize;
+    format!("{r:.decimals$}x")
 }
 
 fn bench_sensitivity(repeats: usize, json: bool) -> Result<()> {
