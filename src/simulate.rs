@@ -83,10 +83,27 @@ impl Prepared {
 
     /// Integrates with a caller-owned accumulator and scratch (the sweeper's inner loop).
     pub fn run_with(&self, acc: &mut Accumulator, scratch: &mut Scratch) -> Metrics {
+        self.run_on(integrate::Kernel::best(), acc, scratch)
+    }
+
+    /// [`Prepared::run_with`] on a chosen kernel (tests compare the kernels).
+    pub fn run_on(
+        &self,
+        kernel: integrate::Kernel,
+        acc: &mut Accumulator,
+        scratch: &mut Scratch,
+    ) -> Metrics {
         self.start(acc);
         // The packing was produced by `Reduced::pack` just above, so it is well formed.
-        let _ = integrate::run(&self.packed, scratch, acc);
+        let _ = integrate::run_kernel(kernel, &self.packed, scratch, acc);
         acc.finish(&self.reduced.static_top, &self.reduced.static_bottom)
+    }
+
+    /// The accumulator this variant's run starts from (window, static stresses set).
+    pub fn accumulator(&self) -> Accumulator {
+        let mut acc = Accumulator::new();
+        self.start(&mut acc);
+        acc
     }
 
     pub fn run(&self) -> Metrics {

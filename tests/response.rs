@@ -865,3 +865,140 @@ fn travel_counts_static_plus_dynamic_stress() {
     // A trip is an event, not a steady run.
     assert!(plain.fatigue_damage.unwrap() > 0.0 && plain.fatigue_damage_rate.is_none());
 }
+
+// --- Issue 11: the chunked FMA kernel -------------------------------------------------
+
+/// Largest output difference relative to that output's peak over the run.
+fn worst_output_rel(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
+    let mut worst = 0.0_f64;
+    for k in 0..b[0].len() {
+        let peak = b.iter().map(|y| y[k].abs()).fold(0.0, f64::max);
+        let diff = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x[k] - y[k]).abs())
+            .fold(0.0, f64::max);
+        if peak > 0.0 {
+            worst = worst.max(diff / peak);
+        }
+    }
+    worst
+}
+
+/// Forwards to an accumulator but asks for every output at every step.
+struct AllOutputs(elevib::metrics::Accumulator);
+
+impl Observer for AllOutputs {
+    fn begin(&mut self, first: u64, steady: Option<integrate::SteadyOutputs<'_>>) {
+        self.0.begin(first, steady);
+    }
+    fn jump(&mut self, step: u64, after: f64, dy: &[f64]) {
+        Observer::jump(&mut self.0, step, after, dy);
+    }
+    fn observe(&mut self, step: u64, t: f64, y: &[f64], u: &[f64; INPUTS]) {
+        Observer::observe(&mut self.0, step, t, y, u);
+    }
+}
+
+/// The batch both kernel tests run: every scenario, one to twelve segments (n = 12 has 40
+/// real eigenvalues, overdamped rope modes), from rest and from the steady state, with
+/// jumps (braking, rail joints) inside chunks of steps. 4 000 - 20 000 steps each.
+fn kernel_batch() -> Vec<Prepared> {
+    let mut out = Vec::new();
+    for sc in [
+        Scenario::Eccentric,
+        Scenario::Braking,
+        Scenario::Rail,
+        Scenario::Combined,
+    ] {
+        for (n, z) in [(1, 50.0), (5, 50.0), (12, 50.0)] {
+            let mut p = with_scenario(&Params::paper(), Some(sc));
+            p.hoistway.segments = n;
+            p.hoistway.position = z;
+            p.sim.dt = None;
+            p.sim.duration = 2.0;
+            p.sim.settle = 0.5;
+            out.push(Prepared::new(&p).unwrap());
+        }
+    }
+    out
+}
+
+/// Outputs within 1e-12 of their peaks (measured: 1.3e-14; the difference grows with the
+/// run's length, 1.7e-12 after 715 000 steps at n = 5 at the bottom of the hoistway).
+/// Metrics within 1e-10 (measured 1e-11): the Wk P-P picks half-cycles of the weighted
+/// signal, which moves round-off by more than the outputs' own difference.
+#[test]
+fn fma_and_portable_kernels_agree_on_a_batch() {
+    use elevib::integrate::Kernel;
+    if !Kernel::Fma.available() {
+        eprintln!("no AVX2 + FMA on this CPU: only the portable kernel exists");
+        return;
+    }
+    let batch = kernel_batch();
+    let real = batch
+        .iter()
+        .map(|p| {
+            p.reduced
+                .modes
+                .iter()
+                .filter(|m| m.lambda.im == 0.0)
+                .count()
+        })
+        .sum::<usize>();
+    assert!(real > 0, "the batch must contain real eigenvalues");
+    let (mut worst_y, mut worst_m) = (0.0_f64, (0.0_f64, ""));
+    for (i, p) in batch.iter().enumerate() {
+        let mut ys = Vec::new();
+        for kernel in [Kernel::Portable, Kernel::Fma] {
+            let mut keep = Keep {
+                every: 1,
+                rows: vec![],
+            };
+            integrate::run_kernel(kernel, &p.packed, &mut Scratch::default(), &mut keep).unwrap();
+            ys.push(keep.rows);
+        }
+        assert_eq!(ys[0].len(), ys[1].len());
+        worst_y = worst_y.max(worst_output_rel(&ys[1], &ys[0]));
+        let m: Vec<Metrics> = [Kernel::Portable, Kernel::Fma]
+            .map(|k| p.run_on(k, &mut p.accumulator(), &mut Scratch::default()))
+            .into();
+        let w = worst_rel(&m[1], &m[0]);
+        assert!(
+            w.0 <= 1e-10,
+            "variant {i}: metric {} differs by {:e}",
+            w.1,
+            w.0
+        );
+        if w.0 > worst_m.0 {
+            worst_m = w;
+        }
+    }
+    eprintln!("FMA vs portable: outputs {worst_y:e} of their peaks, metrics {worst_m:?}");
+    assert!(
+        worst_y <= 1e-12,
+        "outputs differ by {worst_y:e} of their peaks"
+    );
+    // The two paths are not the same arithmetic (else the test would prove nothing).
+    assert!(worst_y > 0.0, "FMA and portable gave bit-identical outputs");
+}
+
+/// Skipping the stress outputs before the window (what the accumulator asks for) changes
+/// no metric: bit-identical to a run that computes every output at every step.
+#[test]
+fn skipping_stresses_before_the_window_changes_no_metric() {
+    for p in kernel_batch() {
+        let skipped = p.run_with(&mut p.accumulator(), &mut Scratch::default());
+        let mut all = AllOutputs(p.accumulator());
+        integrate::run(&p.packed, &mut Scratch::default(), &mut all).unwrap();
+        let all = all
+            .0
+            .finish(&p.reduced.static_top, &p.reduced.static_bottom);
+        assert_eq!(
+            format!("{:?}", skipped.values()),
+            format!("{:?}", all.values()),
+            "{:?}",
+            p.params.excitation
+        );
+    }
+}

@@ -27,6 +27,12 @@ pub trait Observer {
     /// when the run starts from the periodic steady state (a filter on the outputs can
     /// then start in its own steady state).
     fn begin(&mut self, _first: u64, _steady: Option<SteadyOutputs<'_>>) {}
+    /// Whether `observe(step, ..)` reads every output; `false` lets the integrator skip
+    /// all but the first [`OUTPUT_BLOCK`] outputs (the accelerations; the rest hold
+    /// stale values) for the chunk of steps ending at `step`. Must be monotone in `step`.
+    fn needs_all_outputs(&self, _step: u64) -> bool {
+        true
+    }
     /// Called before `observe(step, ..)`, once per input jump inside the step, in time
     /// order: the outputs jump by `dy` (the feedthrough D du; the modal part is
     /// continuous) at t1 - `after` dt, `after` in [0, 1]. The sample at t1 holds the
@@ -46,6 +52,10 @@ impl Observer for crate::metrics::Accumulator {
         crate::metrics::Accumulator::jump(self, after, dy);
     }
 
+    fn needs_all_outputs(&self, step: u64) -> bool {
+        crate::metrics::Accumulator::needs_stresses(self, step)
+    }
+
     #[inline(always)]
     fn observe(&mut self, step: u64, _t: f64, y: &[f64], _u: &[f64; INPUTS]) {
         crate::metrics::Accumulator::observe(self, step, y);
@@ -57,7 +67,16 @@ impl Observer for crate::metrics::Accumulator {
 pub struct Scratch {
     zre: Vec<f64>,
     zim: Vec<f64>,
+    /// Outputs of one chunk of steps, [step][cz stride].
     y: Vec<f64>,
+    /// Output rows repacked for the chunked product (see `pack_rows`).
+    w: Vec<f64>,
+    /// States of one chunk of steps (see `chunk_outputs`).
+    x: Vec<f64>,
+    /// Inputs of one chunk of steps.
+    u: Vec<[f64; INPUTS]>,
+    /// Slots with a complex eigenvalue (their imaginary parts are output rows).
+    im_slots: Vec<usize>,
     /// Steady-state output amplitudes (see [`SteadyOutputs`]).
     amp: Vec<C64>,
     /// Output jump of one input jump (see [`Observer::jump`]).
@@ -115,6 +134,35 @@ impl Excitation {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct BadPacking;
 
+/// Which arithmetic the step loop uses: `Fma` fuses every a * b + c (one rounding) and
+/// needs AVX2 + FMA; `Portable` is plain multiply and add, compiled for the baseline
+/// target. Both run the same loop; they agree to round-off (a test holds them to 1e-12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    Portable,
+    Fma,
+}
+
+impl Kernel {
+    /// The fastest kernel this CPU runs.
+    pub fn best() -> Kernel {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                return Kernel::Fma;
+            }
+        }
+        Kernel::Portable
+    }
+
+    /// Whether this CPU can run the kernel.
+    pub fn available(self) -> bool {
+        self == Kernel::Portable || Kernel::best() == Kernel::Fma
+    }
+}
+
 /// Integrates one packed variant from its initial state (rest, or the periodic steady
 /// state: header STEADY / FIRST_STEP), calling `obs` after every step.
 pub fn run<O: Observer>(
@@ -122,31 +170,61 @@ pub fn run<O: Observer>(
     scratch: &mut Scratch,
     obs: &mut O,
 ) -> Result<(), BadPacking> {
+    run_kernel(Kernel::best(), packed, scratch, obs)
+}
+
+/// [`run`] on a chosen kernel; a kernel this CPU lacks runs the portable one.
+pub fn run_kernel<O: Observer>(
+    kernel: Kernel,
+    packed: &[f64],
+    scratch: &mut Scratch,
+    obs: &mut O,
+) -> Result<(), BadPacking> {
     let layout = Layout::from_header(packed).ok_or(BadPacking)?;
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
+        if kernel == Kernel::Fma && kernel.available() {
             // SAFETY: the CPU supports the features the function was compiled for.
-            unsafe { run_avx2(packed, layout, scratch, obs) };
+            unsafe { run_fma(packed, layout, scratch, obs) };
             return Ok(());
         }
     }
-    run_body(packed, layout, scratch, obs);
+    let _ = kernel;
+    run_body::<Plain, O>(packed, layout, scratch, obs);
     Ok(())
 }
 
-/// The same loop compiled with AVX2 + FMA so the slot and output loops use 4-wide lanes.
-/// (An AVX-512 build measured 1.7x slower on the Zen 4 test machine, so none is offered.)
+/// The loop compiled with AVX2 + FMA (4-wide lanes, fused multiply-add). AVX-512 is not
+/// enabled: an AVX-512 build measured 1.7x slower on a Zen 4 test machine.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn run_avx2<O: Observer>(
-    packed: &[f64],
-    layout: Layout,
-    scratch: &mut Scratch,
-    obs: &mut O,
-) {
-    run_body(packed, layout, scratch, obs)
+unsafe fn run_fma<O: Observer>(packed: &[f64], layout: Layout, scratch: &mut Scratch, obs: &mut O) {
+    run_body::<Fused, O>(packed, layout, scratch, obs)
+}
+
+/// a * b + c, fused or not: the one place the two kernels differ.
+trait Madd {
+    fn madd(a: f64, b: f64, c: f64) -> f64;
+}
+
+/// One rounding (`mul_add` becomes one vfmadd inside `run_fma`; outside a function
+/// compiled with FMA it would be a slow library call, so only `run_fma` uses it).
+struct Fused;
+
+impl Madd for Fused {
+    #[inline(always)]
+    fn madd(a: f64, b: f64, c: f64) -> f64 {
+        a.mul_add(b, c)
+    }
+}
+
+struct Plain;
+
+impl Madd for Plain {
+    #[inline(always)]
+    fn madd(a: f64, b: f64, c: f64) -> f64 {
+        a * b + c
+    }
 }
 
 /// Rotates (cos, sin) of the eccentric phase by fixed angles: two sin/cos per step would
@@ -358,32 +436,180 @@ fn start<O: Observer>(d: &[f64], first: u64, slots: usize, scratch: &mut Scratch
     }
 }
 
+/// Steps whose outputs are computed together: the state recursion fills a chunk, then
+/// one small matrix product gives all its outputs (each row of the output matrix is then
+/// loaded once per [`STEP_BLOCK`] steps instead of once per step).
+const CHUNK: usize = 48;
+/// Steps of one register block of the output product (times [`OUTPUT_BLOCK`] outputs:
+/// 6 x 8 accumulators, twelve 4-wide registers).
+const STEP_BLOCK: usize = 6;
+const _: () = assert!(CHUNK.is_multiple_of(STEP_BLOCK));
+
+/// Repacks the variant's output rows for the chunked product (per worker, reused): rows
+/// are the slots' real parts, then the imaginary parts of the complex slots only (a real
+/// eigenvalue's state stays real: its P, lambda and input weights have zero imaginary
+/// parts), y = sum_rows w_row x_row, with x = (Re z, Im z of complex slots) and
+/// w = (cz_re, -cz_im). Stored block by block of [`OUTPUT_BLOCK`] outputs:
+/// `w[(b * rows + row) * OUTPUT_BLOCK + k]`. Returns the row count.
+fn pack_rows(d: &[f64], l: Layout, scratch: &mut Scratch) -> usize {
+    let (s, stride) = (l.slots, l.cz_stride());
+    scratch.im_slots.clear();
+    scratch
+        .im_slots
+        .extend((0..s).filter(|&j| d[l.lam_im() + j] != 0.0 || d[l.p_im() + j] != 0.0));
+    let rows = s + scratch.im_slots.len();
+    let blocks = stride / OUTPUT_BLOCK;
+    scratch.w.clear();
+    scratch.w.resize(blocks * rows * OUTPUT_BLOCK, 0.0);
+    for b in 0..blocks {
+        let k0 = b * OUTPUT_BLOCK;
+        let wb = &mut scratch.w[b * rows * OUTPUT_BLOCK..(b + 1) * rows * OUTPUT_BLOCK];
+        for (row, dst) in wb.chunks_exact_mut(OUTPUT_BLOCK).enumerate() {
+            let (src, sign) = match row.checked_sub(s) {
+                None => (l.cz_re() + row * stride + k0, 1.0),
+                Some(c) => (l.cz_im() + scratch.im_slots[c] * stride + k0, -1.0),
+            };
+            for (w, &c) in dst.iter_mut().zip(&d[src..src + OUTPUT_BLOCK]) {
+                *w = sign * c;
+            }
+        }
+    }
+    rows
+}
+
+/// Outputs of `tblocks` step blocks for output blocks `0..blocks`: `y[t * stride + k]` for
+/// step t of the chunk. `x[(tb * rows + row) * STEP_BLOCK + t]` is the state of row `row`
+/// at step `tb * STEP_BLOCK + t`. The accumulators of one step block and one output block
+/// stay in registers while the rows stream past.
 #[inline(always)]
-fn run_body<O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, obs: &mut O) {
+fn chunk_outputs<A: Madd>(
+    w: &[f64],
+    x: &[f64],
+    rows: usize,
+    (blocks, tblocks, stride): (usize, usize, usize),
+    y: &mut [f64],
+) {
+    let (w, _) = w.as_chunks::<OUTPUT_BLOCK>();
+    let (x, _) = x.as_chunks::<STEP_BLOCK>();
+    for b in 0..blocks {
+        let wb = &w[b * rows..(b + 1) * rows];
+        for tb in 0..tblocks {
+            let xb = &x[tb * rows..(tb + 1) * rows];
+            let mut acc = [[0.0; OUTPUT_BLOCK]; STEP_BLOCK];
+            for (wr, xr) in wb.iter().zip(xb) {
+                for t in 0..STEP_BLOCK {
+                    for k in 0..OUTPUT_BLOCK {
+                        acc[t][k] = A::madd(wr[k], xr[t], acc[t][k]);
+                    }
+                }
+            }
+            for (t, a) in acc.iter().enumerate() {
+                let at = (tb * STEP_BLOCK + t) * stride + b * OUTPUT_BLOCK;
+                y[at..at + OUTPUT_BLOCK].copy_from_slice(a);
+            }
+        }
+    }
+}
+
+/// What turns a chunk of buffered states into outputs for the observer. A method, not a
+/// closure: a closure would not inherit `run_fma`'s target features (its `mul_add`
+/// would become a library call).
+struct Chunk<'a> {
+    w: &'a [f64],
+    rows: usize,
+    stride: usize,
+    outputs: usize,
+    dt: f64,
+    active: [bool; INPUTS],
+    /// Feedthrough, [input][output].
+    d: &'a [f64],
+}
+
+impl Chunk<'_> {
+    /// The outputs of the `n` buffered steps ending at `last`, handed to `obs` in order.
+    /// Before the observer needs them (an accumulator before the window) only the first
+    /// output block (the accelerations) is computed.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn flush<A: Madd, O: Observer>(
+        &self,
+        n: usize,
+        last: u64,
+        x: &[f64],
+        uc: &[[f64; INPUTS]],
+        yc: &mut [f64],
+        obs: &mut O,
+    ) {
+        if n == 0 {
+            return;
+        }
+        let (stride, o) = (self.stride, self.outputs);
+        let blocks = if obs.needs_all_outputs(last) {
+            stride / OUTPUT_BLOCK
+        } else {
+            1
+        };
+        let tblocks = n.div_ceil(STEP_BLOCK);
+        chunk_outputs::<A>(self.w, x, self.rows, (blocks, tblocks, stride), yc);
+        for t in 0..n {
+            let y = &mut yc[t * stride..t * stride + o];
+            let u = &uc[t];
+            for (i, &ui) in u.iter().enumerate() {
+                if self.active[i] {
+                    for (yk, &dk) in y.iter_mut().zip(&self.d[i * o..(i + 1) * o]) {
+                        *yk = A::madd(dk, ui, *yk);
+                    }
+                }
+            }
+            let step = last + 1 - (n - t) as u64;
+            obs.observe(step, step as f64 * self.dt, y, u);
+        }
+    }
+}
+
+#[inline(always)]
+fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, obs: &mut O) {
     let (s, o) = (l.slots, l.outputs);
     let stride = l.cz_stride();
     let dt = d[h::DT];
     let steps = d[h::STEPS] as u64;
     let first = (d[h::FIRST_STEP] as u64).min(steps);
     let exc = Excitation::from_header(d);
-    scratch.y.clear();
-    scratch.y.resize(stride, 0.0);
     scratch.amp.clear();
     scratch.amp.resize(o, C64::new(0.0, 0.0));
     scratch.dy.clear();
     scratch.dy.resize(o, 0.0);
+    let rows = pack_rows(d, l, scratch);
+    scratch.x.clear();
+    scratch.x.resize(CHUNK * rows, 0.0);
+    scratch.y.clear();
+    scratch.y.resize(CHUNK * stride, 0.0);
+    scratch.u.clear();
+    scratch.u.resize(CHUNK, [0.0; INPUTS]);
     start(d, first, s, scratch, obs);
     let zre = &mut scratch.zre[..s];
     let zim = &mut scratch.zim[..s];
-    let y = &mut scratch.y[..stride];
+    let (w, x, yc, uc) = (
+        &scratch.w[..],
+        &mut scratch.x[..],
+        &mut scratch.y[..],
+        &mut scratch.u[..],
+    );
+    let im_slots = &scratch.im_slots[..];
     let dy = &mut scratch.dy[..o];
     let pre = &d[l.p_re()..l.p_re() + s];
     let pim = &d[l.p_im()..l.p_im() + s];
-    let czre = &d[l.cz_re()..l.cz_re() + s * stride];
-    let czim = &d[l.cz_im()..l.cz_im() + s * stride];
     let active = exc.active();
     let a = |w: Weight, i: usize, im: bool| &d[l.a(w, i, im)..l.a(w, i, im) + s];
-    let dmat = |i: usize| &d[l.d() + i * o..l.d() + (i + 1) * o];
+    let chunk = Chunk {
+        w,
+        rows,
+        stride,
+        outputs: o,
+        dt,
+        active,
+        d: &d[l.d()..l.d() + INPUTS * o],
+    };
 
     // Eccentric phase at t, and its rotations by dt/2.
     let half = Phasor::at(0.5 * exc.omega * dt);
@@ -401,6 +627,7 @@ fn run_body<O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, obs: &mut 
         u
     };
     let mut u0 = signals(t_start, ph, &jumps);
+    let mut n = 0;
     for step in first + 1..=steps {
         let t0 = (step - 1) as f64 * dt;
         let ph_h = ph.rotate(half);
@@ -417,8 +644,8 @@ fn run_body<O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, obs: &mut 
         let mut u1 = signals(t1, ph_1, &jumps);
         for j in 0..s {
             let (r, i) = (zre[j], zim[j]);
-            zre[j] = pre[j] * r - pim[j] * i;
-            zim[j] = pre[j] * i + pim[j] * r;
+            zre[j] = A::madd(pre[j], r, -(pim[j] * i));
+            zim[j] = A::madd(pre[j], i, pim[j] * r);
         }
         for i in 0..INPUTS {
             if !active[i] {
@@ -429,40 +656,36 @@ fn run_body<O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, obs: &mut 
             let (ahr, ahi) = (a(Weight::Half, i, false), a(Weight::Half, i, true));
             let (a1r, a1i) = (a(Weight::End, i, false), a(Weight::End, i, true));
             for j in 0..s {
-                zre[j] += a0r[j] * f0 + ahr[j] * fh + a1r[j] * f1;
-                zim[j] += a0i[j] * f0 + ahi[j] * fh + a1i[j] * f1;
+                zre[j] += A::madd(a0r[j], f0, A::madd(ahr[j], fh, a1r[j] * f1));
+                zim[j] += A::madd(a0i[j], f0, A::madd(ahi[j], fh, a1i[j] * f1));
             }
         }
         if jump {
+            // The observer hears of the jump after the steps before it and before this one.
+            chunk.flush::<A, O>(n, step - 1, x, uc, yc, obs);
+            n = 0;
             take_jumps(d, l, &exc, &mut jumps, (step, t1, dt), zre, zim, dy, obs);
             u1 = signals(t1, ph_1, &jumps);
         }
-        // One block of outputs lives in registers while the slots stream past: loading
-        // and storing y per slot would cost more than the arithmetic.
-        for (b, yb) in y.chunks_exact_mut(OUTPUT_BLOCK).enumerate() {
-            let k0 = b * OUTPUT_BLOCK;
-            let mut acc = [0.0; OUTPUT_BLOCK];
-            for j in 0..s {
-                let (r, im) = (zre[j], zim[j]);
-                let cr = &czre[j * stride + k0..j * stride + k0 + OUTPUT_BLOCK];
-                let ci = &czim[j * stride + k0..j * stride + k0 + OUTPUT_BLOCK];
-                for k in 0..OUTPUT_BLOCK {
-                    acc[k] += cr[k] * r - ci[k] * im;
-                }
-            }
-            yb.copy_from_slice(&acc);
+        let (tb, t) = (n / STEP_BLOCK, n % STEP_BLOCK);
+        let xb = &mut x[tb * rows * STEP_BLOCK..(tb + 1) * rows * STEP_BLOCK];
+        for (xr, &z) in xb.chunks_exact_mut(STEP_BLOCK).zip(zre.iter()) {
+            xr[t] = z;
         }
-        for i in 0..INPUTS {
-            if !active[i] {
-                continue;
-            }
-            let (di, ui) = (dmat(i), u1[i]);
-            for k in 0..o {
-                y[k] += di[k] * ui;
-            }
+        for (xr, &j) in xb[s * STEP_BLOCK..]
+            .chunks_exact_mut(STEP_BLOCK)
+            .zip(im_slots)
+        {
+            xr[t] = zim[j];
         }
-        obs.observe(step, t1, &y[..o], &u1);
+        uc[n] = u1;
+        n += 1;
+        if n == CHUNK {
+            chunk.flush::<A, O>(n, step, x, uc, yc, obs);
+            n = 0;
+        }
         u0 = u1;
         ph = ph_1;
     }
+    chunk.flush::<A, O>(n, steps, x, uc, yc, obs);
 }

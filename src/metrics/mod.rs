@@ -563,6 +563,12 @@ impl Accumulator {
 
     /// Records the outputs after step `step` (1-based).
     #[inline(always)]
+    /// Whether [`observe`](Self::observe) at `step` reads the stress outputs (only inside
+    /// the window: before it only the cabin acceleration feeds the Wk filter).
+    pub fn needs_stresses(&self, step: u64) -> bool {
+        self.spec.as_ref().is_none_or(|s| step >= s.window_start)
+    }
+
     pub fn observe(&mut self, step: u64, y: &[f64]) {
         let a = y[OUT_CABIN];
         let (kick, square) = if self.jumps.any {
