@@ -562,13 +562,16 @@ impl Accumulator {
     }
 
     /// Records the outputs after step `step` (1-based).
-    #[inline(always)]
     /// Whether [`observe`](Self::observe) at `step` reads the stress outputs (only inside
     /// the window: before it only the cabin acceleration feeds the Wk filter).
+    #[inline]
     pub fn needs_stresses(&self, step: u64) -> bool {
         self.spec.as_ref().is_none_or(|s| step >= s.window_start)
     }
 
+    /// Inlined into the integrator's loop, so inside its AVX2 build the per-output work
+    /// (stress extremes, the fatigue reversal test) runs 4-wide.
+    #[inline(always)]
     pub fn observe(&mut self, step: u64, y: &[f64]) {
         let a = y[OUT_CABIN];
         let (kick, square) = if self.jumps.any {
