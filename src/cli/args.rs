@@ -48,7 +48,7 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Merge the shard folders of one sweep (checks they come from the same file and cover every id once).
     Merge(MergeArgs),
-    /// Benchmark: a fixed batch of the paper model (n = 5, eccentric, dt = 1 ms); prints variant-steps/s and the preparation per phase.
+    /// Benchmark: a fixed batch of the paper model (n = 5, eccentric, dt = 1 ms); prints the CPU model, variant-steps/s, the batch split into prepare / integrate / metrics / write, and the preparation per phase.
     Bench(BenchArgs),
     /// Reproduce the paper's studies (sections 2.6 and 4): report.md with tables and SVG plots (in a fresh results/reproduce-N).
     Reproduce(ReproduceArgs),
