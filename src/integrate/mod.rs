@@ -1,7 +1,10 @@
 //! The fixed-step RK4 integrator over one packed reduced model (layout in
 //! `reduced::layout`). Each step is O(slots) for the state and O(slots x outputs) for the
 //! outputs; nothing is allocated per step and the outputs go to an [`Observer`]
-//! (the metrics accumulator, optionally a time-history recorder).
+//! (the metrics accumulator, optionally a time-history recorder), step by step in order.
+//! The outputs of a chunk of steps are computed together by one register-blocked product
+//! over output rows repacked per variant into the worker's [`Scratch`] (real slots give
+//! one row, complex slots two), with fused multiply-add where the CPU has it ([`Kernel`]).
 //!
 //! Two pieces sit beside the step loop: the initial state ([`steady_state`]: the exact
 //! periodic steady state of the RK4 recursion under the eccentric input, or rest), and
