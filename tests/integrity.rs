@@ -837,9 +837,16 @@ values = [70.0, 80.0]
 "#;
     let f = write(d.path(), "s.toml", text);
     let out = d.path().join("r");
+    let o = elevib(&["sweep", &f, "--out", s(&out), "--quiet"]);
     err_with(
-        &elevib(&["sweep", &f, "--out", s(&out), "--quiet"]),
+        &o,
         &["every one of the 2 variants failed", "hoistway.position"],
+    );
+    // No rate of zero steps: the line says nothing was integrated.
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("no step integrated") && !stdout.contains("variant-steps/s"),
+        "{stdout}"
     );
     assert_clean(&out);
 }

@@ -205,8 +205,17 @@ fn sweep(a: SweepArgs) -> Result<()> {
         );
         return Ok(());
     }
+    // No rate where nothing was integrated (every variant failed before stepping).
+    let rate = if r.variant_steps_per_s > 0.0 {
+        format!(
+            "{:.0} variants/s, {:.3e} variant-steps/s",
+            r.variants_per_s, r.variant_steps_per_s
+        )
+    } else {
+        "no step integrated".to_string()
+    };
     outln!(
-        "sweep {}: {} variants ({} failed; {} integrated, {} copied from identical variants) on {} in {:.2} s: {:.0} variants/s, {:.3e} variant-steps/s, {} threads -> {}",
+        "sweep {}: {} variants ({} failed; {} integrated, {} copied from identical variants) on {} in {:.2} s: {rate}, {} threads -> {}",
         summary.name,
         summary.variants,
         summary.failed,
@@ -214,8 +223,6 @@ fn sweep(a: SweepArgs) -> Result<()> {
         summary.copied,
         r.backend,
         r.wall_s,
-        r.variants_per_s,
-        r.variant_steps_per_s,
         r.threads,
         out.display()
     );
