@@ -254,38 +254,38 @@ fn bad_simulation_requests_are_refused_with_exit_2() {
 
 #[test]
 fn bad_fatigue_and_code_keys_are_refused_with_exit_2() {
-    rejects(
-        &["simulate", "--set", "fatigue.sn_exponent=-3"],
-        &["fatigue.sn_exponent", "-3", "> 0"],
-    );
-    rejects(
-        &["simulate", "--set", "fatigue.reference_cycles=0"],
-        &["fatigue.reference_cycles", "0", "> 0"],
-    );
-    rejects(
-        &["simulate", "--set", "fatigue.reference_range=-1e6"],
-        &["fatigue.reference_range", "> 0"],
-    );
-    rejects(
-        &["simulate", "--set", "fatigue.endurance_limit=0"],
-        &["fatigue.endurance_limit", "\"none\" or a finite number > 0"],
-    );
-    rejects(
-        &["simulate", "--set", "fatigue.mean_correction=gerber"],
-        &["fatigue.mean_correction", "none, goodman"],
-    );
-    rejects(
-        &["simulate", "--set", "fatigue.residue=full"],
-        &["fatigue.residue", "half, repeat"],
-    );
-    rejects(
-        &["simulate", "--set", "hoist_rope.diameter=0"],
-        &["hoist_rope.diameter", "> 0"],
-    );
-    rejects(
-        &["simulate", "--set", "hoist_rope.equivalent_pulleys=0.5"],
-        &["hoist_rope.equivalent_pulleys", ">= 1"],
-    );
+    // (--set value, what the message must name)
+    let cases: [(&str, &[&str]); 8] = [
+        (
+            "fatigue.sn_exponent=-3",
+            &["fatigue.sn_exponent", "-3", "> 0"],
+        ),
+        (
+            "fatigue.reference_cycles=0",
+            &["fatigue.reference_cycles", "0", "> 0"],
+        ),
+        (
+            "fatigue.reference_range=-1e6",
+            &["fatigue.reference_range", "> 0"],
+        ),
+        (
+            "fatigue.endurance_limit=0",
+            &["fatigue.endurance_limit", "\"none\" or a finite number > 0"],
+        ),
+        (
+            "fatigue.mean_correction=gerber",
+            &["fatigue.mean_correction", "none, goodman"],
+        ),
+        ("fatigue.residue=full", &["fatigue.residue", "half, repeat"]),
+        ("hoist_rope.diameter=0", &["hoist_rope.diameter", "> 0"]),
+        (
+            "hoist_rope.equivalent_pulleys=0.5",
+            &["hoist_rope.equivalent_pulleys", ">= 1"],
+        ),
+    ];
+    for (kv, needles) in cases {
+        rejects(&["simulate", "--set", kv], needles);
+    }
     rejects(
         &["simulate", "--scenario", "travel", "--cycles", "c.csv"],
         &["--cycles", "travel"],

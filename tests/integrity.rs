@@ -13,7 +13,7 @@ use elevib::sweep::results::{self, Manifest};
 use elevib::sweep::spec::SweepSpec;
 
 mod common;
-use common::{cmd, elevib, err_with, ok, read, stderr, write, SMALL};
+use common::{cmd, elevib, err_with, ok, positions_sweep, read, stderr, write, SMALL};
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -824,18 +824,11 @@ steps = 31623
 #[test]
 fn every_variant_failing_exits_2_and_still_writes_the_results() {
     let d = tempfile::tempdir().unwrap();
-    let text = r#"
-name = "all-bad"
-scenario = "eccentric"
-[set]
-"sim.duration" = 1.0
-"sim.settle" = 0.2
-"hoistway.travel" = 60.0
-[[axis]]
-key = "hoistway.position"
-values = [70.0, 80.0]
-"#;
-    let f = write(d.path(), "s.toml", text);
+    let f = write(
+        d.path(),
+        "s.toml",
+        &positions_sweep("all-bad", "70.0, 80.0"),
+    );
     let out = d.path().join("r");
     let o = elevib(&["sweep", &f, "--out", s(&out), "--quiet"]);
     err_with(

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 mod common;
-use common::{elevib, err_with, ok, read, write, SMALL};
+use common::{elevib, err_with, ok, positions_sweep, read, write, SMALL};
 
 #[test]
 fn results_files_have_the_documented_shape() {
@@ -268,18 +268,11 @@ fn shards_merge_into_the_full_sweep() {
 #[test]
 fn an_invalid_variant_is_reported_and_the_sweep_goes_on() {
     let d = tempfile::tempdir().unwrap();
-    let text = r#"
-name = "bad-variants"
-scenario = "eccentric"
-[set]
-"sim.duration" = 1.0
-"sim.settle" = 0.2
-"hoistway.travel" = 60.0
-[[axis]]
-key = "hoistway.position"
-values = [30.0, 80.0]
-"#;
-    let f = write(d.path(), "s.toml", text);
+    let f = write(
+        d.path(),
+        "s.toml",
+        &positions_sweep("bad-variants", "30.0, 80.0"),
+    );
     let out = d.path().join("r");
     ok(&elevib(&["sweep", &f, "--out", out.to_str().unwrap()]));
     let csv = read(&out.join("variants.csv"));

@@ -65,3 +65,21 @@ steps = 3
 key = "run.speed"
 values = [2.0, 6.0]
 "#;
+
+/// Eccentric runs on a 60 m hoistway at car positions `positions` (m); a position above
+/// 60 m makes that variant invalid (its `error` names `hoistway.position`).
+pub fn positions_sweep(name: &str, positions: &str) -> String {
+    format!(
+        r#"
+name = "{name}"
+scenario = "eccentric"
+[set]
+"sim.duration" = 1.0
+"sim.settle" = 0.2
+"hoistway.travel" = 60.0
+[[axis]]
+key = "hoistway.position"
+values = [{positions}]
+"#
+    )
+}
