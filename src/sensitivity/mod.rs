@@ -303,6 +303,21 @@ pub struct OutputAnalysis {
     pub note: Option<String>,
 }
 
+impl OutputAnalysis {
+    /// The analysis of `output` before estimation: its exclusions, no indices yet, and a
+    /// note when fewer than 2 of `total` units (base points, trajectories) are usable.
+    fn start(output: &str, exclusions: Exclusions, used: usize, total: usize, unit: &str) -> Self {
+        let note = (used < 2)
+            .then(|| format!("only {used} of {total} {unit} are usable; at least 2 are needed"));
+        OutputAnalysis {
+            output: output.to_string(),
+            exclusions,
+            indices: None,
+            note,
+        }
+    }
+}
+
 /// Analyses every output of `samples` on `design` (a Saltelli or Morris design).
 pub fn analyse(
     design: &Design,

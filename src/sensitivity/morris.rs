@@ -65,16 +65,8 @@ pub fn analyse_output(
     };
     let (ee, half) = effects(design, samples, y, &mut ex);
     let used = ee.len() / k.max(1);
-    let mut out = OutputAnalysis {
-        output: name.to_string(),
-        exclusions: ex,
-        indices: None,
-        note: None,
-    };
-    if used < 2 {
-        out.note = Some(format!(
-            "only {used} of {r} trajectories are usable; at least 2 are needed"
-        ));
+    let mut out = OutputAnalysis::start(name, ex, used, r as usize, "trajectories");
+    if out.note.is_some() {
         return out;
     }
     // mu* is the mean of |EE|: bootstrap over trajectories on those terms.

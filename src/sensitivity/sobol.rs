@@ -121,16 +121,8 @@ pub fn analyse_output(
         }
     }
     let used = data.len() / rows.max(1);
-    let mut out = OutputAnalysis {
-        output: name.to_string(),
-        exclusions: ex,
-        indices: None,
-        note: None,
-    };
-    if used < 2 {
-        out.note = Some(format!(
-            "only {used} of {n_base} base points are usable; at least 2 are needed"
-        ));
+    let mut out = OutputAnalysis::start(name, ex, used, n_base, "base points");
+    if out.note.is_some() {
         return out;
     }
     let m = data.iter().sum::<f64>() / data.len() as f64;
