@@ -2,9 +2,11 @@
 //! `reduced::layout`). Each step is O(slots) for the state and O(slots x outputs) for the
 //! outputs; nothing is allocated per step and the outputs go to an [`Observer`]
 //! (the metrics accumulator, optionally a time-history recorder), step by step in order.
-//! The outputs of a chunk of steps are computed together by one register-blocked product
-//! over output rows repacked per variant into the worker's [`Scratch`] (real slots give
-//! one row, complex slots two), with fused multiply-add where the CPU has it ([`Kernel`]).
+//! The steps of a chunk run in two passes: the modal recursion, lane group by lane group
+//! with the state in registers across the chunk's steps, then one register-blocked
+//! product for all the chunk's outputs, over output weights repacked per variant into the
+//! worker's [`Scratch`] (real slots give one row, complex slots two). Where the CPU has
+//! AVX2 + FMA ([`Kernel`]) both use fused multiply-add, the product as intrinsics.
 //!
 //! Two pieces sit beside the step loop: the initial state ([`steady_state`]: the exact
 //! periodic steady state of the RK4 recursion under the eccentric input, or rest), and
@@ -22,6 +24,54 @@ pub struct SteadyOutputs<'a> {
     /// e^{i Omega dt}: the eccentric phasor's turn per step.
     pub rot: C64,
     pub amp: &'a [C64],
+}
+
+/// The outputs of consecutive steps: row t is `y[t * stride..][..outputs]`.
+#[derive(Debug, Clone, Copy)]
+pub struct Rows<'a> {
+    y: &'a [f64],
+    stride: usize,
+    outputs: usize,
+}
+
+impl<'a> Rows<'a> {
+    /// `y` holds whole rows of `stride` (>= `outputs`) values.
+    pub fn new(y: &'a [f64], stride: usize, outputs: usize) -> Rows<'a> {
+        let stride = stride.max(outputs).max(1);
+        Rows {
+            y: &y[..y.len() / stride * stride],
+            stride,
+            outputs,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.y.len() / self.stride
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.y.is_empty()
+    }
+
+    /// The rows from row `from` on.
+    pub fn from(&self, from: usize) -> Rows<'a> {
+        let at = (from * self.stride).min(self.y.len());
+        Rows {
+            y: &self.y[at..],
+            ..*self
+        }
+    }
+
+    /// Outputs per row.
+    pub fn outputs(&self) -> usize {
+        self.outputs
+    }
+
+    /// The rows in order, `outputs` values each.
+    pub fn iter(&self) -> impl Iterator<Item = &'a [f64]> + 'a {
+        let outputs = self.outputs;
+        self.y.chunks_exact(self.stride).map(move |r| &r[..outputs])
+    }
 }
 
 /// Receives the outputs after every step.
@@ -44,6 +94,18 @@ pub trait Observer {
     fn jump(&mut self, _step: u64, _after: f64, _dy: &[f64]) {}
     /// `step` is 1-based: the state after it is at t = step * dt. `u` are the inputs at t.
     fn observe(&mut self, step: u64, t: f64, y: &[f64], u: &[f64; INPUTS]);
+    /// The outputs of the steps `first..first + rows.len()` at once (row t after step
+    /// first + t, `u[t]` the inputs then); jumps (see [`Observer::jump`]) come only
+    /// before a chunk, never inside one. The default hands the rows to
+    /// [`Observer::observe`] one by one; an observer that can work across steps (the
+    /// metrics' stress envelope and rainflow test, channel by channel) overrides it.
+    #[inline(always)]
+    fn observe_chunk(&mut self, first: u64, dt: f64, rows: Rows<'_>, u: &[[f64; INPUTS]]) {
+        for (t, (y, u)) in rows.iter().zip(u).enumerate() {
+            let step = first + t as u64;
+            self.observe(step, step as f64 * dt, y, u);
+        }
+    }
 }
 
 impl Observer for crate::metrics::Accumulator {
@@ -63,6 +125,11 @@ impl Observer for crate::metrics::Accumulator {
     fn observe(&mut self, step: u64, _t: f64, y: &[f64], _u: &[f64; INPUTS]) {
         crate::metrics::Accumulator::observe(self, step, y);
     }
+
+    #[inline(always)]
+    fn observe_chunk(&mut self, first: u64, _dt: f64, rows: Rows<'_>, _u: &[[f64; INPUTS]]) {
+        crate::metrics::Accumulator::observe_chunk(self, first, rows);
+    }
 }
 
 /// Per-worker buffers, reused across variants.
@@ -72,14 +139,14 @@ pub struct Scratch {
     zim: Vec<f64>,
     /// Outputs of one chunk of steps, [step][cz stride].
     y: Vec<f64>,
-    /// Output rows repacked for the chunked product (see `pack_rows`).
-    w: Vec<f64>,
-    /// States of one chunk of steps (see `chunk_outputs`).
-    x: Vec<f64>,
+    /// The slots in lane order and their output rows (see [`Lanes`]).
+    lanes: Lanes,
+    /// The states of one chunk of steps, group by group (see [`Lanes`]).
+    x: Vec<Group>,
     /// Inputs of one chunk of steps.
     u: Vec<[f64; INPUTS]>,
-    /// Slots with a complex eigenvalue (their imaginary parts are output rows).
-    im_slots: Vec<usize>,
+    /// Forcing of one chunk of steps: per active input its values at t, t + dt/2, t + dt.
+    f: Vec<Forcing>,
     /// Steady-state output amplitudes (see [`SteadyOutputs`]).
     amp: Vec<C64>,
     /// Output jump of one input jump (see [`Observer::jump`]).
@@ -94,7 +161,8 @@ impl Scratch {
         (&self.zre, &self.zim)
     }
 
-    /// Sets an initial modal state for the next run (instead of rest).
+    /// Sets an initial modal state for the next run (instead of rest). The state of a
+    /// slot with a real eigenvalue is real: its imaginary part is not carried.
     pub fn set_initial_state(&mut self, zre: &[f64], zim: &[f64]) {
         self.zre = zre.to_vec();
         self.zim = zim.to_vec();
@@ -205,9 +273,19 @@ unsafe fn run_fma<O: Observer>(packed: &[f64], layout: Layout, scratch: &mut Scr
     run_body::<Fused, O>(packed, layout, scratch, obs)
 }
 
-/// a * b + c, fused or not: the one place the two kernels differ.
+/// a * b + c, fused or not: where the two kernels differ.
 trait Madd {
     fn madd(a: f64, b: f64, c: f64) -> f64;
+
+    /// The output product of a chunk ([`chunk_outputs`]); the fused kernel's is written
+    /// with intrinsics, the same operations in the same order.
+    #[inline(always)]
+    fn chunk_outputs(lanes: &Lanes, x: &[Group], dims: (usize, usize, usize), y: &mut [f64])
+    where
+        Self: Sized,
+    {
+        chunk_outputs::<Self>(lanes, x, dims, y)
+    }
 }
 
 /// One rounding (`mul_add` becomes one vfmadd inside `run_fma`; outside a function
@@ -218,6 +296,14 @@ impl Madd for Fused {
     #[inline(always)]
     fn madd(a: f64, b: f64, c: f64) -> f64 {
         a.mul_add(b, c)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn chunk_outputs(lanes: &Lanes, x: &[Group], dims: (usize, usize, usize), y: &mut [f64]) {
+        // SAFETY: `Fused` is only used by `run_fma`, which runs only where the CPU has
+        // AVX2 and FMA (`Kernel::available`).
+        unsafe { chunk_outputs_fma(lanes, x, dims, y) }
     }
 }
 
@@ -443,72 +529,235 @@ fn start<O: Observer>(d: &[f64], first: u64, slots: usize, scratch: &mut Scratch
 /// one small matrix product gives all its outputs (each row of the output matrix is then
 /// loaded once per [`STEP_BLOCK`] steps instead of once per step).
 const CHUNK: usize = 48;
-/// Steps of one register block of the output product (times [`OUTPUT_BLOCK`] outputs:
-/// 6 x 8 accumulators, twelve 4-wide registers).
-const STEP_BLOCK: usize = 6;
+/// Steps of one register block of the output product (times [`QUAD`] outputs: 3 x 4
+/// accumulators of 4 lanes, twelve 4-wide registers).
+const STEP_BLOCK: usize = 3;
+/// Outputs of one register block of the output product.
+const QUAD: usize = 4;
 const _: () = assert!(CHUNK.is_multiple_of(STEP_BLOCK));
+/// Slots per lane group: one 4-wide vector of the state recursion.
+const LANES: usize = 4;
+/// A lane group's state at one step.
+type Group = [f64; LANES];
 
-/// Repacks the variant's output rows for the chunked product (per worker, reused): rows
-/// are the slots' real parts, then the imaginary parts of the complex slots only (a real
-/// eigenvalue's state stays real: its P, lambda and input weights have zero imaginary
-/// parts), y = sum_rows w_row x_row, with x = (Re z, Im z of complex slots) and
-/// w = (cz_re, -cz_im). Stored block by block of [`OUTPUT_BLOCK`] outputs:
-/// `w[(b * rows + row) * OUTPUT_BLOCK + k]`. Returns the row count.
-fn pack_rows(d: &[f64], l: Layout, scratch: &mut Scratch) -> usize {
-    let (s, stride) = (l.slots, l.cz_stride());
-    scratch.im_slots.clear();
-    scratch
-        .im_slots
-        .extend((0..s).filter(|&j| d[l.lam_im() + j] != 0.0 || d[l.p_im() + j] != 0.0));
-    let rows = s + scratch.im_slots.len();
-    let blocks = stride / OUTPUT_BLOCK;
-    scratch.w.clear();
-    scratch.w.resize(blocks * rows * OUTPUT_BLOCK, 0.0);
-    for b in 0..blocks {
-        let k0 = b * OUTPUT_BLOCK;
-        let wb = &mut scratch.w[b * rows * OUTPUT_BLOCK..(b + 1) * rows * OUTPUT_BLOCK];
-        for (row, dst) in wb.chunks_exact_mut(OUTPUT_BLOCK).enumerate() {
-            let (src, sign) = match row.checked_sub(s) {
-                None => (l.cz_re() + row * stride + k0, 1.0),
-                Some(c) => (l.cz_im() + scratch.im_slots[c] * stride + k0, -1.0),
-            };
-            for (w, &c) in dst.iter_mut().zip(&d[src..src + OUTPUT_BLOCK]) {
-                *w = sign * c;
+/// The step loop's view of one variant, rebuilt per variant in the worker's scratch.
+///
+/// The slots are reordered, complex eigenvalues first (a real eigenvalue's state stays
+/// real: its P, lambda and input weights have zero imaginary parts), and grouped [`LANES`]
+/// at a time. The state rows are the real parts of all slots (`re_groups` groups), then
+/// the imaginary parts of the complex slots (`im_groups` groups), the last group of each
+/// padded with zero lanes. The chunk buffer (`Scratch::x`) holds each group's state at
+/// the steps of one chunk, contiguous in time: `x[g * (CHUNK + 1) + t]`, t = 0 the state
+/// before the chunk's first step. The recursion writes whole groups (4-wide stores) and
+/// the output product reads them as whole vectors, [`STEP_BLOCK`] steps of a group from
+/// one place: the state is never copied between the two.
+#[derive(Debug, Default, Clone)]
+struct Lanes {
+    /// Slot of lane k (k < slots).
+    order: Vec<usize>,
+    complex: usize,
+    re_groups: usize,
+    im_groups: usize,
+    /// What one step of a group needs, group after group ([`Lanes::per_group`] each):
+    /// P re, P im, then per active input the RK4 weights a0, ah, a1 (real parts), a0,
+    /// ah, a1 (imaginary parts); zero on pad lanes.
+    coef: Vec<Group>,
+    /// Active inputs, in input order.
+    inputs: Vec<usize>,
+    /// Output weights by quad of [`QUAD`] outputs and group: `w[q * groups + g][k]` is
+    /// the weight of output 4 q + k on each lane of group g (zero on pad lanes and pad
+    /// outputs); y = sum over rows of w x, w = cz_re on a real-part row and -cz_im on an
+    /// imaginary-part row.
+    w: Vec<[Group; QUAD]>,
+}
+
+impl Lanes {
+    fn groups(&self) -> usize {
+        self.re_groups + self.im_groups
+    }
+
+    /// Entries of `coef` per group.
+    fn per_group(&self) -> usize {
+        2 + 6 * self.inputs.len()
+    }
+
+    /// Builds the lane view of the packed variant `d`.
+    fn pack(&mut self, d: &[f64], l: Layout) {
+        let (s, stride) = (l.slots, l.cz_stride());
+        let complex = |j: &usize| d[l.lam_im() + j] != 0.0 || d[l.p_im() + j] != 0.0;
+        self.order.clear();
+        self.order.extend((0..s).filter(complex));
+        let c = self.order.len();
+        self.order.extend((0..s).filter(|j| !complex(j)));
+        self.complex = c;
+        self.re_groups = s.div_ceil(LANES);
+        self.im_groups = c.div_ceil(LANES);
+        let active = Excitation::from_header(d).active();
+        self.inputs.clear();
+        self.inputs.extend((0..INPUTS).filter(|&i| active[i]));
+        let mut arrays = vec![l.p_re(), l.p_im()];
+        for &i in &self.inputs {
+            for im in [false, true] {
+                for w in [Weight::Start, Weight::Half, Weight::End] {
+                    arrays.push(l.a(w, i, im));
+                }
+            }
+        }
+        let per_group = self.per_group();
+        self.coef.clear();
+        self.coef.resize(per_group * self.re_groups, [0.0; LANES]);
+        for (k, &from) in arrays.iter().enumerate() {
+            for (lane, &j) in self.order.iter().enumerate() {
+                self.coef[(lane / LANES) * per_group + k][lane % LANES] = d[from + j];
+            }
+        }
+        let groups = self.groups();
+        let quads = stride / QUAD;
+        self.w.clear();
+        self.w.resize(quads * groups, [[0.0; LANES]; QUAD]);
+        for q in 0..quads {
+            let wq = &mut self.w[q * groups..(q + 1) * groups];
+            for (lane, &j) in self.order.iter().enumerate() {
+                let (g, at) = (lane / LANES, j * stride + q * QUAD);
+                for (k, w) in wq[g].iter_mut().enumerate() {
+                    w[lane % LANES] = d[l.cz_re() + at + k];
+                }
+                if lane < c {
+                    for (k, w) in wq[self.re_groups + g].iter_mut().enumerate() {
+                        w[lane % LANES] = -d[l.cz_im() + at + k];
+                    }
+                }
             }
         }
     }
-    rows
+
+    /// Copies a state (original slot order) into step t of the chunk buffer `x`.
+    fn put(&self, x: &mut [Group], t: usize, zre: &[f64], zim: &[f64]) {
+        for (lane, &j) in self.order.iter().enumerate() {
+            x[(lane / LANES) * (CHUNK + 1) + t][lane % LANES] = zre[j];
+            if lane < self.complex {
+                x[(self.re_groups + lane / LANES) * (CHUNK + 1) + t][lane % LANES] = zim[j];
+            }
+        }
+    }
+
+    /// The inverse of [`Lanes::put`] (a real slot's imaginary part is zero).
+    fn get(&self, x: &[Group], t: usize, zre: &mut [f64], zim: &mut [f64]) {
+        for (lane, &j) in self.order.iter().enumerate() {
+            zre[j] = x[(lane / LANES) * (CHUNK + 1) + t][lane % LANES];
+            zim[j] = if lane < self.complex {
+                x[(self.re_groups + lane / LANES) * (CHUNK + 1) + t][lane % LANES]
+            } else {
+                0.0
+            };
+        }
+    }
 }
 
-/// Outputs of `tblocks` step blocks for output blocks `0..blocks`: `y[t * stride + k]` for
-/// step t of the chunk. `x[(tb * rows + row) * STEP_BLOCK + t]` is the state of row `row`
-/// at step `tb * STEP_BLOCK + t`. The accumulators of one step block and one output block
-/// stay in registers while the rows stream past.
+/// Moves every group's state at step `from` of the chunk buffer to step `to`.
+fn carry(x: &mut [Group], from: usize, to: usize) {
+    for g in x.chunks_exact_mut(CHUNK + 1) {
+        g[to] = g[from];
+    }
+}
+
+/// a * b + c lane by lane.
+#[inline(always)]
+fn madd4<A: Madd>(a: &Group, b: &Group, c: &Group) -> Group {
+    [
+        A::madd(a[0], b[0], c[0]),
+        A::madd(a[1], b[1], c[1]),
+        A::madd(a[2], b[2], c[2]),
+        A::madd(a[3], b[3], c[3]),
+    ]
+}
+
+/// Outputs of `tblocks` step blocks for output quads `0..quads`: `y[t * stride + k]` for
+/// step t of the chunk (states at t + 1 in the chunk buffer `x`). Each accumulator sums
+/// one output at one step lane-wise over the groups (whole-vector loads of weights and
+/// states, no broadcasts); the four lanes are added at the end.
 #[inline(always)]
 fn chunk_outputs<A: Madd>(
-    w: &[f64],
-    x: &[f64],
-    rows: usize,
-    (blocks, tblocks, stride): (usize, usize, usize),
+    lanes: &Lanes,
+    x: &[Group],
+    (quads, tblocks, stride): (usize, usize, usize),
     y: &mut [f64],
 ) {
-    let (w, _) = w.as_chunks::<OUTPUT_BLOCK>();
-    let (x, _) = x.as_chunks::<STEP_BLOCK>();
-    for b in 0..blocks {
-        let wb = &w[b * rows..(b + 1) * rows];
+    let groups = lanes.groups();
+    for q in 0..quads {
+        let wq = &lanes.w[q * groups..(q + 1) * groups];
         for tb in 0..tblocks {
-            let xb = &x[tb * rows..(tb + 1) * rows];
-            let mut acc = [[0.0; OUTPUT_BLOCK]; STEP_BLOCK];
-            for (wr, xr) in wb.iter().zip(xb) {
-                for t in 0..STEP_BLOCK {
-                    for k in 0..OUTPUT_BLOCK {
-                        acc[t][k] = A::madd(wr[k], xr[t], acc[t][k]);
+            let mut acc = [[[0.0; LANES]; QUAD]; STEP_BLOCK];
+            for (g, w) in wq.iter().enumerate() {
+                let at = g * (CHUNK + 1) + 1 + tb * STEP_BLOCK;
+                let xg = &x[at..at + STEP_BLOCK];
+                for (a, xt) in acc.iter_mut().zip(xg) {
+                    for (ak, wk) in a.iter_mut().zip(w) {
+                        *ak = madd4::<A>(wk, xt, ak);
                     }
                 }
             }
             for (t, a) in acc.iter().enumerate() {
-                let at = (tb * STEP_BLOCK + t) * stride + b * OUTPUT_BLOCK;
-                y[at..at + OUTPUT_BLOCK].copy_from_slice(a);
+                let at = (tb * STEP_BLOCK + t) * stride + q * QUAD;
+                for (yk, ak) in y[at..at + QUAD].iter_mut().zip(a) {
+                    *yk = (ak[0] + ak[1]) + (ak[2] + ak[3]);
+                }
+            }
+        }
+    }
+}
+
+/// [`chunk_outputs`] with AVX2 + FMA intrinsics: LLVM vectorises the portable loop
+/// across the outputs (shuffles per multiply-add) instead of across the lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn chunk_outputs_fma(
+    lanes: &Lanes,
+    x: &[Group],
+    (quads, tblocks, stride): (usize, usize, usize),
+    y: &mut [f64],
+) {
+    use std::arch::x86_64::*;
+    let groups = lanes.groups();
+    // The bounds, checked once for the raw reads below.
+    assert!(
+        x.len() >= groups * (CHUNK + 1)
+            && tblocks * STEP_BLOCK <= CHUNK
+            && lanes.w.len() >= quads * groups
+            && y.len() >= tblocks * STEP_BLOCK * stride
+            && quads * QUAD <= stride
+    );
+    let (xp, wp) = (x.as_ptr().cast::<f64>(), lanes.w.as_ptr().cast::<f64>());
+    // Step blocks outer: a block's states (a few cache lines per group) stay in L1 while
+    // all weights stream past.
+    for tb in 0..tblocks {
+        for q in 0..quads {
+            let mut acc = [[_mm256_setzero_pd(); QUAD]; STEP_BLOCK];
+            for g in 0..groups {
+                // SAFETY: group g's states at steps 1 + tb * STEP_BLOCK.. of the chunk
+                // and quad q's weights of group g lie inside `x` and `lanes.w` (asserted).
+                let xg = xp.add((g * (CHUNK + 1) + 1 + tb * STEP_BLOCK) * LANES);
+                let wg = wp.add((q * groups + g) * QUAD * LANES);
+                // Twelve accumulators, three states and one weight: all sixteen registers.
+                let xv: [__m256d; STEP_BLOCK] =
+                    std::array::from_fn(|t| _mm256_loadu_pd(xg.add(t * LANES)));
+                for k in 0..QUAD {
+                    let wv = _mm256_loadu_pd(wg.add(k * LANES));
+                    for (a, &v) in acc.iter_mut().zip(&xv) {
+                        a[k] = _mm256_fmadd_pd(wv, v, a[k]);
+                    }
+                }
+            }
+            for (t, &[a0, a1, a2, a3]) in acc.iter().enumerate() {
+                // [a0_0 + a0_1, a1_0 + a1_1, a0_2 + a0_3, a1_2 + a1_3] and the same of a2, a3:
+                // the halves added give (a_k0 + a_k1) + (a_k2 + a_k3), as the portable sum.
+                let h01 = _mm256_hadd_pd(a0, a1);
+                let h23 = _mm256_hadd_pd(a2, a3);
+                let lo = _mm256_permute2f128_pd::<0x20>(h01, h23);
+                let hi = _mm256_permute2f128_pd::<0x31>(h01, h23);
+                let at = (tb * STEP_BLOCK + t) * stride + q * QUAD;
+                let out = &mut y[at..at + QUAD];
+                _mm256_storeu_pd(out.as_mut_ptr(), _mm256_add_pd(lo, hi));
             }
         }
     }
@@ -518,8 +767,7 @@ fn chunk_outputs<A: Madd>(
 /// closure: a closure would not inherit `run_fma`'s target features (its `mul_add`
 /// would become a library call).
 struct Chunk<'a> {
-    w: &'a [f64],
-    rows: usize,
+    lanes: &'a Lanes,
     stride: usize,
     outputs: usize,
     dt: f64,
@@ -538,7 +786,7 @@ impl Chunk<'_> {
         &self,
         n: usize,
         last: u64,
-        x: &[f64],
+        x: &[Group],
         uc: &[[f64; INPUTS]],
         yc: &mut [f64],
         obs: &mut O,
@@ -547,25 +795,133 @@ impl Chunk<'_> {
             return;
         }
         let (stride, o) = (self.stride, self.outputs);
-        let blocks = if obs.needs_all_outputs(last) {
-            stride / OUTPUT_BLOCK
+        let quads = if obs.needs_all_outputs(last) {
+            self.outputs.div_ceil(QUAD)
         } else {
-            1
+            OUTPUT_BLOCK / QUAD
         };
         let tblocks = n.div_ceil(STEP_BLOCK);
-        chunk_outputs::<A>(self.w, x, self.rows, (blocks, tblocks, stride), yc);
-        for t in 0..n {
-            let y = &mut yc[t * stride..t * stride + o];
-            let u = &uc[t];
+        A::chunk_outputs(self.lanes, x, (quads, tblocks, stride), yc);
+        // The feedthrough of the whole chunk first: an output stored just before the
+        // observer loads it (at another offset and width) would stall the load.
+        for (y, u) in yc.chunks_exact_mut(stride).zip(&uc[..n]) {
             for (i, &ui) in u.iter().enumerate() {
                 if self.active[i] {
-                    for (yk, &dk) in y.iter_mut().zip(&self.d[i * o..(i + 1) * o]) {
+                    for (yk, &dk) in y[..o].iter_mut().zip(&self.d[i * o..(i + 1) * o]) {
                         *yk = A::madd(dk, ui, *yk);
                     }
                 }
             }
-            let step = last + 1 - (n - t) as u64;
-            obs.observe(step, step as f64 * self.dt, y, u);
+        }
+        let rows = Rows::new(&yc[..n * stride], stride, o);
+        obs.observe_chunk(last + 1 - n as u64, self.dt, rows, &uc[..n]);
+    }
+}
+
+/// Per active input (in input order) its values at t, t + dt/2 and t + dt of one step.
+type Forcing = [[f64; 3]; INPUTS];
+
+/// RK4 steps `from..to` of every slot: the state at step t + 1 of the chunk buffer from
+/// the state at t and the forcing `f[t]`; the modal rotation, then the forcing of each
+/// active input, the same operations in the same order as slot by slot. Group after
+/// group (two at a time) with the state in registers across the steps: a step of one
+/// group waits on the previous one (about ten cycles), which independent groups hide.
+#[inline(always)]
+fn advance<A: Madd>(lanes: &Lanes, x: &mut [Group], (from, to): (usize, usize), f: &[Forcing]) {
+    if from >= to {
+        return;
+    }
+    match lanes.inputs.len() {
+        0 => advance_m::<A, 0>(lanes, x, (from, to), f),
+        1 => advance_m::<A, 1>(lanes, x, (from, to), f),
+        2 => advance_m::<A, 2>(lanes, x, (from, to), f),
+        3 => advance_m::<A, 3>(lanes, x, (from, to), f),
+        _ => advance_m::<A, INPUTS>(lanes, x, (from, to), f),
+    }
+}
+
+/// [`advance`] with `M` active inputs.
+#[inline(always)]
+fn advance_m<A: Madd, const M: usize>(
+    lanes: &Lanes,
+    x: &mut [Group],
+    span: (usize, usize),
+    f: &[Forcing],
+) {
+    let (c, r) = (lanes.im_groups, lanes.re_groups);
+    let mut g = 0;
+    while g < r {
+        // Complex groups first (lanes are ordered so), then the real-only ones.
+        let (complex, end) = if g < c { (true, c) } else { (false, r) };
+        if g + 1 < end {
+            advance_groups::<A, M, 2>(lanes, x, g, complex, span, f);
+            g += 2;
+        } else {
+            advance_groups::<A, M, 1>(lanes, x, g, complex, span, f);
+            g += 1;
+        }
+    }
+}
+
+/// [`advance`] of the `G` groups from `first` (complex: with their imaginary parts).
+#[inline(always)]
+fn advance_groups<A: Madd, const M: usize, const G: usize>(
+    lanes: &Lanes,
+    x: &mut [Group],
+    first: usize,
+    complex: bool,
+    (from, to): (usize, usize),
+    f: &[Forcing],
+) {
+    let per = lanes.per_group();
+    let re_at = |k: usize| (first + k) * (CHUNK + 1);
+    let im_at = |k: usize| (lanes.re_groups + first + k) * (CHUNK + 1);
+    let cg = |k: usize| &lanes.coef[(first + k) * per..(first + k + 1) * per];
+    let p: [Group; G] = std::array::from_fn(|k| cg(k)[0]);
+    let q: [Group; G] = std::array::from_fn(|k| cg(k)[1]);
+    let a: [[[Group; 6]; M]; G] = std::array::from_fn(|k| {
+        std::array::from_fn(|m| std::array::from_fn(|w| cg(k)[2 + 6 * m + w]))
+    });
+    let mut re: [Group; G] = std::array::from_fn(|k| x[re_at(k) + from]);
+    if complex {
+        let mut im: [Group; G] = std::array::from_fn(|k| x[im_at(k) + from]);
+        for (t, ft) in f.iter().enumerate().take(to).skip(from) {
+            for k in 0..G {
+                let (p, q, r, i) = (&p[k], &q[k], &re[k], &im[k]);
+                let mut nr = [0.0; LANES];
+                let mut ni = [0.0; LANES];
+                for l in 0..LANES {
+                    nr[l] = A::madd(p[l], r[l], -(q[l] * i[l]));
+                    ni[l] = A::madd(p[l], i[l], q[l] * r[l]);
+                }
+                for (a, &[f0, fh, f1]) in a[k].iter().zip(ft) {
+                    for l in 0..LANES {
+                        nr[l] += A::madd(a[0][l], f0, A::madd(a[1][l], fh, a[2][l] * f1));
+                        ni[l] += A::madd(a[3][l], f0, A::madd(a[4][l], fh, a[5][l] * f1));
+                    }
+                }
+                re[k] = nr;
+                im[k] = ni;
+                x[re_at(k) + t + 1] = nr;
+                x[im_at(k) + t + 1] = ni;
+            }
+        }
+    } else {
+        for (t, ft) in f.iter().enumerate().take(to).skip(from) {
+            for k in 0..G {
+                let (p, r) = (&p[k], &re[k]);
+                let mut nr = [0.0; LANES];
+                for l in 0..LANES {
+                    nr[l] = p[l] * r[l];
+                }
+                for (a, &[f0, fh, f1]) in a[k].iter().zip(ft) {
+                    for l in 0..LANES {
+                        nr[l] += A::madd(a[0][l], f0, A::madd(a[1][l], fh, a[2][l] * f1));
+                    }
+                }
+                re[k] = nr;
+                x[re_at(k) + t + 1] = nr;
+            }
         }
     }
 }
@@ -582,31 +938,28 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
     scratch.amp.resize(o, C64::new(0.0, 0.0));
     scratch.dy.clear();
     scratch.dy.resize(o, 0.0);
-    let rows = pack_rows(d, l, scratch);
+    scratch.lanes.pack(d, l);
     scratch.x.clear();
-    scratch.x.resize(CHUNK * rows, 0.0);
+    scratch
+        .x
+        .resize(scratch.lanes.groups() * (CHUNK + 1), [0.0; LANES]);
     scratch.y.clear();
     scratch.y.resize(CHUNK * stride, 0.0);
     scratch.u.clear();
     scratch.u.resize(CHUNK, [0.0; INPUTS]);
+    scratch.f.clear();
+    scratch.f.resize(CHUNK, [[0.0; 3]; INPUTS]);
     start(d, first, s, scratch, obs);
+    let lanes = &scratch.lanes;
     let zre = &mut scratch.zre[..s];
     let zim = &mut scratch.zim[..s];
-    let (w, x, yc, uc) = (
-        &scratch.w[..],
-        &mut scratch.x[..],
-        &mut scratch.y[..],
-        &mut scratch.u[..],
-    );
-    let im_slots = &scratch.im_slots[..];
+    let (x, yc, uc) = (&mut scratch.x[..], &mut scratch.y[..], &mut scratch.u[..]);
+    let fc = &mut scratch.f[..];
+    lanes.put(x, 0, zre, zim);
     let dy = &mut scratch.dy[..o];
-    let pre = &d[l.p_re()..l.p_re() + s];
-    let pim = &d[l.p_im()..l.p_im() + s];
     let active = exc.active();
-    let a = |w: Weight, i: usize, im: bool| &d[l.a(w, i, im)..l.a(w, i, im) + s];
     let chunk = Chunk {
-        w,
-        rows,
+        lanes,
         stride,
         outputs: o,
         dt,
@@ -630,7 +983,8 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
         u
     };
     let mut u0 = signals(t_start, ph, &jumps);
-    let mut n = 0;
+    // Steps 0..n of the chunk have their inputs; the states up to `done` are computed.
+    let (mut n, mut done) = (0, 0);
     for step in first + 1..=steps {
         let t0 = (step - 1) as f64 * dt;
         let ph_h = ph.rotate(half);
@@ -645,50 +999,32 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
         let jump = jumps.next_time() <= t1;
         let uh = signals(t0 + 0.5 * dt, ph_h, &jumps);
         let mut u1 = signals(t1, ph_1, &jumps);
-        for j in 0..s {
-            let (r, i) = (zre[j], zim[j]);
-            zre[j] = A::madd(pre[j], r, -(pim[j] * i));
-            zim[j] = A::madd(pre[j], i, pim[j] * r);
-        }
-        for i in 0..INPUTS {
-            if !active[i] {
-                continue;
-            }
-            let (f0, fh, f1) = (u0[i], uh[i], u1[i]);
-            let (a0r, a0i) = (a(Weight::Start, i, false), a(Weight::Start, i, true));
-            let (ahr, ahi) = (a(Weight::Half, i, false), a(Weight::Half, i, true));
-            let (a1r, a1i) = (a(Weight::End, i, false), a(Weight::End, i, true));
-            for j in 0..s {
-                zre[j] += A::madd(a0r[j], f0, A::madd(ahr[j], fh, a1r[j] * f1));
-                zim[j] += A::madd(a0i[j], f0, A::madd(ahi[j], fh, a1i[j] * f1));
-            }
+        for (fk, &i) in fc[n].iter_mut().zip(&lanes.inputs) {
+            *fk = [u0[i], uh[i], u1[i]];
         }
         if jump {
             // The observer hears of the jump after the steps before it and before this one.
+            advance::<A>(lanes, x, (done, n + 1), fc);
             chunk.flush::<A, O>(n, step - 1, x, uc, yc, obs);
-            n = 0;
+            carry(x, n + 1, 1);
+            (n, done) = (0, 1);
+            lanes.get(x, 1, zre, zim);
             take_jumps(d, l, &exc, &mut jumps, (step, t1, dt), zre, zim, dy, obs);
+            lanes.put(x, 1, zre, zim);
             u1 = signals(t1, ph_1, &jumps);
-        }
-        let (tb, t) = (n / STEP_BLOCK, n % STEP_BLOCK);
-        let xb = &mut x[tb * rows * STEP_BLOCK..(tb + 1) * rows * STEP_BLOCK];
-        for (xr, &z) in xb.chunks_exact_mut(STEP_BLOCK).zip(zre.iter()) {
-            xr[t] = z;
-        }
-        for (xr, &j) in xb[s * STEP_BLOCK..]
-            .chunks_exact_mut(STEP_BLOCK)
-            .zip(im_slots)
-        {
-            xr[t] = zim[j];
         }
         uc[n] = u1;
         n += 1;
         if n == CHUNK {
+            advance::<A>(lanes, x, (done, n), fc);
             chunk.flush::<A, O>(n, step, x, uc, yc, obs);
-            n = 0;
+            carry(x, CHUNK, 0);
+            (n, done) = (0, 0);
         }
         u0 = u1;
         ph = ph_1;
     }
+    advance::<A>(lanes, x, (done, n), fc);
     chunk.flush::<A, O>(n, steps, x, uc, yc, obs);
+    lanes.get(x, n, zre, zim);
 }

@@ -361,6 +361,57 @@ pub struct ChannelState {
     pub dir: f64,
 }
 
+/// The part of a [`Counter`] one sample of a group of segments touches.
+struct Lanes<'a> {
+    channels: &'a mut [Channel],
+    spec: Option<&'a FatigueSpec>,
+    segments: usize,
+    recorded: &'a mut Vec<CountedCycle>,
+    recording: bool,
+    depth: &'a mut usize,
+}
+
+impl Lanes<'_> {
+    /// Takes one sample `y` (dynamic, plus the static `offset`) of the L segments from
+    /// `first`, whose latest totals and directions are `last` and `dir`.
+    #[inline(always)]
+    fn sample<const L: usize>(
+        &mut self,
+        first: usize,
+        last: &mut [f64; L],
+        dir: &mut [f64; L],
+        offset: &[f64; L],
+        y: &[f64; L],
+    ) {
+        let s: [f64; L] = std::array::from_fn(|k| y[k] + offset[k]);
+        let d: [f64; L] = std::array::from_fn(|k| s[k] - last[k]);
+        let reverses = (0..L).fold(false, |any, k| any | (d[k] * dir[k] < 0.0));
+        if reverses {
+            for k in 0..L {
+                if d[k] * dir[k] < 0.0 {
+                    // The previous sample was a peak or valley.
+                    Counter::reversal(
+                        &mut self.channels[first + k],
+                        last[k],
+                        self.spec,
+                        self.segments,
+                        first + k,
+                        self.recorded,
+                        self.recording,
+                        self.depth,
+                    );
+                }
+            }
+        }
+        for k in 0..L {
+            // sign(d), or the old direction where d is 0 (or NaN); a select, no branch.
+            let moved = (d[k] > 0.0) | (d[k] < 0.0);
+            dir[k] = if moved { 1f64.copysign(d[k]) } else { dir[k] };
+            last[k] = s[k];
+        }
+    }
+}
+
 /// The streaming rainflow counter of every segment of a run (reused across variants).
 #[derive(Debug, Default)]
 pub struct Counter {
@@ -481,55 +532,82 @@ impl Counter {
             self.depth = self.depth.max(1);
             return;
         }
+        // Four segments at a time (4n segments: no remainder in practice): a branch-free
+        // test and update per group of four; the reversal work (rare) runs only for a
+        // group where a segment reverses, in segment order as sample by sample.
         let (last, dir, offset) = (&mut self.last[..n], &mut self.dir[..n], &self.offset[..n]);
         let dynamic = &dynamic[..n];
-        // Most samples reverse no segment: a branch-free (vectorisable) test first, then a
-        // branch-free update; the loop with the reversal work runs only when one does.
-        let mut any = false;
-        for ((&y, &off), (&l, &dr)) in dynamic.iter().zip(offset).zip(last.iter().zip(dir.iter())) {
-            any |= (y + off - l) * dr < 0.0;
+        let groups = last.len() / 4 * 4;
+        let (l4, lr) = last.split_at_mut(groups);
+        let (d4, dr) = dir.split_at_mut(groups);
+        let (l4, d4) = (l4.as_chunks_mut::<4>().0, d4.as_chunks_mut::<4>().0);
+        let (o4, y4) = (offset.as_chunks::<4>().0, dynamic.as_chunks::<4>().0);
+        let mut lanes = Lanes {
+            channels: &mut self.channels,
+            spec: self.spec.as_ref(),
+            segments: self.segments,
+            recorded: &mut self.recorded,
+            recording: self.recording,
+            depth: &mut self.depth,
+        };
+        for (g, ((l, d), (o, y))) in l4.iter_mut().zip(d4).zip(o4.iter().zip(y4)).enumerate() {
+            lanes.sample(4 * g, l, d, o, y);
         }
-        if !any {
-            let state = last.iter_mut().zip(dir.iter_mut());
-            for ((&y, &off), (l, dr)) in dynamic.iter().zip(offset).zip(state) {
-                let s = y + off;
-                let d = s - *l;
-                *dr = if d > 0.0 {
-                    1.0
-                } else if d < 0.0 {
-                    -1.0
-                } else {
-                    *dr
-                };
-                *l = s;
+        for (k, (l, d)) in lr.iter_mut().zip(dr).enumerate() {
+            let k = groups + k;
+            let (l, d) = (std::array::from_mut(l), std::array::from_mut(d));
+            lanes.sample(k, l, d, &[offset[k]], &[dynamic[k]]);
+        }
+    }
+
+    /// [`Counter::observe`] of the dynamic stresses at `offset` of every row of `rows`
+    /// from row `from` on, the same result: four segments at a time across the rows, their
+    /// latest totals and directions in registers. (Cycles being recorded keep the sample
+    /// by sample order, in which the record lists them.)
+    #[inline(always)]
+    pub fn observe_rows(&mut self, rows: crate::integrate::Rows<'_>, from: usize, offset: usize) {
+        if self.spec.is_none() {
+            return;
+        }
+        let n = self.last.len();
+        if self.recording || !n.is_multiple_of(4) || offset + n > rows.outputs() {
+            for y in rows.iter().skip(from) {
+                self.observe(&y[offset.min(y.len())..]);
             }
             return;
         }
-        for k in 0..n {
-            let s = dynamic[k] + offset[k];
-            let d = s - last[k];
-            if d * dir[k] < 0.0 {
-                // The previous sample was a peak or valley (rare: off the hot path).
-                let v = last[k];
-                Counter::reversal(
-                    &mut self.channels[k],
-                    v,
-                    self.spec.as_ref(),
-                    self.segments,
-                    k,
-                    &mut self.recorded,
-                    self.recording,
-                    &mut self.depth,
-                );
-            }
-            dir[k] = if d > 0.0 {
-                1.0
-            } else if d < 0.0 {
-                -1.0
-            } else {
-                dir[k]
+        let mut from = from;
+        if !self.started {
+            // The first sample starts every channel.
+            let Some(y) = rows.iter().nth(from) else {
+                return;
             };
-            last[k] = s;
+            self.observe(&y[offset..]);
+            from += 1;
+        }
+        let mut lanes = Lanes {
+            channels: &mut self.channels,
+            spec: self.spec.as_ref(),
+            segments: self.segments,
+            recorded: &mut self.recorded,
+            recording: self.recording,
+            depth: &mut self.depth,
+        };
+        let (l4, d4) = (
+            self.last.as_chunks_mut::<4>().0,
+            self.dir.as_chunks_mut::<4>().0,
+        );
+        let o4 = self.offset.as_chunks::<4>().0;
+        for (g, ((l, d), o)) in l4.iter_mut().zip(d4).zip(o4).enumerate() {
+            let (mut last, mut dir) = (*l, *d);
+            let at = offset + 4 * g;
+            for y in rows.from(from).iter() {
+                let Some(v) = y[at..].first_chunk::<4>() else {
+                    break;
+                };
+                lanes.sample(4 * g, &mut last, &mut dir, o, v);
+            }
+            (*l, *d) = (last, dir);
         }
     }
 

@@ -9,7 +9,7 @@ pub mod signal;
 
 use serde::Serialize;
 
-use crate::integrate::SteadyOutputs;
+use crate::integrate::{Rows, SteadyOutputs};
 use crate::model::dofs::RopeSection;
 use crate::model::en81::RopeCode;
 use crate::reduced::layout::{OUT_CABIN, OUT_STRESS};
@@ -472,6 +472,55 @@ impl Default for Accumulator {
     }
 }
 
+/// Widens the envelope (`max`, `min`) by one sample per segment, four segments at a time
+/// (fixed groups vectorise without the run-time overlap checks a slice loop gets). A NaN
+/// sample leaves the envelope as it is, as `f64::max` / `f64::min` do.
+#[inline(always)]
+fn envelope(max: &mut [f64], min: &mut [f64], y: &[f64]) {
+    let n = max.len().min(min.len()).min(y.len());
+    let (max4, max_r) = max[..n].as_chunks_mut::<4>();
+    let (min4, min_r) = min[..n].as_chunks_mut::<4>();
+    let (y4, y_r) = y[..n].as_chunks::<4>();
+    for ((mx, mn), v) in max4.iter_mut().zip(min4).zip(y4) {
+        for k in 0..4 {
+            mx[k] = if v[k] > mx[k] { v[k] } else { mx[k] };
+            mn[k] = if v[k] < mn[k] { v[k] } else { mn[k] };
+        }
+    }
+    for ((mx, mn), &v) in max_r.iter_mut().zip(min_r).zip(y_r) {
+        *mx = mx.max(v);
+        *mn = mn.min(v);
+    }
+}
+
+/// [`envelope`] of the stresses of `rows` from row `from` on, four segments at a time
+/// across the rows.
+#[inline(always)]
+fn envelope_rows(max: &mut [f64], min: &mut [f64], rows: Rows<'_>, from: usize) {
+    let n = max.len().min(min.len());
+    if !n.is_multiple_of(4) || OUT_STRESS + n > rows.outputs() {
+        for y in rows.iter().skip(from) {
+            envelope(max, min, &y[OUT_STRESS.min(y.len())..]);
+        }
+        return;
+    }
+    let (max4, min4) = (max.as_chunks_mut::<4>().0, min.as_chunks_mut::<4>().0);
+    for (g, (mx, mn)) in max4.iter_mut().zip(min4).enumerate() {
+        let (mut hi, mut lo) = (*mx, *mn);
+        let at = OUT_STRESS + 4 * g;
+        for y in rows.from(from).iter() {
+            let Some(v) = y[at..].first_chunk::<4>() else {
+                break;
+            };
+            for k in 0..4 {
+                hi[k] = if v[k] > hi[k] { v[k] } else { hi[k] };
+                lo[k] = if v[k] < lo[k] { v[k] } else { lo[k] };
+            }
+        }
+        (*mx, *mn) = (hi, lo);
+    }
+}
+
 impl Accumulator {
     pub fn new() -> Accumulator {
         Accumulator {
@@ -573,7 +622,36 @@ impl Accumulator {
     /// (stress extremes, the fatigue reversal test) runs 4-wide.
     #[inline(always)]
     pub fn observe(&mut self, step: u64, y: &[f64]) {
-        let a = y[OUT_CABIN];
+        if self.observe_cabin(step, y[OUT_CABIN]) {
+            let stresses = &y[OUT_STRESS..OUT_STRESS + self.dyn_max.len()];
+            envelope(&mut self.dyn_max, &mut self.dyn_min, stresses);
+            self.fatigue.observe(stresses);
+        }
+    }
+
+    /// [`Accumulator::observe`] of the steps `first..first + rows.len()`, the same result:
+    /// the cabin step by step, then the stresses of the steps inside the window four
+    /// segments at a time across the steps (their state stays in registers).
+    #[inline(always)]
+    pub fn observe_chunk(&mut self, first: u64, rows: Rows<'_>) {
+        for (t, y) in rows.iter().enumerate() {
+            self.observe_cabin(first + t as u64, y[OUT_CABIN]);
+        }
+        let Some(spec) = &self.spec else { return };
+        let from = spec
+            .window_start
+            .saturating_sub(first)
+            .min(rows.len() as u64) as usize;
+        if from == rows.len() {
+            return;
+        }
+        envelope_rows(&mut self.dyn_max, &mut self.dyn_min, rows, from);
+        self.fatigue.observe_rows(rows, from, OUT_STRESS);
+    }
+
+    /// The cabin acceleration `a` after step `step`; true inside the window.
+    #[inline(always)]
+    fn observe_cabin(&mut self, step: u64, a: f64) -> bool {
         let (kick, square) = if self.jumps.any {
             let j = std::mem::take(&mut self.jumps);
             (j.k1, j.square(a))
@@ -584,9 +662,11 @@ impl Accumulator {
             Some(f) => f.step(a + kick),
             None => f64::NAN,
         };
-        let Some(spec) = &self.spec else { return };
+        let Some(spec) = &self.spec else {
+            return false;
+        };
         if step < spec.window_start {
-            return;
+            return false;
         }
         self.acc_max = self.acc_max.max(a);
         self.acc_min = self.acc_min.min(a);
@@ -597,17 +677,7 @@ impl Accumulator {
             self.history.push(a);
         }
         self.decimated.push(a + kick);
-        let stresses = &y[OUT_STRESS..OUT_STRESS + self.dyn_max.len()];
-        for ((mx, mn), &s) in self
-            .dyn_max
-            .iter_mut()
-            .zip(self.dyn_min.iter_mut())
-            .zip(stresses)
-        {
-            *mx = mx.max(s);
-            *mn = mn.min(s);
-        }
-        self.fatigue.observe(stresses);
+        true
     }
 
     /// Final metrics; `static_top` / `static_bottom` are the segments' static stresses, Pa.
