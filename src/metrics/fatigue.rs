@@ -535,21 +535,14 @@ impl Counter {
         // Four segments at a time (4n segments: no remainder in practice): a branch-free
         // test and update per group of four; the reversal work (rare) runs only for a
         // group where a segment reverses, in segment order as sample by sample.
-        let (last, dir, offset) = (&mut self.last[..n], &mut self.dir[..n], &self.offset[..n]);
+        let (mut lanes, last, dir, offset) = self.lanes();
+        let (last, dir, offset) = (&mut last[..n], &mut dir[..n], &offset[..n]);
         let dynamic = &dynamic[..n];
         let groups = last.len() / 4 * 4;
         let (l4, lr) = last.split_at_mut(groups);
         let (d4, dr) = dir.split_at_mut(groups);
         let (l4, d4) = (l4.as_chunks_mut::<4>().0, d4.as_chunks_mut::<4>().0);
         let (o4, y4) = (offset.as_chunks::<4>().0, dynamic.as_chunks::<4>().0);
-        let mut lanes = Lanes {
-            channels: &mut self.channels,
-            spec: self.spec.as_ref(),
-            segments: self.segments,
-            recorded: &mut self.recorded,
-            recording: self.recording,
-            depth: &mut self.depth,
-        };
         for (g, ((l, d), (o, y))) in l4.iter_mut().zip(d4).zip(o4.iter().zip(y4)).enumerate() {
             lanes.sample(4 * g, l, d, o, y);
         }
@@ -558,6 +551,21 @@ impl Counter {
             let (l, d) = (std::array::from_mut(l), std::array::from_mut(d));
             lanes.sample(k, l, d, &[offset[k]], &[dynamic[k]]);
         }
+    }
+
+    /// The counter split for a sample loop: the cycle side ([`Lanes`]) and the
+    /// segments' latest totals, directions and static offsets.
+    #[inline(always)]
+    fn lanes(&mut self) -> (Lanes<'_>, &mut [f64], &mut [f64], &[f64]) {
+        let lanes = Lanes {
+            channels: &mut self.channels,
+            spec: self.spec.as_ref(),
+            segments: self.segments,
+            recorded: &mut self.recorded,
+            recording: self.recording,
+            depth: &mut self.depth,
+        };
+        (lanes, &mut self.last, &mut self.dir, &self.offset)
     }
 
     /// [`Counter::observe`] of the dynamic stresses at `offset` of every row of `rows`
@@ -585,19 +593,9 @@ impl Counter {
             self.observe(&y[offset..]);
             from += 1;
         }
-        let mut lanes = Lanes {
-            channels: &mut self.channels,
-            spec: self.spec.as_ref(),
-            segments: self.segments,
-            recorded: &mut self.recorded,
-            recording: self.recording,
-            depth: &mut self.depth,
-        };
-        let (l4, d4) = (
-            self.last.as_chunks_mut::<4>().0,
-            self.dir.as_chunks_mut::<4>().0,
-        );
-        let o4 = self.offset.as_chunks::<4>().0;
+        let (mut lanes, last, dir, statics) = self.lanes();
+        let (l4, d4) = (last.as_chunks_mut::<4>().0, dir.as_chunks_mut::<4>().0);
+        let o4 = statics.as_chunks::<4>().0;
         for (g, ((l, d), o)) in l4.iter_mut().zip(d4).zip(o4).enumerate() {
             let (mut last, mut dir) = (*l, *d);
             let at = offset + 4 * g;
