@@ -6,10 +6,10 @@
 //! the eigenvector matrix is needed.
 //!
 //! All eigenpairs come from one real Schur form F = Q T Q^T of the first-order matrix
-//! (nalgebra): the eigenvectors of the quasi-triangular T by back substitution, as LAPACK's
-//! `dtrevc` does, then all of them mapped back by one product Q X. That is O(N^3) in all
-//! (the Schur form dominates). nalgebra has no nonsymmetric eigenvector routine, and faer's
-//! (which has one) was no faster at the sizes used here, see [`complex_modes`].
+//! ([`super::schur`]): the eigenvectors of the quasi-triangular T by back substitution, as
+//! LAPACK's `dtrevc` does, then all of them mapped back by one product Q X. That is O(N^3)
+//! in all (the Schur form dominates). nalgebra has no nonsymmetric eigenvector routine, and
+//! faer's (which has one) was no faster at the sizes used here, see [`complex_modes`].
 //! Each eigenpair's residual ||Q(lambda) v|| on the quadratic pencil
 //! Q(lambda) = lambda^2 I + lambda C_r + W^2 is checked, so an inaccurate pair is an error,
 //! never a silently wrong mode.
@@ -62,7 +62,7 @@ fn block_start(b: Block) -> usize {
 }
 
 /// The diagonal blocks of a quasi-upper-triangular `t` (exact zeros below them, as
-/// nalgebra's Schur form leaves them).
+/// [`super::schur::real_schur`] leaves them).
 fn blocks_of(t: &DMatrix<f64>) -> Vec<Block> {
     let m = t.nrows();
     let mut out = Vec::with_capacity(m);
@@ -249,35 +249,27 @@ fn failure(reason: String) -> ModelError {
     ModelError::ComplexModes { reason }
 }
 
-/// Real Schur form of F + sigma I: (sigma, Q, T). nalgebra's deflation test is relative to
-/// the local diagonal, which is zero for an undamped system (it would never deflate), so a
-/// real shift sigma is added (eigenvalues move by exactly sigma; the caller takes it back).
-/// A shift small against the spectrum keeps that test relative to each eigenvalue's own
-/// size. nalgebra's double-shift iteration has no exceptional shifts and can stall, and
-/// stalls depend on sigma, so on a stall the next shift is tried. Measured over 175 models
-/// (n 1..40, car at 0..100 m, beta 0..1 s, undamped): converging runs take 1.5-2 sweeps
-/// per row (up to 45 with beta = 0.2 s); the old single shift w_max stalled in 41 models
-/// from beta = 0.05 s on and needed 22 sweeps per row with the car at an end of travel;
-/// with this ladder 6 fail, all with beta = 1 s (250x the assumed value): 5 stalls and one
-/// failed completeness check, each a typed error.
+/// Real Schur form of F + sigma I: (sigma, Q, T). The first try is unshifted (sigma = 0;
+/// the deflation test of [`super::schur`] needs no shift, unlike nalgebra's, whose test is
+/// relative to the local diagonal and never deflates an undamped system). Should the QR
+/// iteration still fail to converge, one retry with the real shift sigma = w_min moves
+/// every eigenvalue by exactly sigma (the caller takes it back) and so changes the
+/// iteration's path.
 fn shifted_schur(
     f: &DMatrix<f64>,
     w: &[f64],
 ) -> Result<(f64, DMatrix<f64>, DMatrix<f64>), ModelError> {
     let m = f.nrows();
     let wmin = w.iter().fold(f64::INFINITY, |a, &b| a.min(b));
-    // Bounds a stall's cost (see above for what converging runs need).
-    let max_sweeps = 60 * m + 100;
-    for sigma in [1e-3 * wmin, wmin] {
-        if !(sigma.is_finite() && sigma > 0.0) {
+    for sigma in [0.0, wmin] {
+        if !(sigma.is_finite() && sigma >= 0.0) {
             continue;
         }
         let mut a = f.clone();
         for i in 0..m {
             a[(i, i)] += sigma;
         }
-        if let Some(s) = nalgebra::Schur::try_new(a, f64::EPSILON, max_sweeps) {
-            let (q, t) = s.unpack();
+        if let Some((q, t)) = super::schur::real_schur(&a) {
             return Ok((sigma, q, t));
         }
     }
@@ -290,12 +282,13 @@ fn shifted_schur(
 
 /// Complex modes of q'' + C q' + diag(omega2) q, sorted by |lambda|. `c` must be symmetric.
 ///
-/// Why nalgebra and not faer 0.24 (which has a dense nonsymmetric eigensolver with
-/// vectors), measured on one core on the same matrices: faer's `eigen()` took 0.57 / 53 /
-/// 357 ms at 2N = 50 / 330 / 810 (n = 5 / 40 / 100), nalgebra's Schur form 0.34 / 57 /
-/// 842 ms. At the sizes sweeps use (n <= 40) nalgebra is as fast or faster, and faer with
-/// a minimal feature set (`std`, `linalg`) alone takes 2 min 15 s of CPU time to build
-/// fresh (2 min 13 s wall on the 2-core dev box), on top of today's first build.
+/// Why not faer 0.24 (which has a dense nonsymmetric eigensolver with vectors): on the
+/// Intel dev box of an earlier session, one core, faer's `eigen()` took 0.57 / 53 / 357 ms
+/// at 2N = 50 / 330 / 810 (n = 5 / 40 / 100) and nalgebra's Schur form 0.34 / 57 / 842 ms;
+/// [`super::schur`], which replaced nalgebra's, takes 0.29 / 35 / 756 ms on the AMD EPYC
+/// box (nalgebra there: 0.45 / 56 / 1295 ms). At the sizes sweeps use (n <= 40) that is
+/// faster than faer, and faer with a minimal feature set (`std`, `linalg`) alone takes
+/// 2 min 15 s of CPU time to build fresh, on top of today's first build.
 pub fn complex_modes(omega2: &[f64], c: &DMatrix<f64>) -> Result<Vec<ComplexMode>, ModelError> {
     let n = omega2.len();
     if n == 0 {

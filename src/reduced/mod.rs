@@ -7,6 +7,7 @@
 
 pub mod complex_modes;
 pub mod layout;
+pub mod schur;
 
 use nalgebra::{DMatrix, DVector};
 
