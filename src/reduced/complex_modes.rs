@@ -249,12 +249,12 @@ fn failure(reason: String) -> ModelError {
     ModelError::ComplexModes { reason }
 }
 
-/// Real Schur form of F + sigma I: (sigma, Q, T). The first try is unshifted (sigma = 0;
-/// the deflation test of [`super::schur`] needs no shift, unlike nalgebra's, whose test is
-/// relative to the local diagonal and never deflates an undamped system). Should the QR
-/// iteration still fail to converge, one retry with the real shift sigma = w_min moves
-/// every eigenvalue by exactly sigma (the caller takes it back) and so changes the
-/// iteration's path.
+/// Real Schur form of F + sigma I: (sigma, Q, T). The first try is unshifted (sigma = 0):
+/// [`super::schur`], with its exceptional shifts, converges on undamped systems, which
+/// nalgebra's Schur form, used before, did not without a shift (a unit test checks the
+/// exact frequencies of a rotated undamped system). Should the QR iteration still fail to
+/// converge, one retry with the real shift sigma = w_min moves every eigenvalue by exactly
+/// sigma (the caller takes it back) and so changes the iteration's path.
 fn shifted_schur(
     f: &DMatrix<f64>,
     w: &[f64],

@@ -833,6 +833,53 @@ mod tests {
         check(&jb);
     }
 
+    /// The eigenvalues of a quasi-triangular `t` as (re, |im|), one per pair.
+    fn block_eigenvalues(t: &DMatrix<f64>) -> (Vec<f64>, Vec<(f64, f64)>) {
+        let d = t.nrows();
+        let (mut re, mut pairs) = (Vec::new(), Vec::new());
+        let mut i = 0;
+        while i < d {
+            if i + 1 < d && t[(i + 1, i)] != 0.0 {
+                let im = (-(t[(i, i + 1)] * t[(i + 1, i)])).sqrt();
+                pairs.push((t[(i, i)], im));
+                i += 2;
+            } else {
+                re.push(t[(i, i)]);
+                i += 1;
+            }
+        }
+        (re, pairs)
+    }
+
+    #[test]
+    fn a_rotated_undamped_system_gives_its_exact_frequencies() {
+        // [[0, W], [-W, 0]] (the undamped modal form) under a dense orthogonal similarity:
+        // still skew-symmetric, so the diagonal the deflation test compares against is
+        // round-off, and the eigenvalues are exactly +- i w (one repeated).
+        let w = [0.3, 1.0, 2.0, 2.0, 3.5, 10.0];
+        let n = w.len();
+        let mut f = DMatrix::zeros(2 * n, 2 * n);
+        for i in 0..n {
+            f[(i, n + i)] = w[i];
+            f[(n + i, i)] = -w[i];
+        }
+        let q = matrix(2 * n, 11).qr().q();
+        let s = q.transpose() * f * &q;
+        check(&s);
+        let (_, t) = real_schur(&s).expect("converges");
+        let (re, pairs) = block_eigenvalues(&t);
+        assert!(
+            re.is_empty(),
+            "real eigenvalues {re:?} of a skew-symmetric matrix"
+        );
+        let mut im: Vec<f64> = pairs.iter().map(|p| p.1).collect();
+        im.sort_by(f64::total_cmp);
+        for ((got, want), (re, _)) in im.iter().zip(w).zip(&pairs) {
+            assert!((got - want).abs() < 1e-12 * 10.0, "{got} vs {want}");
+            assert!(re.abs() < 1e-12 * 10.0, "real part {re}");
+        }
+    }
+
     #[test]
     fn eigenvalues_match_a_companion_matrix_with_known_roots() {
         // Roots 1, 2, -3 and the pair -0.5 +- 4i: the companion matrix of their polynomial.
@@ -860,19 +907,7 @@ mod tests {
             c[(i, i - 1)] = 1.0;
         }
         let (_, t) = real_schur(&c).expect("converges");
-        let mut re: Vec<f64> = Vec::new();
-        let mut pairs = Vec::new();
-        let mut i = 0;
-        while i < d {
-            if i + 1 < d && t[(i + 1, i)] != 0.0 {
-                let im = (-(t[(i, i + 1)] * t[(i + 1, i)])).sqrt();
-                pairs.push((t[(i, i)], im));
-                i += 2;
-            } else {
-                re.push(t[(i, i)]);
-                i += 1;
-            }
-        }
+        let (mut re, pairs) = block_eigenvalues(&t);
         re.sort_by(f64::total_cmp);
         assert_eq!(re.len(), 3);
         for (got, want) in re.iter().zip([-3.0, 1.0, 2.0]) {
