@@ -31,23 +31,11 @@ const SAFMIN: f64 = f64::MIN_POSITIVE;
 /// Iterations between exceptional shifts (LAPACK's `KEXSH`).
 const EXCEPTIONAL_EVERY: usize = 10;
 
-/// A column-major square matrix as a flat slice (entry (i, j) at `i + j m`).
+/// A column-major square matrix as a flat slice (entry (i, j) at `i + j m`); its adjacent
+/// columns are taken with [`lines2`] / [`lines3`].
 struct Square<'a> {
     a: &'a mut [f64],
     m: usize,
-}
-
-impl Square<'_> {
-    /// Rows `r0..r1` of the columns j, j + 1 (and j + 2), mutably.
-    #[inline(always)]
-    fn columns2(&mut self, j: usize, r0: usize, r1: usize) -> [&mut [f64]; 2] {
-        lines2(self.a, self.m, j, r0, r1)
-    }
-
-    #[inline(always)]
-    fn columns3(&mut self, j: usize, r0: usize, r1: usize) -> [&mut [f64]; 3] {
-        lines3(self.a, self.m, j, r0, r1)
-    }
 }
 
 /// A row-major square matrix as a flat slice (entry (i, j) at `i m + j`): the QR iteration's
@@ -468,9 +456,13 @@ impl Reflector {
         self.right(h, 0, self.k + 1);
         let m = z.m;
         if self.three {
-            reflect3(z.columns3(self.k, 0, m), self.v2, self.v3, self.t);
+            reflect3(lines3(z.a, m, self.k, 0, m), self.v2, self.v3, self.t);
         } else {
-            reflect2(z.columns2(self.k, 0, m), self.v2, [self.t[0], self.t[1]]);
+            reflect2(
+                lines2(z.a, m, self.k, 0, m),
+                self.v2,
+                [self.t[0], self.t[1]],
+            );
         }
     }
 }
@@ -677,7 +669,7 @@ fn francis(h: &mut Rows, z: &mut Square) -> bool {
                 let (a, b) = x.split_at_mut(1);
                 rotate(&mut a[0], &mut b[0], cs, sn);
             }
-            let [c0, c1] = z.columns2(i - 1, 0, m);
+            let [c0, c1] = lines2(z.a, m, i - 1, 0, m);
             c0.iter_mut()
                 .zip(c1.iter_mut())
                 .for_each(|(x, y)| rotate(x, y, cs, sn));
