@@ -15,7 +15,7 @@
 
 use crate::excitation::{Excitation, Jumps, INPUTS};
 use crate::reduced::complex_modes::C64;
-use crate::reduced::layout::{h, Layout, Weight, OUTPUT_BLOCK};
+use crate::reduced::layout::{h, Layout, Weight, OUT_STRESS};
 
 /// The periodic steady state of the outputs at the start of a run: output k after step n
 /// is Re(amp\[k\] rot^(n - first)), `first` the first step integrated.
@@ -81,7 +81,7 @@ pub trait Observer {
     /// then start in its own steady state).
     fn begin(&mut self, _first: u64, _steady: Option<SteadyOutputs<'_>>) {}
     /// Whether `observe(step, ..)` reads every output; `false` lets the integrator skip
-    /// all but the first [`OUTPUT_BLOCK`] outputs (the accelerations; the rest hold
+    /// all but the accelerations (the outputs before `OUT_STRESS`; the rest hold
     /// stale values) for the chunk of steps ending at `step`. Must be monotone in `step`.
     fn needs_all_outputs(&self, _step: u64) -> bool {
         true
@@ -534,7 +534,12 @@ const CHUNK: usize = 48;
 const STEP_BLOCK: usize = 3;
 /// Outputs of one register block of the output product.
 const QUAD: usize = 4;
-const _: () = assert!(CHUNK.is_multiple_of(STEP_BLOCK));
+/// Outputs of the last register block when the outputs end two into a quad (they do
+/// for every model: two accelerations and four stresses per segment), and its steps:
+/// 2 x 6 accumulators. Without it the product would compute two padding outputs.
+const PAIR: usize = 2;
+const PAIR_STEPS: usize = 6;
+const _: () = assert!(CHUNK.is_multiple_of(PAIR_STEPS) && PAIR_STEPS.is_multiple_of(STEP_BLOCK));
 /// Slots per lane group: one 4-wide vector of the state recursion.
 const LANES: usize = 4;
 /// A lane group's state at one step.
@@ -542,43 +547,77 @@ type Group = [f64; LANES];
 
 /// The step loop's view of one variant, rebuilt per variant in the worker's scratch.
 ///
-/// The slots are reordered, complex eigenvalues first (a real eigenvalue's state stays
-/// real: its P, lambda and input weights have zero imaginary parts), and grouped [`LANES`]
-/// at a time. The state rows are the real parts of all slots (`re_groups` groups), then
-/// the imaginary parts of the complex slots (`im_groups` groups), the last group of each
-/// padded with zero lanes. The chunk buffer (`Scratch::x`) holds each group's state at
-/// the steps of one chunk, contiguous in time: `x[g * (CHUNK + 1) + t]`, t = 0 the state
-/// before the chunk's first step. The recursion writes whole groups (4-wide stores) and
-/// the output product reads them as whole vectors, [`STEP_BLOCK`] steps of a group from
-/// one place: the state is never copied between the two.
+/// The state is held in rows of real numbers, [`LANES`] rows to a group: first the
+/// complex slots, each as two adjacent rows (real part on an even row, imaginary part on
+/// the odd one after it), then the real slots (a real eigenvalue's state stays real: its
+/// P, lambda and input weights have zero imaginary parts), one row each; the last group
+/// is padded with zero rows. Rows are dense, so the output product (the dominant cost)
+/// does no work on padding but the last group's. One step of a row is
+/// x' = pa x + pb x_pair + forcing, x_pair the other row of its pair (a lane swap):
+/// pa = Re P and pb = -Im P on a real-part row, +Im P on an imaginary-part row, zero on
+/// a real slot's row (the groups of real slots only, after the complex ones, skip the
+/// swap). The chunk buffer (`Scratch::x`) holds each group's state at the steps of one
+/// chunk, contiguous in time: `x[g * (CHUNK + 1) + t]`, t = 0 the state before the
+/// chunk's first step. The recursion writes whole groups (4-wide stores) and the output
+/// product reads them as whole vectors, [`STEP_BLOCK`] steps of a group from one place:
+/// the state is never copied between the two.
 #[derive(Debug, Default, Clone)]
 struct Lanes {
-    /// Slot of lane k (k < slots).
+    /// Slot of each entry: the complex slots (entry e on rows 2 e, 2 e + 1), then the
+    /// real ones (entry e on row e + complex).
     order: Vec<usize>,
     complex: usize,
-    re_groups: usize,
-    im_groups: usize,
+    /// Groups holding a complex pair (the last may also hold real slots).
+    pair_groups: usize,
+    groups: usize,
     /// What one step of a group needs, group after group ([`Lanes::per_group`] each):
-    /// P re, P im, then per active input the RK4 weights a0, ah, a1 (real parts), a0,
-    /// ah, a1 (imaginary parts); zero on pad lanes.
+    /// pa, pb, then per active input the RK4 weights a0, ah, a1 of each row (the real
+    /// part's on a real-part row, the imaginary part's on an imaginary-part row); zero on
+    /// pad rows.
     coef: Vec<Group>,
     /// Active inputs, in input order.
     inputs: Vec<usize>,
     /// Output weights by quad of [`QUAD`] outputs and group: `w[q * groups + g][k]` is
-    /// the weight of output 4 q + k on each lane of group g (zero on pad lanes and pad
-    /// outputs); y = sum over rows of w x, w = cz_re on a real-part row and -cz_im on an
-    /// imaginary-part row.
+    /// the weight of output 4 q + k on each row of group g (zero on pad rows and pad
+    /// outputs); y = sum over rows of w x, w = cz_re on a real-part or real slot's row
+    /// and -cz_im on an imaginary-part row.
     w: Vec<[Group; QUAD]>,
+}
+
+/// Which part of a slot's state a row holds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Row {
+    Re,
+    Im,
+    Real,
 }
 
 impl Lanes {
     fn groups(&self) -> usize {
-        self.re_groups + self.im_groups
+        self.groups
     }
 
     /// Entries of `coef` per group.
     fn per_group(&self) -> usize {
-        2 + 6 * self.inputs.len()
+        2 + 3 * self.inputs.len()
+    }
+
+    /// The rows of the state: (row, slot, part), in row order.
+    fn rows(&self) -> impl Iterator<Item = (usize, usize, Row)> + '_ {
+        let c = self.complex;
+        self.order.iter().enumerate().flat_map(move |(e, &j)| {
+            let parts = if e < c {
+                [Some((2 * e, j, Row::Re)), Some((2 * e + 1, j, Row::Im))]
+            } else {
+                [Some((e + c, j, Row::Real)), None]
+            };
+            parts.into_iter().flatten()
+        })
+    }
+
+    /// Where row r of step t lies in the chunk buffer: (group entry, lane).
+    fn at(r: usize, t: usize) -> (usize, usize) {
+        ((r / LANES) * (CHUNK + 1) + t, r % LANES)
     }
 
     /// Builds the lane view of the packed variant `d`.
@@ -590,66 +629,70 @@ impl Lanes {
         let c = self.order.len();
         self.order.extend((0..s).filter(|j| !complex(j)));
         self.complex = c;
-        self.re_groups = s.div_ceil(LANES);
-        self.im_groups = c.div_ceil(LANES);
+        self.pair_groups = (2 * c).div_ceil(LANES);
+        self.groups = (s + c).div_ceil(LANES);
         let active = Excitation::from_header(d).active();
         self.inputs.clear();
         self.inputs.extend((0..INPUTS).filter(|&i| active[i]));
-        let mut arrays = vec![l.p_re(), l.p_im()];
-        for &i in &self.inputs {
-            for im in [false, true] {
-                for w in [Weight::Start, Weight::Half, Weight::End] {
-                    arrays.push(l.a(w, i, im));
-                }
-            }
-        }
-        let per_group = self.per_group();
-        self.coef.clear();
-        self.coef.resize(per_group * self.re_groups, [0.0; LANES]);
-        for (k, &from) in arrays.iter().enumerate() {
-            for (lane, &j) in self.order.iter().enumerate() {
-                self.coef[(lane / LANES) * per_group + k][lane % LANES] = d[from + j];
-            }
-        }
-        let groups = self.groups();
+        let (per_group, groups) = (self.per_group(), self.groups);
         let quads = stride / QUAD;
-        self.w.clear();
-        self.w.resize(quads * groups, [[0.0; LANES]; QUAD]);
-        for q in 0..quads {
-            let wq = &mut self.w[q * groups..(q + 1) * groups];
-            for (lane, &j) in self.order.iter().enumerate() {
-                let (g, at) = (lane / LANES, j * stride + q * QUAD);
-                for (k, w) in wq[g].iter_mut().enumerate() {
-                    w[lane % LANES] = d[l.cz_re() + at + k];
+        let mut coef = std::mem::take(&mut self.coef);
+        let mut w = std::mem::take(&mut self.w);
+        coef.clear();
+        coef.resize(per_group * groups, [0.0; LANES]);
+        w.clear();
+        w.resize(quads * groups, [[0.0; LANES]; QUAD]);
+        for (r, j, part) in self.rows() {
+            let (g, lane) = (r / LANES, r % LANES);
+            let cg = &mut coef[g * per_group..(g + 1) * per_group];
+            cg[0][lane] = d[l.p_re() + j];
+            cg[1][lane] = match part {
+                Row::Re => -d[l.p_im() + j],
+                Row::Im => d[l.p_im() + j],
+                Row::Real => 0.0,
+            };
+            for (m, &i) in self.inputs.iter().enumerate() {
+                for (k, wt) in [Weight::Start, Weight::Half, Weight::End]
+                    .into_iter()
+                    .enumerate()
+                {
+                    cg[2 + 3 * m + k][lane] = d[l.a(wt, i, part == Row::Im) + j];
                 }
-                if lane < c {
-                    for (k, w) in wq[self.re_groups + g].iter_mut().enumerate() {
-                        w[lane % LANES] = -d[l.cz_im() + at + k];
-                    }
+            }
+            for q in 0..quads {
+                let at = j * stride + q * QUAD;
+                for (k, wk) in w[q * groups + g].iter_mut().enumerate() {
+                    wk[lane] = match part {
+                        Row::Im => -d[l.cz_im() + at + k],
+                        _ => d[l.cz_re() + at + k],
+                    };
                 }
             }
         }
+        self.coef = coef;
+        self.w = w;
     }
 
     /// Copies a state (original slot order) into step t of the chunk buffer `x`.
     fn put(&self, x: &mut [Group], t: usize, zre: &[f64], zim: &[f64]) {
-        for (lane, &j) in self.order.iter().enumerate() {
-            x[(lane / LANES) * (CHUNK + 1) + t][lane % LANES] = zre[j];
-            if lane < self.complex {
-                x[(self.re_groups + lane / LANES) * (CHUNK + 1) + t][lane % LANES] = zim[j];
-            }
+        for (r, j, part) in self.rows() {
+            let (at, lane) = Lanes::at(r, t);
+            x[at][lane] = if part == Row::Im { zim[j] } else { zre[j] };
         }
     }
 
     /// The inverse of [`Lanes::put`] (a real slot's imaginary part is zero).
     fn get(&self, x: &[Group], t: usize, zre: &mut [f64], zim: &mut [f64]) {
-        for (lane, &j) in self.order.iter().enumerate() {
-            zre[j] = x[(lane / LANES) * (CHUNK + 1) + t][lane % LANES];
-            zim[j] = if lane < self.complex {
-                x[(self.re_groups + lane / LANES) * (CHUNK + 1) + t][lane % LANES]
-            } else {
-                0.0
-            };
+        for (r, j, part) in self.rows() {
+            let (at, lane) = Lanes::at(r, t);
+            match part {
+                Row::Im => zim[j] = x[at][lane],
+                Row::Re => zre[j] = x[at][lane],
+                Row::Real => {
+                    zre[j] = x[at][lane];
+                    zim[j] = 0.0;
+                }
+            }
         }
     }
 }
@@ -672,93 +715,188 @@ fn madd4<A: Madd>(a: &Group, b: &Group, c: &Group) -> Group {
     ]
 }
 
-/// Outputs of `tblocks` step blocks for output quads `0..quads`: `y[t * stride + k]` for
-/// step t of the chunk (states at t + 1 in the chunk buffer `x`). Each accumulator sums
+/// How the first `needed` outputs split into register blocks: full quads, then a
+/// [`PAIR`] block when one or two outputs are left (three take a whole quad).
+fn output_blocks(needed: usize) -> (usize, bool) {
+    match needed % QUAD {
+        0 => (needed / QUAD, false),
+        3 => (needed / QUAD + 1, false),
+        _ => (needed / QUAD, true),
+    }
+}
+
+/// Outputs `0..needed` (at least; see [`output_blocks`]) of the chunk's steps `0..n`
+/// (rounded up to [`PAIR_STEPS`]): `y[t * stride + k]` for step t of the chunk, from the
+/// states at t + 1 in the chunk buffer `x`. Six steps at a time, all output blocks of
+/// them (their states stay in L1 while the weights stream past). Each accumulator sums
 /// one output at one step lane-wise over the groups (whole-vector loads of weights and
 /// states, no broadcasts); the four lanes are added at the end.
 #[inline(always)]
 fn chunk_outputs<A: Madd>(
     lanes: &Lanes,
     x: &[Group],
-    (quads, tblocks, stride): (usize, usize, usize),
+    (needed, n, stride): (usize, usize, usize),
     y: &mut [f64],
 ) {
     let groups = lanes.groups();
-    for q in 0..quads {
-        let wq = &lanes.w[q * groups..(q + 1) * groups];
-        for tb in 0..tblocks {
-            let mut acc = [[[0.0; LANES]; QUAD]; STEP_BLOCK];
-            for (g, w) in wq.iter().enumerate() {
-                let at = g * (CHUNK + 1) + 1 + tb * STEP_BLOCK;
-                let xg = &x[at..at + STEP_BLOCK];
-                for (a, xt) in acc.iter_mut().zip(xg) {
-                    for (ak, wk) in a.iter_mut().zip(w) {
-                        *ak = madd4::<A>(wk, xt, ak);
-                    }
-                }
+    let (quads, pair) = output_blocks(needed);
+    for t0 in (0..n.div_ceil(PAIR_STEPS)).map(|b| b * PAIR_STEPS) {
+        for q in 0..quads {
+            let wq = &lanes.w[q * groups..(q + 1) * groups];
+            for t in (t0..t0 + PAIR_STEPS).step_by(STEP_BLOCK) {
+                block::<A, STEP_BLOCK, QUAD>(wq, 0, x, t, &mut y[t * stride + q * QUAD..], stride);
             }
-            for (t, a) in acc.iter().enumerate() {
-                let at = (tb * STEP_BLOCK + t) * stride + q * QUAD;
-                for (yk, ak) in y[at..at + QUAD].iter_mut().zip(a) {
-                    *yk = (ak[0] + ak[1]) + (ak[2] + ak[3]);
-                }
-            }
+        }
+        if pair {
+            let wq = &lanes.w[quads * groups..(quads + 1) * groups];
+            block::<A, PAIR_STEPS, PAIR>(
+                wq,
+                0,
+                x,
+                t0,
+                &mut y[t0 * stride + quads * QUAD..],
+                stride,
+            );
         }
     }
 }
 
-/// [`chunk_outputs`] with AVX2 + FMA intrinsics: LLVM vectorises the portable loop
-/// across the outputs (shuffles per multiply-add) instead of across the lanes.
+/// One register block of [`chunk_outputs`]: outputs k0..k0 + K of a quad (weights `wq`,
+/// by group) at the chunk's steps t0..t0 + S, into `y[t * stride + k]` (t, k from 0).
+#[inline(always)]
+fn block<A: Madd, const S: usize, const K: usize>(
+    wq: &[[Group; QUAD]],
+    k0: usize,
+    x: &[Group],
+    t0: usize,
+    y: &mut [f64],
+    stride: usize,
+) {
+    let mut acc = [[[0.0; LANES]; K]; S];
+    for (g, w) in wq.iter().enumerate() {
+        let at = g * (CHUNK + 1) + 1 + t0;
+        for (a, xt) in acc.iter_mut().zip(&x[at..at + S]) {
+            for (ak, wk) in a.iter_mut().zip(&w[k0..k0 + K]) {
+                *ak = madd4::<A>(wk, xt, ak);
+            }
+        }
+    }
+    for (t, a) in acc.iter().enumerate() {
+        for (yk, ak) in y[t * stride..t * stride + K].iter_mut().zip(a) {
+            *yk = (ak[0] + ak[1]) + (ak[2] + ak[3]);
+        }
+    }
+}
+
+/// [`chunk_outputs`] with AVX2 + FMA intrinsics (LLVM vectorises the portable loop
+/// across the outputs, shuffles per multiply-add, instead of across the lanes): the same
+/// blocks, the same operations in the same order.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn chunk_outputs_fma(
     lanes: &Lanes,
     x: &[Group],
-    (quads, tblocks, stride): (usize, usize, usize),
+    (needed, n, stride): (usize, usize, usize),
     y: &mut [f64],
 ) {
-    use std::arch::x86_64::*;
     let groups = lanes.groups();
-    // The bounds, checked once for the raw reads below.
+    let (quads, pair) = output_blocks(needed);
+    let blocks = quads + usize::from(pair);
+    let steps = n.div_ceil(PAIR_STEPS) * PAIR_STEPS;
+    // The bounds, checked once for the raw reads and writes below.
     assert!(
         x.len() >= groups * (CHUNK + 1)
-            && tblocks * STEP_BLOCK <= CHUNK
-            && lanes.w.len() >= quads * groups
-            && y.len() >= tblocks * STEP_BLOCK * stride
-            && quads * QUAD <= stride
+            && steps <= CHUNK
+            && lanes.w.len() >= blocks * groups
+            && y.len() >= steps * stride
+            && blocks * QUAD <= stride
     );
-    let (xp, wp) = (x.as_ptr().cast::<f64>(), lanes.w.as_ptr().cast::<f64>());
-    // Step blocks outer: a block's states (a few cache lines per group) stay in L1 while
-    // all weights stream past.
-    for tb in 0..tblocks {
+    let (xp, wp, yp) = (
+        x.as_ptr().cast::<f64>(),
+        lanes.w.as_ptr().cast::<f64>(),
+        y.as_mut_ptr(),
+    );
+    for t0 in (0..steps).step_by(PAIR_STEPS) {
         for q in 0..quads {
-            let mut acc = [[_mm256_setzero_pd(); QUAD]; STEP_BLOCK];
-            for g in 0..groups {
-                // SAFETY: group g's states at steps 1 + tb * STEP_BLOCK.. of the chunk
-                // and quad q's weights of group g lie inside `x` and `lanes.w` (asserted).
-                let xg = xp.add((g * (CHUNK + 1) + 1 + tb * STEP_BLOCK) * LANES);
-                let wg = wp.add((q * groups + g) * QUAD * LANES);
-                // Twelve accumulators, three states and one weight: all sixteen registers.
-                let xv: [__m256d; STEP_BLOCK] =
-                    std::array::from_fn(|t| _mm256_loadu_pd(xg.add(t * LANES)));
-                for k in 0..QUAD {
-                    let wv = _mm256_loadu_pd(wg.add(k * LANES));
-                    for (a, &v) in acc.iter_mut().zip(&xv) {
-                        a[k] = _mm256_fmadd_pd(wv, v, a[k]);
-                    }
+            for t in (t0..t0 + PAIR_STEPS).step_by(STEP_BLOCK) {
+                // SAFETY: quad q's weights, the states at steps t + 1.. and the outputs of
+                // steps t.. lie inside `lanes.w`, `x` and `y` (asserted).
+                let (wq, yt) = (
+                    wp.add(q * groups * QUAD * LANES),
+                    yp.add(t * stride + q * QUAD),
+                );
+                block_fma::<STEP_BLOCK, QUAD>(wq, xp, groups, t, yt, stride);
+            }
+        }
+        if pair {
+            // SAFETY: as above, for the weights of block `quads`.
+            let wq = wp.add(quads * groups * QUAD * LANES);
+            let yt = yp.add(t0 * stride + quads * QUAD);
+            block_fma::<PAIR_STEPS, PAIR>(wq, xp, groups, t0, yt, stride);
+        }
+    }
+}
+
+/// [`block`] with intrinsics, from raw pointers (k0 = 0): `wq` the quad's weights of
+/// group 0, `y` the first output of step t0. S <= K keeps the states in registers and
+/// streams the weights, S > K the other way round: twelve accumulators either way.
+///
+/// # Safety
+/// AVX2 + FMA; `groups` groups of weights from `wq`, states of steps t0 + 1..=t0 + S
+/// of every group in `x` and S rows of K outputs from `y` (stride `stride`) in bounds.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn block_fma<const S: usize, const K: usize>(
+    wq: *const f64,
+    x: *const f64,
+    groups: usize,
+    t0: usize,
+    y: *mut f64,
+    stride: usize,
+) {
+    use std::arch::x86_64::*;
+    let mut acc = [[_mm256_setzero_pd(); K]; S];
+    for g in 0..groups {
+        let xg = x.add((g * (CHUNK + 1) + 1 + t0) * LANES);
+        let wg = wq.add(g * QUAD * LANES);
+        if S <= K {
+            let xv: [__m256d; S] = std::array::from_fn(|t| _mm256_loadu_pd(xg.add(t * LANES)));
+            for k in 0..K {
+                let wv = _mm256_loadu_pd(wg.add(k * LANES));
+                for (a, &v) in acc.iter_mut().zip(&xv) {
+                    a[k] = _mm256_fmadd_pd(wv, v, a[k]);
                 }
             }
-            for (t, &[a0, a1, a2, a3]) in acc.iter().enumerate() {
-                // [a0_0 + a0_1, a1_0 + a1_1, a0_2 + a0_3, a1_2 + a1_3] and the same of a2, a3:
-                // the halves added give (a_k0 + a_k1) + (a_k2 + a_k3), as the portable sum.
+        } else {
+            let wv: [__m256d; K] = std::array::from_fn(|k| _mm256_loadu_pd(wg.add(k * LANES)));
+            for (t, a) in acc.iter_mut().enumerate() {
+                let v = _mm256_loadu_pd(xg.add(t * LANES));
+                for (ak, &w) in a.iter_mut().zip(&wv) {
+                    *ak = _mm256_fmadd_pd(w, v, *ak);
+                }
+            }
+        }
+    }
+    for (t, a) in acc.iter().enumerate() {
+        let out = y.add(t * stride);
+        match a[..] {
+            [a0, a1, a2, a3] => {
+                // [a0_0 + a0_1, a1_0 + a1_1, a0_2 + a0_3, a1_2 + a1_3] and the same of
+                // a2, a3: the halves added give (a_k0 + a_k1) + (a_k2 + a_k3), as the
+                // portable sum.
                 let h01 = _mm256_hadd_pd(a0, a1);
                 let h23 = _mm256_hadd_pd(a2, a3);
                 let lo = _mm256_permute2f128_pd::<0x20>(h01, h23);
                 let hi = _mm256_permute2f128_pd::<0x31>(h01, h23);
-                let at = (tb * STEP_BLOCK + t) * stride + q * QUAD;
-                let out = &mut y[at..at + QUAD];
-                _mm256_storeu_pd(out.as_mut_ptr(), _mm256_add_pd(lo, hi));
+                _mm256_storeu_pd(out, _mm256_add_pd(lo, hi));
             }
+            [a0, a1] => {
+                let h = _mm256_hadd_pd(a0, a1);
+                let sum = _mm_add_pd(_mm256_castpd256_pd128(h), _mm256_extractf128_pd::<1>(h));
+                _mm_storeu_pd(out, sum);
+            }
+            _ => unreachable!("register blocks are 4 or 2 outputs wide"),
         }
     }
 }
@@ -778,8 +916,8 @@ struct Chunk<'a> {
 
 impl Chunk<'_> {
     /// The outputs of the `n` buffered steps ending at `last`, handed to `obs` in order.
-    /// Before the observer needs them (an accumulator before the window) only the first
-    /// output block (the accelerations) is computed.
+    /// Before the observer needs them (an accumulator before the window) only the
+    /// accelerations are computed.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn flush<A: Madd, O: Observer>(
@@ -795,19 +933,20 @@ impl Chunk<'_> {
             return;
         }
         let (stride, o) = (self.stride, self.outputs);
-        let quads = if obs.needs_all_outputs(last) {
-            self.outputs.div_ceil(QUAD)
+        // Before the observer needs them only the accelerations.
+        let needed = if obs.needs_all_outputs(last) {
+            o
         } else {
-            OUTPUT_BLOCK / QUAD
+            OUT_STRESS.min(o)
         };
-        let tblocks = n.div_ceil(STEP_BLOCK);
-        A::chunk_outputs(self.lanes, x, (quads, tblocks, stride), yc);
+        A::chunk_outputs(self.lanes, x, (needed, n, stride), yc);
         // The feedthrough of the whole chunk first: an output stored just before the
         // observer loads it (at another offset and width) would stall the load.
         for (y, u) in yc.chunks_exact_mut(stride).zip(&uc[..n]) {
             for (i, &ui) in u.iter().enumerate() {
                 if self.active[i] {
-                    for (yk, &dk) in y[..o].iter_mut().zip(&self.d[i * o..(i + 1) * o]) {
+                    let d = &self.d[i * o..i * o + needed];
+                    for (yk, &dk) in y[..needed].iter_mut().zip(d) {
                         *yk = A::madd(dk, ui, *yk);
                     }
                 }
@@ -848,80 +987,71 @@ fn advance_m<A: Madd, const M: usize>(
     span: (usize, usize),
     f: &[Forcing],
 ) {
-    let (c, r) = (lanes.im_groups, lanes.re_groups);
+    // The groups with complex pairs first (rows are ordered so), then the real ones.
+    let (p, n) = (lanes.pair_groups, lanes.groups);
     let mut g = 0;
-    while g < r {
-        // Complex groups first (lanes are ordered so), then the real-only ones.
-        let (complex, end) = if g < c { (true, c) } else { (false, r) };
-        if g + 1 < end {
-            advance_groups::<A, M, 2>(lanes, x, g, complex, span, f);
-            g += 2;
-        } else {
-            advance_groups::<A, M, 1>(lanes, x, g, complex, span, f);
-            g += 1;
-        }
+    while g + 1 < p {
+        advance_groups::<A, M, 2, true>(lanes, x, g, span, f);
+        g += 2;
+    }
+    if g < p {
+        advance_groups::<A, M, 1, true>(lanes, x, g, span, f);
+        g += 1;
+    }
+    while g + 1 < n {
+        advance_groups::<A, M, 2, false>(lanes, x, g, span, f);
+        g += 2;
+    }
+    if g < n {
+        advance_groups::<A, M, 1, false>(lanes, x, g, span, f);
     }
 }
 
-/// [`advance`] of the `G` groups from `first` (complex: with their imaginary parts).
+/// [`advance`] of the `G` groups from `first` (`PAIRS`: with the lane swap of the
+/// complex pairs).
 #[inline(always)]
-fn advance_groups<A: Madd, const M: usize, const G: usize>(
+fn advance_groups<A: Madd, const M: usize, const G: usize, const PAIRS: bool>(
     lanes: &Lanes,
     x: &mut [Group],
     first: usize,
-    complex: bool,
     (from, to): (usize, usize),
     f: &[Forcing],
 ) {
     let per = lanes.per_group();
-    let re_at = |k: usize| (first + k) * (CHUNK + 1);
-    let im_at = |k: usize| (lanes.re_groups + first + k) * (CHUNK + 1);
     let cg = |k: usize| &lanes.coef[(first + k) * per..(first + k + 1) * per];
-    let p: [Group; G] = std::array::from_fn(|k| cg(k)[0]);
-    let q: [Group; G] = std::array::from_fn(|k| cg(k)[1]);
-    let a: [[[Group; 6]; M]; G] = std::array::from_fn(|k| {
-        std::array::from_fn(|m| std::array::from_fn(|w| cg(k)[2 + 6 * m + w]))
+    let pa: [Group; G] = std::array::from_fn(|k| cg(k)[0]);
+    let pb: [Group; G] = std::array::from_fn(|k| cg(k)[1]);
+    let a: [[[Group; 3]; M]; G] = std::array::from_fn(|k| {
+        std::array::from_fn(|m| std::array::from_fn(|w| cg(k)[2 + 3 * m + w]))
     });
-    let mut re: [Group; G] = std::array::from_fn(|k| x[re_at(k) + from]);
-    if complex {
-        let mut im: [Group; G] = std::array::from_fn(|k| x[im_at(k) + from]);
-        for (t, ft) in f.iter().enumerate().take(to).skip(from) {
-            for k in 0..G {
-                let (p, q, r, i) = (&p[k], &q[k], &re[k], &im[k]);
-                let mut nr = [0.0; LANES];
-                let mut ni = [0.0; LANES];
+    // The G groups' chunk rows as fixed-length arrays, and `to` at most CHUNK: the
+    // stores below then need no bounds checks.
+    let rows = &mut x.as_chunks_mut::<{ CHUNK + 1 }>().0[first..first + G];
+    let (to, f) = (to.min(CHUNK), &f[..to.min(CHUNK)]);
+    let mut v: [Group; G] = std::array::from_fn(|k| rows[k][from]);
+    for (t, ft) in f.iter().enumerate().take(to).skip(from) {
+        for k in 0..G {
+            let (pa, pb, xv) = (&pa[k], &pb[k], &v[k]);
+            let mut nv = [0.0; LANES];
+            if PAIRS {
+                // Re' = Re P Re - Im P Im, Im' = Re P Im + Im P Re, as a * b + c with the
+                // same roundings as complex arithmetic slot by slot.
+                let sw = [xv[1], xv[0], xv[3], xv[2]];
                 for l in 0..LANES {
-                    nr[l] = A::madd(p[l], r[l], -(q[l] * i[l]));
-                    ni[l] = A::madd(p[l], i[l], q[l] * r[l]);
+                    nv[l] = A::madd(pa[l], xv[l], pb[l] * sw[l]);
                 }
-                for (a, &[f0, fh, f1]) in a[k].iter().zip(ft) {
-                    for l in 0..LANES {
-                        nr[l] += A::madd(a[0][l], f0, A::madd(a[1][l], fh, a[2][l] * f1));
-                        ni[l] += A::madd(a[3][l], f0, A::madd(a[4][l], fh, a[5][l] * f1));
-                    }
-                }
-                re[k] = nr;
-                im[k] = ni;
-                x[re_at(k) + t + 1] = nr;
-                x[im_at(k) + t + 1] = ni;
-            }
-        }
-    } else {
-        for (t, ft) in f.iter().enumerate().take(to).skip(from) {
-            for k in 0..G {
-                let (p, r) = (&p[k], &re[k]);
-                let mut nr = [0.0; LANES];
+            } else {
                 for l in 0..LANES {
-                    nr[l] = p[l] * r[l];
+                    nv[l] = pa[l] * xv[l];
                 }
-                for (a, &[f0, fh, f1]) in a[k].iter().zip(ft) {
-                    for l in 0..LANES {
-                        nr[l] += A::madd(a[0][l], f0, A::madd(a[1][l], fh, a[2][l] * f1));
-                    }
-                }
-                re[k] = nr;
-                x[re_at(k) + t + 1] = nr;
             }
+            for (a, &[f0, fh, f1]) in a[k].iter().zip(ft) {
+                for l in 0..LANES {
+                    nv[l] += A::madd(a[0][l], f0, A::madd(a[1][l], fh, a[2][l] * f1));
+                }
+            }
+            v[k] = nv;
+            rows[k][t + 1] = nv;
         }
     }
 }
@@ -982,7 +1112,11 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
         }
         u
     };
-    let mut u0 = signals(t_start, ph, &jumps);
+    // The inputs at the start of the chunk's first step (later steps start where the
+    // previous row of `uc` ends). Each step's end values are written straight into `uc`
+    // and read back scalar by scalar: a copy of a freshly built array would load it
+    // 4-wide from four 8-byte stores, which the CPU cannot forward (a stall per step).
+    let mut u_carry = signals(t_start, ph, &jumps);
     // Steps 0..n of the chunk have their inputs; the states up to `done` are computed.
     let (mut n, mut done) = (0, 0);
     for step in first + 1..=steps {
@@ -998,7 +1132,11 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
         // is added exactly by `take_jumps` below).
         let jump = jumps.next_time() <= t1;
         let uh = signals(t0 + 0.5 * dt, ph_h, &jumps);
-        let mut u1 = signals(t1, ph_1, &jumps);
+        uc[n] = signals(t1, ph_1, &jumps);
+        let (u0, u1) = match n {
+            0 => (&u_carry, &uc[0]),
+            _ => (&uc[n - 1], &uc[n]),
+        };
         for (fk, &i) in fc[n].iter_mut().zip(&lanes.inputs) {
             *fk = [u0[i], uh[i], u1[i]];
         }
@@ -1011,17 +1149,16 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
             lanes.get(x, 1, zre, zim);
             take_jumps(d, l, &exc, &mut jumps, (step, t1, dt), zre, zim, dy, obs);
             lanes.put(x, 1, zre, zim);
-            u1 = signals(t1, ph_1, &jumps);
+            uc[0] = signals(t1, ph_1, &jumps);
         }
-        uc[n] = u1;
         n += 1;
         if n == CHUNK {
             advance::<A>(lanes, x, (done, n), fc);
             chunk.flush::<A, O>(n, step, x, uc, yc, obs);
             carry(x, CHUNK, 0);
+            u_carry = uc[CHUNK - 1];
             (n, done) = (0, 0);
         }
-        u0 = u1;
         ph = ph_1;
     }
     advance::<A>(lanes, x, (done, n), fc);

@@ -622,7 +622,10 @@ impl Accumulator {
     /// (stress extremes, the fatigue reversal test) runs 4-wide.
     #[inline(always)]
     pub fn observe(&mut self, step: u64, y: &[f64]) {
-        if self.observe_cabin(step, y[OUT_CABIN]) {
+        let mut wk = self.wk;
+        let inside = self.observe_cabin(&mut wk, step, y[OUT_CABIN]);
+        self.wk = wk;
+        if inside {
             let stresses = &y[OUT_STRESS..OUT_STRESS + self.dyn_max.len()];
             envelope(&mut self.dyn_max, &mut self.dyn_min, stresses);
             self.fatigue.observe(stresses);
@@ -634,9 +637,14 @@ impl Accumulator {
     /// segments at a time across the steps (their state stays in registers).
     #[inline(always)]
     pub fn observe_chunk(&mut self, first: u64, rows: Rows<'_>) {
+        // The Wk filter's state in a local for the chunk: it stays in registers across
+        // the steps instead of making a store and a reload part of each step's
+        // recursion.
+        let mut wk = self.wk;
         for (t, y) in rows.iter().enumerate() {
-            self.observe_cabin(first + t as u64, y[OUT_CABIN]);
+            self.observe_cabin(&mut wk, first + t as u64, y[OUT_CABIN]);
         }
+        self.wk = wk;
         let Some(spec) = &self.spec else { return };
         let from = spec
             .window_start
@@ -649,16 +657,17 @@ impl Accumulator {
         self.fatigue.observe_rows(rows, from, OUT_STRESS);
     }
 
-    /// The cabin acceleration `a` after step `step`; true inside the window.
+    /// The cabin acceleration `a` after step `step` (`wk`: the Wk filter, taken out of
+    /// `self` by the caller); true inside the window.
     #[inline(always)]
-    fn observe_cabin(&mut self, step: u64, a: f64) -> bool {
+    fn observe_cabin(&mut self, wk: &mut Option<WkFilter>, step: u64, a: f64) -> bool {
         let (kick, square) = if self.jumps.any {
             let j = std::mem::take(&mut self.jumps);
             (j.k1, j.square(a))
         } else {
             (0.0, a * a)
         };
-        let weighted = match &mut self.wk {
+        let weighted = match wk {
             Some(f) => f.step(a + kick),
             None => f64::NAN,
         };
