@@ -744,29 +744,21 @@ fn chunk_outputs<A: Madd>(
         for q in 0..quads {
             let wq = &lanes.w[q * groups..(q + 1) * groups];
             for t in (t0..t0 + PAIR_STEPS).step_by(STEP_BLOCK) {
-                block::<A, STEP_BLOCK, QUAD>(wq, 0, x, t, &mut y[t * stride + q * QUAD..], stride);
+                block::<A, STEP_BLOCK, QUAD>(wq, x, t, &mut y[t * stride + q * QUAD..], stride);
             }
         }
         if pair {
             let wq = &lanes.w[quads * groups..(quads + 1) * groups];
-            block::<A, PAIR_STEPS, PAIR>(
-                wq,
-                0,
-                x,
-                t0,
-                &mut y[t0 * stride + quads * QUAD..],
-                stride,
-            );
+            block::<A, PAIR_STEPS, PAIR>(wq, x, t0, &mut y[t0 * stride + quads * QUAD..], stride);
         }
     }
 }
 
-/// One register block of [`chunk_outputs`]: outputs k0..k0 + K of a quad (weights `wq`,
+/// One register block of [`chunk_outputs`]: the first K outputs of a quad (weights `wq`,
 /// by group) at the chunk's steps t0..t0 + S, into `y[t * stride + k]` (t, k from 0).
 #[inline(always)]
 fn block<A: Madd, const S: usize, const K: usize>(
     wq: &[[Group; QUAD]],
-    k0: usize,
     x: &[Group],
     t0: usize,
     y: &mut [f64],
@@ -776,7 +768,7 @@ fn block<A: Madd, const S: usize, const K: usize>(
     for (g, w) in wq.iter().enumerate() {
         let at = g * (CHUNK + 1) + 1 + t0;
         for (a, xt) in acc.iter_mut().zip(&x[at..at + S]) {
-            for (ak, wk) in a.iter_mut().zip(&w[k0..k0 + K]) {
+            for (ak, wk) in a.iter_mut().zip(&w[..K]) {
                 *ak = madd4::<A>(wk, xt, ak);
             }
         }
@@ -837,7 +829,7 @@ unsafe fn chunk_outputs_fma(
     }
 }
 
-/// [`block`] with intrinsics, from raw pointers (k0 = 0): `wq` the quad's weights of
+/// [`block`] with intrinsics, from raw pointers: `wq` the quad's weights of
 /// group 0, `y` the first output of step t0. S <= K keeps the states in registers and
 /// streams the weights, S > K the other way round: twelve accumulators either way.
 ///
