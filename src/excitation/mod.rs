@@ -295,20 +295,25 @@ impl Excitation {
     /// level and the jump list cannot disagree by a rounding of t.
     #[inline(always)]
     pub fn signals_between_jumps(&self, t: f64, j: &Jumps) -> [f64; INPUTS] {
-        let mut u = [0.0; INPUTS];
-        if self.braking && !j.brake_cut {
-            u[1] = self.torque_uncut(t);
-        }
-        if self.rail {
+        // Built from scalars, not by writing into a zeroed array: the integrator copies
+        // the result whole, and a 32-byte load of a fresh 32-byte store overwritten in
+        // part cannot be forwarded (a stall of about 20 cycles per call).
+        let torque = if self.braking && !j.brake_cut {
+            self.torque_uncut(t)
+        } else {
+            0.0
+        };
+        let (k3, k4) = if self.rail {
             let (d, v) = if self.rectangular {
                 (if j.rail_up { self.step } else { 0.0 }, 0.0)
             } else {
                 self.rail_motion(t)
             };
-            u[2] = self.k3 * d + self.c3 * v;
-            u[3] = self.k4 * d + self.c4 * v;
-        }
-        u
+            (self.k3 * d + self.c3 * v, self.k4 * d + self.c4 * v)
+        } else {
+            (0.0, 0.0)
+        };
+        [0.0, torque, k3, k4]
     }
 
     /// Time from which the vibration duration is measured (see metrics): the braking

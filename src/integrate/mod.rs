@@ -540,6 +540,10 @@ const QUAD: usize = 4;
 const PAIR: usize = 2;
 const PAIR_STEPS: usize = 6;
 const _: () = assert!(CHUNK.is_multiple_of(PAIR_STEPS) && PAIR_STEPS.is_multiple_of(STEP_BLOCK));
+/// Lane groups the state recursion advances together (see [`advance_passes`]).
+const PASS: usize = 4;
+// `advance_passes` spells out the remainders 1..PASS.
+const _: () = assert!(PASS == 4);
 /// Slots per lane group: one 4-wide vector of the state recursion.
 const LANES: usize = 4;
 /// A lane group's state at one step.
@@ -570,11 +574,8 @@ struct Lanes {
     /// Groups holding a complex pair (the last may also hold real slots).
     pair_groups: usize,
     groups: usize,
-    /// What one step of a group needs, group after group ([`Lanes::per_group`] each):
-    /// pa, pb, then per active input the RK4 weights a0, ah, a1 of each row (the real
-    /// part's on a real-part row, the imaginary part's on an imaginary-part row); zero on
-    /// pad rows.
-    coef: Vec<Group>,
+    /// What one step of each group needs (see [`StepCoef`]).
+    coef: Vec<StepCoef>,
     /// Active inputs, in input order.
     inputs: Vec<usize>,
     /// Output weights by quad of [`QUAD`] outputs and group: `w[q * groups + g][k]` is
@@ -582,6 +583,17 @@ struct Lanes {
     /// outputs); y = sum over rows of w x, w = cz_re on a real-part or real slot's row
     /// and -cz_im on an imaginary-part row.
     w: Vec<[Group; QUAD]>,
+}
+
+/// What one step of a lane group needs, row by row: `p` = [pa, pb], and per active input
+/// (the first `inputs.len()` entries of `a`, in input order) the RK4 weights a0, ah, a1
+/// of each row (the real part's on a real-part row, the imaginary part's on an
+/// imaginary-part row); zero on pad rows. A fixed size, so the step loop reads them at
+/// constant offsets instead of copying them out per pass.
+#[derive(Debug, Default, Clone, Copy)]
+struct StepCoef {
+    p: [Group; 2],
+    a: [[Group; 3]; INPUTS],
 }
 
 /// Which part of a slot's state a row holds.
@@ -595,11 +607,6 @@ enum Row {
 impl Lanes {
     fn groups(&self) -> usize {
         self.groups
-    }
-
-    /// Entries of `coef` per group.
-    fn per_group(&self) -> usize {
-        2 + 3 * self.inputs.len()
     }
 
     /// The rows of the state: (row, slot, part), in row order.
@@ -634,19 +641,19 @@ impl Lanes {
         let active = Excitation::from_header(d).active();
         self.inputs.clear();
         self.inputs.extend((0..INPUTS).filter(|&i| active[i]));
-        let (per_group, groups) = (self.per_group(), self.groups);
+        let groups = self.groups;
         let quads = stride / QUAD;
         let mut coef = std::mem::take(&mut self.coef);
         let mut w = std::mem::take(&mut self.w);
         coef.clear();
-        coef.resize(per_group * groups, [0.0; LANES]);
+        coef.resize(groups, StepCoef::default());
         w.clear();
         w.resize(quads * groups, [[0.0; LANES]; QUAD]);
         for (r, j, part) in self.rows() {
             let (g, lane) = (r / LANES, r % LANES);
-            let cg = &mut coef[g * per_group..(g + 1) * per_group];
-            cg[0][lane] = d[l.p_re() + j];
-            cg[1][lane] = match part {
+            let cg = &mut coef[g];
+            cg.p[0][lane] = d[l.p_re() + j];
+            cg.p[1][lane] = match part {
                 Row::Re => -d[l.p_im() + j],
                 Row::Im => d[l.p_im() + j],
                 Row::Real => 0.0,
@@ -656,7 +663,7 @@ impl Lanes {
                     .into_iter()
                     .enumerate()
                 {
-                    cg[2 + 3 * m + k][lane] = d[l.a(wt, i, part == Row::Im) + j];
+                    cg.a[m][k][lane] = d[l.a(wt, i, part == Row::Im) + j];
                 }
             }
             for q in 0..quads {
@@ -955,8 +962,7 @@ type Forcing = [[f64; 3]; INPUTS];
 /// RK4 steps `from..to` of every slot: the state at step t + 1 of the chunk buffer from
 /// the state at t and the forcing `f[t]`; the modal rotation, then the forcing of each
 /// active input, the same operations in the same order as slot by slot. Group after
-/// group (two at a time) with the state in registers across the steps: a step of one
-/// group waits on the previous one (about ten cycles), which independent groups hide.
+/// group ([`PASS`] at a time) with the state in registers across the steps.
 #[inline(always)]
 fn advance<A: Madd>(lanes: &Lanes, x: &mut [Group], (from, to): (usize, usize), f: &[Forcing]) {
     if from >= to {
@@ -981,21 +987,36 @@ fn advance_m<A: Madd, const M: usize>(
 ) {
     // The groups with complex pairs first (rows are ordered so), then the real ones.
     let (p, n) = (lanes.pair_groups, lanes.groups);
-    let mut g = 0;
-    while g + 1 < p {
-        advance_groups::<A, M, 2, true>(lanes, x, g, span, f);
-        g += 2;
+    advance_passes::<A, M, true>(lanes, x, (0, p), span, f);
+    advance_passes::<A, M, false>(lanes, x, (p, n), span, f);
+}
+
+/// [`advance_m`] of the groups `from..to`, [`PASS`] at a time: a step of one group waits
+/// on its previous step (about eleven cycles: swap, multiply, fused multiply-add, add),
+/// and four groups' independent work fills that wait. A remainder of one joins the last
+/// pass (five groups) rather than running alone at the full latency.
+#[inline(always)]
+fn advance_passes<A: Madd, const M: usize, const PAIRS: bool>(
+    lanes: &Lanes,
+    x: &mut [Group],
+    (from, to): (usize, usize),
+    span: (usize, usize),
+    f: &[Forcing],
+) {
+    let mut g = from;
+    while to - g >= PASS {
+        if to - g == PASS + 1 {
+            advance_groups::<A, M, { PASS + 1 }, PAIRS>(lanes, x, g, span, f);
+            return;
+        }
+        advance_groups::<A, M, PASS, PAIRS>(lanes, x, g, span, f);
+        g += PASS;
     }
-    if g < p {
-        advance_groups::<A, M, 1, true>(lanes, x, g, span, f);
-        g += 1;
-    }
-    while g + 1 < n {
-        advance_groups::<A, M, 2, false>(lanes, x, g, span, f);
-        g += 2;
-    }
-    if g < n {
-        advance_groups::<A, M, 1, false>(lanes, x, g, span, f);
+    match to - g {
+        3 => advance_groups::<A, M, 3, PAIRS>(lanes, x, g, span, f),
+        2 => advance_groups::<A, M, 2, PAIRS>(lanes, x, g, span, f),
+        1 => advance_groups::<A, M, 1, PAIRS>(lanes, x, g, span, f),
+        _ => {}
     }
 }
 
@@ -1009,21 +1030,18 @@ fn advance_groups<A: Madd, const M: usize, const G: usize, const PAIRS: bool>(
     (from, to): (usize, usize),
     f: &[Forcing],
 ) {
-    let per = lanes.per_group();
-    let cg = |k: usize| &lanes.coef[(first + k) * per..(first + k + 1) * per];
-    let pa: [Group; G] = std::array::from_fn(|k| cg(k)[0]);
-    let pb: [Group; G] = std::array::from_fn(|k| cg(k)[1]);
-    let a: [[[Group; 3]; M]; G] = std::array::from_fn(|k| {
-        std::array::from_fn(|m| std::array::from_fn(|w| cg(k)[2 + 3 * m + w]))
-    });
+    let c = &lanes.coef[first..first + G];
     // The G groups' chunk rows as fixed-length arrays, and `to` at most CHUNK: the
     // stores below then need no bounds checks.
     let rows = &mut x.as_chunks_mut::<{ CHUNK + 1 }>().0[first..first + G];
     let (to, f) = (to.min(CHUNK), &f[..to.min(CHUNK)]);
     let mut v: [Group; G] = std::array::from_fn(|k| rows[k][from]);
     for (t, ft) in f.iter().enumerate().take(to).skip(from) {
+        // The step's forcing values read once for all G groups (in the loop below LLVM
+        // reloads them per group: it cannot tell the stores to `rows` do not touch `f`).
+        let ft: [[f64; 3]; M] = std::array::from_fn(|m| ft[m]);
         for k in 0..G {
-            let (pa, pb, xv) = (&pa[k], &pb[k], &v[k]);
+            let ([pa, pb], xv) = (&c[k].p, &v[k]);
             let mut nv = [0.0; LANES];
             if PAIRS {
                 // Re' = Re P Re - Im P Im, Im' = Re P Im + Im P Re, as a * b + c with the
@@ -1037,7 +1055,7 @@ fn advance_groups<A: Madd, const M: usize, const G: usize, const PAIRS: bool>(
                     nv[l] = pa[l] * xv[l];
                 }
             }
-            for (a, &[f0, fh, f1]) in a[k].iter().zip(ft) {
+            for (a, &[f0, fh, f1]) in c[k].a[..M].iter().zip(&ft) {
                 for l in 0..LANES {
                     nv[l] += A::madd(a[0][l], f0, A::madd(a[1][l], fh, a[2][l] * f1));
                 }
@@ -1098,11 +1116,9 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
     // exactly in the step that contains them.
     let mut jumps = Jumps::new(&exc, t_start);
     let signals = |t: f64, p: Phasor, j: &Jumps| {
-        let mut u = exc.signals_between_jumps(t, j);
-        if exc.eccentric {
-            u[0] = ecc(p);
-        }
-        u
+        let [_, torque, k3, k4] = exc.signals_between_jumps(t, j);
+        let e = if exc.eccentric { ecc(p) } else { 0.0 };
+        [e, torque, k3, k4]
     };
     // The inputs at the start of the chunk's first step (later steps start where the
     // previous row of `uc` ends). Each step's end values are written straight into `uc`
