@@ -145,7 +145,7 @@ pub struct Scratch {
     x: Vec<Group>,
     /// Inputs of one chunk of steps.
     u: Vec<[f64; INPUTS]>,
-    /// Forcing of one chunk of steps: per active input its values at t, t + dt/2, t + dt.
+    /// Forcing of one chunk of steps: per active input its values at t and t + dt/2.
     f: Vec<Forcing>,
     /// Steady-state output amplitudes (see [`SteadyOutputs`]).
     amp: Vec<C64>,
@@ -556,11 +556,19 @@ type Group = [f64; LANES];
 /// the odd one after it), then the real slots (a real eigenvalue's state stays real: its
 /// P, lambda and input weights have zero imaginary parts), one row each; the last group
 /// is padded with zero rows. Rows are dense, so the output product (the dominant cost)
-/// does no work on padding but the last group's. One step of a row is
-/// x' = pa x + pb x_pair + forcing, x_pair the other row of its pair (a lane swap):
+/// does no work on padding but the last group's.
+///
+/// The rows hold the shifted state x = z - A1 u (z the modal state, u the inputs at the
+/// same time, A1 the RK4 weight of the step's end input): from z+ = P z + A0 u0 + Ah uh +
+/// A1 u1 it follows that x+ = P x + (A0 + P A1) u0 + Ah uh, one forcing term fewer per
+/// step, and the outputs Re(cz z) + D u = Re(cz x) + (D + Re(cz A1)) u take the A1 term
+/// into their feedthrough ([`Lanes::d`]). `put` and `get` convert at the run's
+/// boundaries (start, input jumps, end). One step of a row is
+/// x' = pb x_pair + (pa x + forcing), x_pair the other row of its pair (a lane swap):
 /// pa = Re P and pb = -Im P on a real-part row, +Im P on an imaginary-part row, zero on
 /// a real slot's row (the groups of real slots only, after the complex ones, skip the
-/// swap). The chunk buffer (`Scratch::x`) holds each group's state at the steps of one
+/// swap). The forcing is computed first, off the step-to-step chain, which is then two
+/// fused multiply-adds. The chunk buffer (`Scratch::x`) holds each group's state at the steps of one
 /// chunk, contiguous in time: `x[g * (CHUNK + 1) + t]`, t = 0 the state before the
 /// chunk's first step. The recursion writes whole groups (4-wide stores) and the output
 /// product reads them as whole vectors, [`STEP_BLOCK`] steps of a group from one place:
@@ -576,6 +584,12 @@ struct Lanes {
     groups: usize,
     /// What one step of each group needs (see [`StepCoef`]).
     coef: Vec<StepCoef>,
+    /// Per group and input, A1 of each row (the real part's on a real-part row, the
+    /// imaginary part's on an imaginary-part row): the shift between the modal state and
+    /// the rows.
+    a1: Vec<[Group; INPUTS]>,
+    /// The feedthrough of the shifted state, [input][output]: D + Re(cz A1).
+    d: Vec<f64>,
     /// Active inputs, in input order.
     inputs: Vec<usize>,
     /// Output weights by quad of [`QUAD`] outputs and group: `w[q * groups + g][k]` is
@@ -586,14 +600,15 @@ struct Lanes {
 }
 
 /// What one step of a lane group needs, row by row: `p` = [pa, pb], and per active input
-/// (the first `inputs.len()` entries of `a`, in input order) the RK4 weights a0, ah, a1
-/// of each row (the real part's on a real-part row, the imaginary part's on an
-/// imaginary-part row); zero on pad rows. A fixed size, so the step loop reads them at
-/// constant offsets instead of copying them out per pass.
+/// (the first `inputs.len()` entries of `a`, in input order) the weights of the shifted
+/// recursion (see [`Lanes`]), A0 + P A1 and Ah, of each row (the real part's on a
+/// real-part row, the imaginary part's on an imaginary-part row); zero on pad rows. A
+/// fixed size, so the step loop reads them at constant offsets instead of copying them
+/// out per pass.
 #[derive(Debug, Default, Clone, Copy)]
 struct StepCoef {
     p: [Group; 2],
-    a: [[Group; 3]; INPUTS],
+    a: [[Group; 2]; INPUTS],
 }
 
 /// Which part of a slot's state a row holds.
@@ -644,9 +659,12 @@ impl Lanes {
         let groups = self.groups;
         let quads = stride / QUAD;
         let mut coef = std::mem::take(&mut self.coef);
+        let mut a1 = std::mem::take(&mut self.a1);
         let mut w = std::mem::take(&mut self.w);
         coef.clear();
         coef.resize(groups, StepCoef::default());
+        a1.clear();
+        a1.resize(groups, [[0.0; LANES]; INPUTS]);
         w.clear();
         w.resize(quads * groups, [[0.0; LANES]; QUAD]);
         for (r, j, part) in self.rows() {
@@ -658,13 +676,19 @@ impl Lanes {
                 Row::Im => d[l.p_im() + j],
                 Row::Real => 0.0,
             };
+            let weight = |wt: Weight, i: usize| {
+                let at = |im: bool| d[l.a(wt, i, im) + j];
+                C64::new(at(false), at(true))
+            };
+            let p = C64::new(d[l.p_re() + j], d[l.p_im() + j]);
+            let part_of = |c: C64| if part == Row::Im { c.im } else { c.re };
             for (m, &i) in self.inputs.iter().enumerate() {
-                for (k, wt) in [Weight::Start, Weight::Half, Weight::End]
-                    .into_iter()
-                    .enumerate()
-                {
-                    cg.a[m][k][lane] = d[l.a(wt, i, part == Row::Im) + j];
-                }
+                let end = weight(Weight::End, i);
+                cg.a[m][0][lane] = part_of(weight(Weight::Start, i) + p * end);
+                cg.a[m][1][lane] = part_of(weight(Weight::Half, i));
+            }
+            for (i, a) in a1[g].iter_mut().enumerate() {
+                a[lane] = part_of(weight(Weight::End, i));
             }
             for q in 0..quads {
                 let at = j * stride + q * QUAD;
@@ -676,31 +700,59 @@ impl Lanes {
                 }
             }
         }
+        // D + Re(cz A1) = D + sum over rows of w A1, output by output.
+        let o = l.outputs;
+        let mut dd = std::mem::take(&mut self.d);
+        dd.clear();
+        dd.extend_from_slice(&d[l.d()..l.d() + INPUTS * o]);
+        for (i, di) in dd.chunks_exact_mut(o).enumerate() {
+            for (k, dk) in di.iter_mut().enumerate() {
+                let (q, kk) = (k / QUAD, k % QUAD);
+                for (g, a) in a1.iter().enumerate() {
+                    let wg = &w[q * groups + g][kk];
+                    *dk += (0..LANES).map(|r| wg[r] * a[i][r]).sum::<f64>();
+                }
+            }
+        }
         self.coef = coef;
+        self.a1 = a1;
         self.w = w;
+        self.d = dd;
     }
 
-    /// Copies a state (original slot order) into step t of the chunk buffer `x`.
-    fn put(&self, x: &mut [Group], t: usize, zre: &[f64], zim: &[f64]) {
+    /// Copies a modal state (original slot order), at a time with inputs `u`, into step t
+    /// of the chunk buffer `x`, shifted (see [`Lanes`]).
+    fn put(&self, x: &mut [Group], t: usize, (zre, zim): (&[f64], &[f64]), u: &[f64; INPUTS]) {
         for (r, j, part) in self.rows() {
             let (at, lane) = Lanes::at(r, t);
-            x[at][lane] = if part == Row::Im { zim[j] } else { zre[j] };
+            let z = if part == Row::Im { zim[j] } else { zre[j] };
+            x[at][lane] = z - self.shift(r, u);
         }
     }
 
     /// The inverse of [`Lanes::put`] (a real slot's imaginary part is zero).
-    fn get(&self, x: &[Group], t: usize, zre: &mut [f64], zim: &mut [f64]) {
+    fn get(&self, x: &[Group], t: usize, zre: &mut [f64], zim: &mut [f64], u: &[f64; INPUTS]) {
         for (r, j, part) in self.rows() {
             let (at, lane) = Lanes::at(r, t);
+            let z = x[at][lane] + self.shift(r, u);
             match part {
-                Row::Im => zim[j] = x[at][lane],
-                Row::Re => zre[j] = x[at][lane],
+                Row::Im => zim[j] = z,
+                Row::Re => zre[j] = z,
                 Row::Real => {
-                    zre[j] = x[at][lane];
+                    zre[j] = z;
                     zim[j] = 0.0;
                 }
             }
         }
+    }
+
+    /// A1 u on row r.
+    fn shift(&self, r: usize, u: &[f64; INPUTS]) -> f64 {
+        let (g, lane) = (r / LANES, r % LANES);
+        self.inputs
+            .iter()
+            .map(|&i| self.a1[g][i][lane] * u[i])
+            .sum()
     }
 }
 
@@ -956,8 +1008,9 @@ impl Chunk<'_> {
     }
 }
 
-/// Per active input (in input order) its values at t, t + dt/2 and t + dt of one step.
-type Forcing = [[f64; 3]; INPUTS];
+/// Per active input (in input order) its values at t and t + dt/2 of one step (the
+/// shifted state needs no value at t + dt; see [`Lanes`]).
+type Forcing = [[f64; 2]; INPUTS];
 
 /// RK4 steps `from..to` of every slot: the state at step t + 1 of the chunk buffer from
 /// the state at t and the forcing `f[t]`; the modal rotation, then the forcing of each
@@ -1039,25 +1092,25 @@ fn advance_groups<A: Madd, const M: usize, const G: usize, const PAIRS: bool>(
     for (t, ft) in f.iter().enumerate().take(to).skip(from) {
         // The step's forcing values read once for all G groups (in the loop below LLVM
         // reloads them per group: it cannot tell the stores to `rows` do not touch `f`).
-        let ft: [[f64; 3]; M] = std::array::from_fn(|m| ft[m]);
+        let ft: [[f64; 2]; M] = std::array::from_fn(|m| ft[m]);
         for k in 0..G {
             let ([pa, pb], xv) = (&c[k].p, &v[k]);
+            let mut fo = [0.0; LANES];
+            for (a, &[f0, fh]) in c[k].a[..M].iter().zip(&ft) {
+                for l in 0..LANES {
+                    fo[l] = A::madd(a[0][l], f0, A::madd(a[1][l], fh, fo[l]));
+                }
+            }
             let mut nv = [0.0; LANES];
             if PAIRS {
-                // Re' = Re P Re - Im P Im, Im' = Re P Im + Im P Re, as a * b + c with the
-                // same roundings as complex arithmetic slot by slot.
+                // Re' = Re P Re - Im P Im + f, Im' = Re P Im + Im P Re + f.
                 let sw = [xv[1], xv[0], xv[3], xv[2]];
                 for l in 0..LANES {
-                    nv[l] = A::madd(pa[l], xv[l], pb[l] * sw[l]);
+                    nv[l] = A::madd(pb[l], sw[l], A::madd(pa[l], xv[l], fo[l]));
                 }
             } else {
                 for l in 0..LANES {
-                    nv[l] = pa[l] * xv[l];
-                }
-            }
-            for (a, &[f0, fh, f1]) in c[k].a[..M].iter().zip(&ft) {
-                for l in 0..LANES {
-                    nv[l] += A::madd(a[0][l], f0, A::madd(a[1][l], fh, a[2][l] * f1));
+                    nv[l] = A::madd(pa[l], xv[l], fo[l]);
                 }
             }
             v[k] = nv;
@@ -1088,14 +1141,13 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
     scratch.u.clear();
     scratch.u.resize(CHUNK, [0.0; INPUTS]);
     scratch.f.clear();
-    scratch.f.resize(CHUNK, [[0.0; 3]; INPUTS]);
+    scratch.f.resize(CHUNK, [[0.0; 2]; INPUTS]);
     start(d, first, s, scratch, obs);
     let lanes = &scratch.lanes;
     let zre = &mut scratch.zre[..s];
     let zim = &mut scratch.zim[..s];
     let (x, yc, uc) = (&mut scratch.x[..], &mut scratch.y[..], &mut scratch.u[..]);
     let fc = &mut scratch.f[..];
-    lanes.put(x, 0, zre, zim);
     let dy = &mut scratch.dy[..o];
     let active = exc.active();
     let chunk = Chunk {
@@ -1104,7 +1156,7 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
         outputs: o,
         dt,
         active,
-        d: &d[l.d()..l.d() + INPUTS * o],
+        d: &lanes.d,
     };
 
     // Eccentric phase at t, and its rotations by dt/2.
@@ -1125,6 +1177,7 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
     // and read back scalar by scalar: a copy of a freshly built array would load it
     // 4-wide from four 8-byte stores, which the CPU cannot forward (a stall per step).
     let mut u_carry = signals(t_start, ph, &jumps);
+    lanes.put(x, 0, (zre, zim), &u_carry);
     // Steps 0..n of the chunk have their inputs; the states up to `done` are computed.
     let (mut n, mut done) = (0, 0);
     for step in first + 1..=steps {
@@ -1141,23 +1194,23 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
         let jump = jumps.next_time() <= t1;
         let uh = signals(t0 + 0.5 * dt, ph_h, &jumps);
         uc[n] = signals(t1, ph_1, &jumps);
-        let (u0, u1) = match n {
-            0 => (&u_carry, &uc[0]),
-            _ => (&uc[n - 1], &uc[n]),
-        };
+        let u0 = if n == 0 { &u_carry } else { &uc[n - 1] };
         for (fk, &i) in fc[n].iter_mut().zip(&lanes.inputs) {
-            *fk = [u0[i], uh[i], u1[i]];
+            *fk = [u0[i], uh[i]];
         }
         if jump {
             // The observer hears of the jump after the steps before it and before this one.
             advance::<A>(lanes, x, (done, n + 1), fc);
             chunk.flush::<A, O>(n, step - 1, x, uc, yc, obs);
             carry(x, n + 1, 1);
+            // The state after the step, with the input continued across the jump (what
+            // the recursion's shift used), corrected by the jump, then shifted by the
+            // input after it.
+            lanes.get(x, 1, zre, zim, &uc[n]);
             (n, done) = (0, 1);
-            lanes.get(x, 1, zre, zim);
             take_jumps(d, l, &exc, &mut jumps, (step, t1, dt), zre, zim, dy, obs);
-            lanes.put(x, 1, zre, zim);
             uc[0] = signals(t1, ph_1, &jumps);
+            lanes.put(x, 1, (zre, zim), &uc[0]);
         }
         n += 1;
         if n == CHUNK {
@@ -1171,5 +1224,6 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
     }
     advance::<A>(lanes, x, (done, n), fc);
     chunk.flush::<A, O>(n, steps, x, uc, yc, obs);
-    lanes.get(x, n, zre, zim);
+    let u_end = if n == 0 { u_carry } else { uc[n - 1] };
+    lanes.get(x, n, zre, zim, &u_end);
 }
