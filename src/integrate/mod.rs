@@ -568,9 +568,9 @@ type Group = [f64; LANES];
 /// pa = Re P and pb = -Im P on a real-part row, +Im P on an imaginary-part row, zero on
 /// a real slot's row (the groups of real slots only, after the complex ones, skip the
 /// swap). The forcing is computed first, off the step-to-step chain, which is then two
-/// fused multiply-adds. The chunk buffer (`Scratch::x`) holds each group's state at the steps of one
-/// chunk, contiguous in time: `x[g * (CHUNK + 1) + t]`, t = 0 the state before the
-/// chunk's first step. The recursion writes whole groups (4-wide stores) and the output
+/// fused multiply-adds. The chunk buffer (`Scratch::x`) holds each group's state at the
+/// steps of one chunk, contiguous in time: `x[g * (CHUNK + 1) + t]`, t = 0 the state
+/// before the chunk's first step. The recursion writes whole groups (4-wide stores) and the output
 /// product reads them as whole vectors, [`STEP_BLOCK`] steps of a group from one place:
 /// the state is never copied between the two.
 #[derive(Debug, Default, Clone)]
@@ -722,7 +722,7 @@ impl Lanes {
 
     /// Copies a modal state (original slot order), at a time with inputs `u`, into step t
     /// of the chunk buffer `x`, shifted (see [`Lanes`]).
-    fn put(&self, x: &mut [Group], t: usize, (zre, zim): (&[f64], &[f64]), u: &[f64; INPUTS]) {
+    fn put(&self, x: &mut [Group], t: usize, zre: &[f64], zim: &[f64], u: &[f64; INPUTS]) {
         for (r, j, part) in self.rows() {
             let (at, lane) = Lanes::at(r, t);
             let z = if part == Row::Im { zim[j] } else { zre[j] };
@@ -1012,10 +1012,9 @@ impl Chunk<'_> {
 /// shifted state needs no value at t + dt; see [`Lanes`]).
 type Forcing = [[f64; 2]; INPUTS];
 
-/// RK4 steps `from..to` of every slot: the state at step t + 1 of the chunk buffer from
-/// the state at t and the forcing `f[t]`; the modal rotation, then the forcing of each
-/// active input, the same operations in the same order as slot by slot. Group after
-/// group ([`PASS`] at a time) with the state in registers across the steps.
+/// RK4 steps `from..to` of every slot: the (shifted, see [`Lanes`]) state at step t + 1
+/// of the chunk buffer from the state at t and the forcing `f[t]`. Group after group
+/// ([`PASS`] at a time) with the state in registers across the steps.
 #[inline(always)]
 fn advance<A: Madd>(lanes: &Lanes, x: &mut [Group], (from, to): (usize, usize), f: &[Forcing]) {
     if from >= to {
@@ -1045,8 +1044,8 @@ fn advance_m<A: Madd, const M: usize>(
 }
 
 /// [`advance_m`] of the groups `from..to`, [`PASS`] at a time: a step of one group waits
-/// on its previous step (about eleven cycles: swap, multiply, fused multiply-add, add),
-/// and four groups' independent work fills that wait. A remainder of one joins the last
+/// on its previous step (two fused multiply-adds, about eight cycles), and four groups'
+/// independent work fills that wait. A remainder of one joins the last
 /// pass (five groups) rather than running alone at the full latency.
 #[inline(always)]
 fn advance_passes<A: Madd, const M: usize, const PAIRS: bool>(
@@ -1177,7 +1176,7 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
     // and read back scalar by scalar: a copy of a freshly built array would load it
     // 4-wide from four 8-byte stores, which the CPU cannot forward (a stall per step).
     let mut u_carry = signals(t_start, ph, &jumps);
-    lanes.put(x, 0, (zre, zim), &u_carry);
+    lanes.put(x, 0, zre, zim, &u_carry);
     // Steps 0..n of the chunk have their inputs; the states up to `done` are computed.
     let (mut n, mut done) = (0, 0);
     for step in first + 1..=steps {
@@ -1210,7 +1209,7 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
             (n, done) = (0, 1);
             take_jumps(d, l, &exc, &mut jumps, (step, t1, dt), zre, zim, dy, obs);
             uc[0] = signals(t1, ph_1, &jumps);
-            lanes.put(x, 1, (zre, zim), &uc[0]);
+            lanes.put(x, 1, zre, zim, &uc[0]);
         }
         n += 1;
         if n == CHUNK {
