@@ -143,10 +143,14 @@ pub fn cpu_model() -> String {
 }
 
 /// An observer that only keeps the outputs alive (so the compiler cannot drop their sums):
-/// the integration without the metrics.
+/// the integration without the metrics, of the outputs the metrics read.
 struct Sink;
 
 impl Observer for Sink {
+    fn needs_frame(&self) -> bool {
+        false
+    }
+
     #[inline(always)]
     fn observe(&mut self, _step: u64, _t: f64, y: &[f64], _u: &[f64; INPUTS]) {
         std::hint::black_box(y);

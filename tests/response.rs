@@ -983,22 +983,28 @@ fn fma_and_portable_kernels_agree_on_a_batch() {
     assert!(worst_y > 0.0, "FMA and portable gave bit-identical outputs");
 }
 
-/// Skipping the stress outputs before the window (what the accumulator asks for) changes
-/// no metric: bit-identical to a run that computes every output at every step.
+/// Skipping the outputs the accumulator does not read (the stresses before the window, the
+/// frame acceleration throughout) and its chunk-wise pass over the rest change no metric:
+/// bit-identical to a run that computes every output at every step and hands them over
+/// step by step, on either kernel.
 #[test]
-fn skipping_stresses_before_the_window_changes_no_metric() {
+fn skipping_outputs_the_metrics_do_not_read_changes_no_metric() {
+    use elevib::integrate::Kernel;
+    let kernels = [Kernel::Portable, Kernel::Fma];
     for p in kernel_batch() {
-        let skipped = p.run_with(&mut p.accumulator(), &mut Scratch::default());
-        let mut all = AllOutputs(p.accumulator());
-        integrate::run(&p.packed, &mut Scratch::default(), &mut all).unwrap();
-        let all = all
-            .0
-            .finish(&p.reduced.static_top, &p.reduced.static_bottom);
-        assert_eq!(
-            format!("{:?}", skipped.values()),
-            format!("{:?}", all.values()),
-            "{:?}",
-            p.params.excitation
-        );
+        for &kernel in kernels.iter().filter(|k| k.available()) {
+            let skipped = p.run_on(kernel, &mut p.accumulator(), &mut Scratch::default());
+            let mut all = AllOutputs(p.accumulator());
+            integrate::run_kernel(kernel, &p.packed, &mut Scratch::default(), &mut all).unwrap();
+            let all = all
+                .0
+                .finish(&p.reduced.static_top, &p.reduced.static_bottom);
+            assert_eq!(
+                format!("{:?}", skipped.values()),
+                format!("{:?}", all.values()),
+                "{kernel:?} {:?}",
+                p.params.excitation
+            );
+        }
     }
 }

@@ -86,6 +86,12 @@ pub trait Observer {
     fn needs_all_outputs(&self, _step: u64) -> bool {
         true
     }
+    /// Whether the observer ever reads the frame acceleration (`OUT_FRAME`); `false` lets
+    /// the integrator skip it (it then holds a stale value): one output of the product
+    /// fewer.
+    fn needs_frame(&self) -> bool {
+        true
+    }
     /// Called before `observe(step, ..)`, once per input jump inside the step, in time
     /// order: the outputs jump by `dy` (the feedthrough D du; the modal part is
     /// continuous) at t1 - `after` dt, `after` in [0, 1]. The sample at t1 holds the
@@ -119,6 +125,11 @@ impl Observer for crate::metrics::Accumulator {
 
     fn needs_all_outputs(&self, step: u64) -> bool {
         crate::metrics::Accumulator::needs_stresses(self, step)
+    }
+
+    /// The metrics read the cabin acceleration and the stresses only.
+    fn needs_frame(&self) -> bool {
+        false
     }
 
     #[inline(always)]
@@ -277,14 +288,19 @@ unsafe fn run_fma<O: Observer>(packed: &[f64], layout: Layout, scratch: &mut Scr
 trait Madd {
     fn madd(a: f64, b: f64, c: f64) -> f64;
 
-    /// The output product of a chunk ([`chunk_outputs`]); the fused kernel's is written
-    /// with intrinsics, the same operations in the same order.
+    /// The outputs of a chunk ([`chunk_outputs`]); the fused kernel's are written with
+    /// intrinsics, the same operations in the same order.
     #[inline(always)]
-    fn chunk_outputs(lanes: &Lanes, x: &[Group], dims: (usize, usize, usize), y: &mut [f64])
-    where
+    fn chunk_outputs(
+        lanes: &Lanes,
+        x: &[Group],
+        u: &[[f64; INPUTS]],
+        want: (Wanted, usize),
+        y: &mut [f64],
+    ) where
         Self: Sized,
     {
-        chunk_outputs::<Self>(lanes, x, dims, y)
+        chunk_outputs::<Self>(lanes, x, u, want, y)
     }
 }
 
@@ -300,10 +316,16 @@ impl Madd for Fused {
 
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn chunk_outputs(lanes: &Lanes, x: &[Group], dims: (usize, usize, usize), y: &mut [f64]) {
+    fn chunk_outputs(
+        lanes: &Lanes,
+        x: &[Group],
+        u: &[[f64; INPUTS]],
+        want: (Wanted, usize),
+        y: &mut [f64],
+    ) {
         // SAFETY: `Fused` is only used by `run_fma`, which runs only where the CPU has
         // AVX2 and FMA (`Kernel::available`).
-        unsafe { chunk_outputs_fma(lanes, x, dims, y) }
+        unsafe { chunk_outputs_fma(lanes, x, u, want, y) }
     }
 }
 
@@ -529,17 +551,25 @@ fn start<O: Observer>(d: &[f64], first: u64, slots: usize, scratch: &mut Scratch
 /// one small matrix product gives all its outputs (each row of the output matrix is then
 /// loaded once per [`STEP_BLOCK`] steps instead of once per step).
 const CHUNK: usize = 48;
-/// Steps of one register block of the output product (times [`QUAD`] outputs: 3 x 4
+/// Steps the output product takes together: every block of them (their states stay in
+/// L1 while the weights stream past).
+const PRODUCT_STEPS: usize = 12;
+/// Steps of one register block of the stress quads (times [`QUAD`] outputs: 3 x 4
 /// accumulators of 4 lanes, twelve 4-wide registers).
 const STEP_BLOCK: usize = 3;
-/// Outputs of one register block of the output product.
+/// Outputs of one register block of the stresses (four per segment, so no padding).
 const QUAD: usize = 4;
-/// Outputs of the last register block when the outputs end two into a quad (they do
-/// for every model: two accelerations and four stresses per segment), and its steps:
-/// 2 x 6 accumulators. Without it the product would compute two padding outputs.
+/// The accelerations' block, the outputs before `OUT_STRESS` (cabin and frame): 2 x 6
+/// accumulators, or the cabin alone over [`PRODUCT_STEPS`] steps where the observer
+/// does not read the frame (a sweep's metrics do not).
 const PAIR: usize = 2;
 const PAIR_STEPS: usize = 6;
-const _: () = assert!(CHUNK.is_multiple_of(PAIR_STEPS) && PAIR_STEPS.is_multiple_of(STEP_BLOCK));
+const _: () = assert!(
+    CHUNK.is_multiple_of(PRODUCT_STEPS)
+        && PRODUCT_STEPS.is_multiple_of(PAIR_STEPS)
+        && PRODUCT_STEPS.is_multiple_of(STEP_BLOCK)
+        && OUT_STRESS == PAIR
+);
 /// Lane groups the state recursion advances together (see [`advance_passes`]).
 const PASS: usize = 4;
 // `advance_passes` spells out the remainders 1..PASS.
@@ -588,14 +618,20 @@ struct Lanes {
     /// imaginary part's on an imaginary-part row): the shift between the modal state and
     /// the rows.
     a1: Vec<[Group; INPUTS]>,
-    /// The feedthrough of the shifted state, [input][output]: D + Re(cz A1).
+    /// The feedthrough of the shifted state, D + Re(cz A1): per active input (in input
+    /// order) a row of `ystride` outputs, zero on the pad outputs.
     d: Vec<f64>,
+    /// Stress quads (the output blocks after the accelerations' one).
+    stress_quads: usize,
+    /// Row stride of the chunk's outputs (`Scratch::y`): the packed cz stride, or more
+    /// where the stress quads run past it.
+    ystride: usize,
     /// Active inputs, in input order.
     inputs: Vec<usize>,
-    /// Output weights by quad of [`QUAD`] outputs and group: `w[q * groups + g][k]` is
-    /// the weight of output 4 q + k on each row of group g (zero on pad rows and pad
-    /// outputs); y = sum over rows of w x, w = cz_re on a real-part or real slot's row
-    /// and -cz_im on an imaginary-part row.
+    /// Output weights by block and group: `w[b * groups + g][k]` is the weight on each
+    /// row of group g of output k of block b (see [`Lanes::block_of`]; zero on pad rows
+    /// and pad outputs); y = sum over rows of w x, w = cz_re on a real-part or real
+    /// slot's row and -cz_im on an imaginary-part row.
     w: Vec<[Group; QUAD]>,
 }
 
@@ -642,6 +678,24 @@ impl Lanes {
         ((r / LANES) * (CHUNK + 1) + t, r % LANES)
     }
 
+    /// The output block of output `k` and its place in it: block 0 holds the
+    /// accelerations (outputs before `OUT_STRESS`), block 1 + q the stresses
+    /// `OUT_STRESS + 4 q..`.
+    fn block_of(k: usize) -> (usize, usize) {
+        match k.checked_sub(OUT_STRESS) {
+            None => (0, k),
+            Some(s) => (1 + s / QUAD, s % QUAD),
+        }
+    }
+
+    /// The first output of block b.
+    fn block_start(b: usize) -> usize {
+        match b {
+            0 => 0,
+            _ => OUT_STRESS + (b - 1) * QUAD,
+        }
+    }
+
     /// Builds the lane view of the packed variant `d`.
     fn pack(&mut self, d: &[f64], l: Layout) {
         let (s, stride) = (l.slots, l.cz_stride());
@@ -657,7 +711,11 @@ impl Lanes {
         self.inputs.clear();
         self.inputs.extend((0..INPUTS).filter(|&i| active[i]));
         let groups = self.groups;
-        let quads = stride / QUAD;
+        let o = l.outputs;
+        self.stress_quads = o.saturating_sub(OUT_STRESS).div_ceil(QUAD);
+        let blocks = 1 + self.stress_quads;
+        self.ystride = stride.max(Lanes::block_start(blocks).next_multiple_of(QUAD));
+        let ys = self.ystride;
         let mut coef = std::mem::take(&mut self.coef);
         let mut a1 = std::mem::take(&mut self.a1);
         let mut w = std::mem::take(&mut self.w);
@@ -666,7 +724,7 @@ impl Lanes {
         a1.clear();
         a1.resize(groups, [[0.0; LANES]; INPUTS]);
         w.clear();
-        w.resize(quads * groups, [[0.0; LANES]; QUAD]);
+        w.resize(blocks * groups, [[0.0; LANES]; QUAD]);
         for (r, j, part) in self.rows() {
             let (g, lane) = (r / LANES, r % LANES);
             let cg = &mut coef[g];
@@ -690,26 +748,26 @@ impl Lanes {
             for (i, a) in a1[g].iter_mut().enumerate() {
                 a[lane] = part_of(weight(Weight::End, i));
             }
-            for q in 0..quads {
-                let at = j * stride + q * QUAD;
-                for (k, wk) in w[q * groups + g].iter_mut().enumerate() {
-                    wk[lane] = match part {
-                        Row::Im => -d[l.cz_im() + at + k],
-                        _ => d[l.cz_re() + at + k],
-                    };
-                }
+            for k in 0..o {
+                let (b, kk) = Lanes::block_of(k);
+                let at = j * stride + k;
+                w[b * groups + g][kk][lane] = match part {
+                    Row::Im => -d[l.cz_im() + at],
+                    _ => d[l.cz_re() + at],
+                };
             }
         }
-        // D + Re(cz A1) = D + sum over rows of w A1, output by output.
-        let o = l.outputs;
+        // D + Re(cz A1) = D + sum over rows of w A1, output by output, for the active
+        // inputs (zero on the pad outputs up to the stride).
         let mut dd = std::mem::take(&mut self.d);
         dd.clear();
-        dd.extend_from_slice(&d[l.d()..l.d() + INPUTS * o]);
-        for (i, di) in dd.chunks_exact_mut(o).enumerate() {
-            for (k, dk) in di.iter_mut().enumerate() {
-                let (q, kk) = (k / QUAD, k % QUAD);
+        dd.resize(self.inputs.len() * ys, 0.0);
+        for (di, &i) in dd.chunks_exact_mut(ys).zip(&self.inputs) {
+            for (k, dk) in di[..o].iter_mut().enumerate() {
+                let (b, kk) = Lanes::block_of(k);
+                *dk = d[l.d() + i * o + k];
                 for (g, a) in a1.iter().enumerate() {
-                    let wg = &w[q * groups + g][kk];
+                    let wg = &w[b * groups + g][kk];
                     *dk += (0..LANES).map(|r| wg[r] * a[i][r]).sum::<f64>();
                 }
             }
@@ -774,67 +832,101 @@ fn madd4<A: Madd>(a: &Group, b: &Group, c: &Group) -> Group {
     ]
 }
 
-/// How the first `needed` outputs split into register blocks: full quads, then a
-/// [`PAIR`] block when one or two outputs are left (three take a whole quad).
-fn output_blocks(needed: usize) -> (usize, bool) {
-    match needed % QUAD {
-        0 => (needed / QUAD, false),
-        3 => (needed / QUAD + 1, false),
-        _ => (needed / QUAD, true),
-    }
+/// Which outputs of a chunk the observer reads (see [`Observer::needs_all_outputs`] and
+/// [`Observer::needs_frame`]); the cabin acceleration always.
+#[derive(Debug, Clone, Copy)]
+struct Wanted {
+    stresses: bool,
+    frame: bool,
 }
 
-/// Outputs `0..needed` (at least; see [`output_blocks`]) of the chunk's steps `0..n`
-/// (rounded up to [`PAIR_STEPS`]): `y[t * stride + k]` for step t of the chunk, from the
-/// states at t + 1 in the chunk buffer `x`. Six steps at a time, all output blocks of
-/// them (their states stay in L1 while the weights stream past). Each accumulator sums
-/// one output at one step lane-wise over the groups (whole-vector loads of weights and
-/// states, no broadcasts); the four lanes are added at the end.
+/// The wanted outputs of the chunk's steps `0..n` (rounded up to [`PRODUCT_STEPS`];
+/// the others hold stale values): `y[t * ystride + k]` for step t of the chunk, from the
+/// states at t + 1 in the chunk buffer `x` and the inputs `u[t]` at the same time (the
+/// feedthrough [`Lanes::d`]). Twelve steps at a time, every block of them. Each
+/// accumulator sums one output at one step lane-wise over the groups (whole-vector loads
+/// of weights and states, no broadcasts); the four lanes are added at the end, then the
+/// feedthrough of each active input in input order, before the block is stored (a
+/// separate pass over the stored outputs cost about a sixth of the product). Each
+/// output's sum is the same whatever block computes it.
 #[inline(always)]
 fn chunk_outputs<A: Madd>(
     lanes: &Lanes,
     x: &[Group],
-    (needed, n, stride): (usize, usize, usize),
+    u: &[[f64; INPUTS]],
+    (want, n): (Wanted, usize),
     y: &mut [f64],
 ) {
-    let groups = lanes.groups();
-    let (quads, pair) = output_blocks(needed);
-    for t0 in (0..n.div_ceil(PAIR_STEPS)).map(|b| b * PAIR_STEPS) {
-        for q in 0..quads {
-            let wq = &lanes.w[q * groups..(q + 1) * groups];
-            for t in (t0..t0 + PAIR_STEPS).step_by(STEP_BLOCK) {
-                block::<A, STEP_BLOCK, QUAD>(wq, x, t, &mut y[t * stride + q * QUAD..], stride);
+    let (groups, ys) = (lanes.groups(), lanes.ystride);
+    let quads = if want.stresses { lanes.stress_quads } else { 0 };
+    let block = |b: usize| {
+        let first = Lanes::block_start(b);
+        (
+            Block {
+                w: &lanes.w[b * groups..(b + 1) * groups],
+                d: &lanes.d[first..],
+                inputs: &lanes.inputs,
+                stride: ys,
+            },
+            first,
+        )
+    };
+    for t0 in (0..n.div_ceil(PRODUCT_STEPS)).map(|b| b * PRODUCT_STEPS) {
+        let (head, _) = block(0);
+        if want.frame {
+            for t in (t0..t0 + PRODUCT_STEPS).step_by(PAIR_STEPS) {
+                head.run::<A, PAIR_STEPS, PAIR>(x, &u[t..], t, &mut y[t * ys..]);
             }
+        } else {
+            head.run::<A, PRODUCT_STEPS, 1>(x, &u[t0..], t0, &mut y[t0 * ys..]);
         }
-        if pair {
-            let wq = &lanes.w[quads * groups..(quads + 1) * groups];
-            block::<A, PAIR_STEPS, PAIR>(wq, x, t0, &mut y[t0 * stride + quads * QUAD..], stride);
+        for q in 0..quads {
+            let (b, first) = block(1 + q);
+            for t in (t0..t0 + PRODUCT_STEPS).step_by(STEP_BLOCK) {
+                b.run::<A, STEP_BLOCK, QUAD>(x, &u[t..], t, &mut y[t * ys + first..]);
+            }
         }
     }
 }
 
-/// One register block of [`chunk_outputs`]: the first K outputs of a quad (weights `wq`,
-/// by group) at the chunk's steps t0..t0 + S, into `y[t * stride + k]` (t, k from 0).
-#[inline(always)]
-fn block<A: Madd, const S: usize, const K: usize>(
-    wq: &[[Group; QUAD]],
-    x: &[Group],
-    t0: usize,
-    y: &mut [f64],
+/// One register block of [`chunk_outputs`]: a block's weights `w` (by group), its
+/// feedthrough `d` (from the block's first output, a row of `stride` per active input).
+struct Block<'a> {
+    w: &'a [[Group; QUAD]],
+    d: &'a [f64],
+    inputs: &'a [usize],
     stride: usize,
-) {
-    let mut acc = [[[0.0; LANES]; K]; S];
-    for (g, w) in wq.iter().enumerate() {
-        let at = g * (CHUNK + 1) + 1 + t0;
-        for (a, xt) in acc.iter_mut().zip(&x[at..at + S]) {
-            for (ak, wk) in a.iter_mut().zip(&w[..K]) {
-                *ak = madd4::<A>(wk, xt, ak);
+}
+
+impl Block<'_> {
+    /// The first K outputs of the block at the chunk's steps t0..t0 + S (inputs `u` from
+    /// step t0), into `y[t * stride + k]` (t, k from 0).
+    #[inline(always)]
+    fn run<A: Madd, const S: usize, const K: usize>(
+        &self,
+        x: &[Group],
+        u: &[[f64; INPUTS]],
+        t0: usize,
+        y: &mut [f64],
+    ) {
+        let stride = self.stride;
+        let mut acc = [[[0.0; LANES]; K]; S];
+        for (g, w) in self.w.iter().enumerate() {
+            let at = g * (CHUNK + 1) + 1 + t0;
+            for (a, xt) in acc.iter_mut().zip(&x[at..at + S]) {
+                for (ak, wk) in a.iter_mut().zip(&w[..K]) {
+                    *ak = madd4::<A>(wk, xt, ak);
+                }
             }
         }
-    }
-    for (t, a) in acc.iter().enumerate() {
-        for (yk, ak) in y[t * stride..t * stride + K].iter_mut().zip(a) {
-            *yk = (ak[0] + ak[1]) + (ak[2] + ak[3]);
+        for ((t, a), ut) in acc.iter().enumerate().zip(u) {
+            for (k, (yk, ak)) in y[t * stride..t * stride + K].iter_mut().zip(a).enumerate() {
+                let mut v = (ak[0] + ak[1]) + (ak[2] + ak[3]);
+                for (m, &i) in self.inputs.iter().enumerate() {
+                    v = A::madd(self.d[m * stride + k], ut[i], v);
+                }
+                *yk = v;
+            }
         }
     }
 }
@@ -847,54 +939,91 @@ fn block<A: Madd, const S: usize, const K: usize>(
 unsafe fn chunk_outputs_fma(
     lanes: &Lanes,
     x: &[Group],
-    (needed, n, stride): (usize, usize, usize),
+    u: &[[f64; INPUTS]],
+    (want, n): (Wanted, usize),
     y: &mut [f64],
 ) {
-    let groups = lanes.groups();
-    let (quads, pair) = output_blocks(needed);
-    let blocks = quads + usize::from(pair);
-    let steps = n.div_ceil(PAIR_STEPS) * PAIR_STEPS;
+    let (groups, ys) = (lanes.groups(), lanes.ystride);
+    let quads = if want.stresses { lanes.stress_quads } else { 0 };
+    let steps = n.div_ceil(PRODUCT_STEPS) * PRODUCT_STEPS;
+    let inputs = &lanes.inputs[..];
     // The bounds, checked once for the raw reads and writes below.
     assert!(
         x.len() >= groups * (CHUNK + 1)
             && steps <= CHUNK
-            && lanes.w.len() >= blocks * groups
-            && y.len() >= steps * stride
-            && blocks * QUAD <= stride
+            && u.len() >= steps
+            && lanes.w.len() >= (1 + quads) * groups
+            && lanes.d.len() >= inputs.len() * ys
+            && inputs.iter().all(|&i| i < INPUTS)
+            && y.len() >= steps * ys
+            && Lanes::block_start(1 + quads) <= ys
     );
-    let (xp, wp, yp) = (
+    let (xp, wp, dp, up, yp) = (
         x.as_ptr().cast::<f64>(),
         lanes.w.as_ptr().cast::<f64>(),
+        lanes.d.as_ptr(),
+        u.as_ptr().cast::<f64>(),
         y.as_mut_ptr(),
     );
-    for t0 in (0..steps).step_by(PAIR_STEPS) {
-        for q in 0..quads {
-            for t in (t0..t0 + PAIR_STEPS).step_by(STEP_BLOCK) {
-                // SAFETY: quad q's weights, the states at steps t + 1.. and the outputs of
-                // steps t.. lie inside `lanes.w`, `x` and `y` (asserted).
-                let (wq, yt) = (
-                    wp.add(q * groups * QUAD * LANES),
-                    yp.add(t * stride + q * QUAD),
-                );
-                block_fma::<STEP_BLOCK, QUAD>(wq, xp, groups, t, yt, stride);
+    // Block b's weights, and its feedthrough and outputs from step t on.
+    // SAFETY (of the offsets): inside `lanes.w`, `lanes.d`, `u` and `y` for the blocks
+    // and steps used below (asserted).
+    let at = |b: usize, t: usize| {
+        let first = Lanes::block_start(b);
+        let feed = Feed {
+            d: dp.add(first),
+            u: up.add(t * INPUTS),
+            inputs,
+            stride: ys,
+        };
+        (
+            wp.add(b * groups * QUAD * LANES),
+            feed,
+            yp.add(t * ys + first),
+        )
+    };
+    for t0 in (0..steps).step_by(PRODUCT_STEPS) {
+        // SAFETY: the blocks' weights and feedthrough, the states at steps t + 1.., the
+        // inputs and the outputs of steps t.. lie inside `lanes.w`, `lanes.d`, `x`, `u`
+        // and `y` (asserted).
+        if want.frame {
+            for t in (t0..t0 + PRODUCT_STEPS).step_by(PAIR_STEPS) {
+                let (w, f, yt) = at(0, t);
+                block_fma::<PAIR_STEPS, PAIR>(w, xp, groups, t, &f, yt);
             }
+        } else {
+            let (w, f, yt) = at(0, t0);
+            block_fma::<PRODUCT_STEPS, 1>(w, xp, groups, t0, &f, yt);
         }
-        if pair {
-            // SAFETY: as above, for the weights of block `quads`.
-            let wq = wp.add(quads * groups * QUAD * LANES);
-            let yt = yp.add(t0 * stride + quads * QUAD);
-            block_fma::<PAIR_STEPS, PAIR>(wq, xp, groups, t0, yt, stride);
+        for q in 0..quads {
+            for t in (t0..t0 + PRODUCT_STEPS).step_by(STEP_BLOCK) {
+                let (w, f, yt) = at(1 + q, t);
+                block_fma::<STEP_BLOCK, QUAD>(w, xp, groups, t, &f, yt);
+            }
         }
     }
 }
 
-/// [`block`] with intrinsics, from raw pointers: `wq` the quad's weights of
-/// group 0, `y` the first output of step t0. S <= K keeps the states in registers and
-/// streams the weights, S > K the other way round: twelve accumulators either way.
+/// What [`block_fma`] adds to its sums: the feedthrough of the block's first output
+/// (`d`, a row of `stride` per active input) times the inputs of its first step (`u`,
+/// [`INPUTS`] per step).
+#[cfg(target_arch = "x86_64")]
+struct Feed<'a> {
+    d: *const f64,
+    u: *const f64,
+    inputs: &'a [usize],
+    stride: usize,
+}
+
+/// [`Block::run`] with intrinsics, from raw pointers: `wq` the block's weights of
+/// group 0, `y` the first output of step t0 (the row stride is the feedthrough's). S <= K
+/// keeps the states in registers and streams the weights, S > K the other way round:
+/// twelve accumulators either way.
 ///
 /// # Safety
 /// AVX2 + FMA; `groups` groups of weights from `wq`, states of steps t0 + 1..=t0 + S
-/// of every group in `x` and S rows of K outputs from `y` (stride `stride`) in bounds.
+/// of every group in `x`, K feedthrough values per active input and S steps of inputs in
+/// `f`, and S rows of K outputs from `y` in bounds.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
@@ -903,10 +1032,11 @@ unsafe fn block_fma<const S: usize, const K: usize>(
     x: *const f64,
     groups: usize,
     t0: usize,
+    f: &Feed,
     y: *mut f64,
-    stride: usize,
 ) {
     use std::arch::x86_64::*;
+    let stride = f.stride;
     let mut acc = [[_mm256_setzero_pd(); K]; S];
     for g in 0..groups {
         let xg = x.add((g * (CHUNK + 1) + 1 + t0) * LANES);
@@ -930,7 +1060,7 @@ unsafe fn block_fma<const S: usize, const K: usize>(
         }
     }
     for (t, a) in acc.iter().enumerate() {
-        let out = y.add(t * stride);
+        let (out, ut) = (y.add(t * stride), f.u.add(t * INPUTS));
         match a[..] {
             [a0, a1, a2, a3] => {
                 // [a0_0 + a0_1, a1_0 + a1_1, a0_2 + a0_3, a1_2 + a1_3] and the same of
@@ -940,14 +1070,32 @@ unsafe fn block_fma<const S: usize, const K: usize>(
                 let h23 = _mm256_hadd_pd(a2, a3);
                 let lo = _mm256_permute2f128_pd::<0x20>(h01, h23);
                 let hi = _mm256_permute2f128_pd::<0x31>(h01, h23);
-                _mm256_storeu_pd(out, _mm256_add_pd(lo, hi));
+                let mut v = _mm256_add_pd(lo, hi);
+                for (m, &i) in f.inputs.iter().enumerate() {
+                    let d = _mm256_loadu_pd(f.d.add(m * stride));
+                    v = _mm256_fmadd_pd(d, _mm256_broadcast_sd(&*ut.add(i)), v);
+                }
+                _mm256_storeu_pd(out, v);
             }
             [a0, a1] => {
                 let h = _mm256_hadd_pd(a0, a1);
-                let sum = _mm_add_pd(_mm256_castpd256_pd128(h), _mm256_extractf128_pd::<1>(h));
-                _mm_storeu_pd(out, sum);
+                let mut v = _mm_add_pd(_mm256_castpd256_pd128(h), _mm256_extractf128_pd::<1>(h));
+                for (m, &i) in f.inputs.iter().enumerate() {
+                    let d = _mm_loadu_pd(f.d.add(m * stride));
+                    v = _mm_fmadd_pd(d, _mm_set1_pd(*ut.add(i)), v);
+                }
+                _mm_storeu_pd(out, v);
             }
-            _ => unreachable!("register blocks are 4 or 2 outputs wide"),
+            [a0] => {
+                let h = _mm256_hadd_pd(a0, a0);
+                let sum = _mm_add_pd(_mm256_castpd256_pd128(h), _mm256_extractf128_pd::<1>(h));
+                let mut v = _mm_cvtsd_f64(sum);
+                for (m, &i) in f.inputs.iter().enumerate() {
+                    v = (*f.d.add(m * stride)).mul_add(*ut.add(i), v);
+                }
+                *out = v;
+            }
+            _ => unreachable!("register blocks are 4, 2 or 1 outputs wide"),
         }
     }
 }
@@ -957,12 +1105,8 @@ unsafe fn block_fma<const S: usize, const K: usize>(
 /// would become a library call).
 struct Chunk<'a> {
     lanes: &'a Lanes,
-    stride: usize,
     outputs: usize,
     dt: f64,
-    active: [bool; INPUTS],
-    /// Feedthrough, [input][output].
-    d: &'a [f64],
 }
 
 impl Chunk<'_> {
@@ -983,26 +1127,13 @@ impl Chunk<'_> {
         if n == 0 {
             return;
         }
-        let (stride, o) = (self.stride, self.outputs);
+        let (stride, o) = (self.lanes.ystride, self.outputs);
         // Before the observer needs them only the accelerations.
-        let needed = if obs.needs_all_outputs(last) {
-            o
-        } else {
-            OUT_STRESS.min(o)
+        let want = Wanted {
+            stresses: obs.needs_all_outputs(last),
+            frame: obs.needs_frame(),
         };
-        A::chunk_outputs(self.lanes, x, (needed, n, stride), yc);
-        // The feedthrough of the whole chunk first: an output stored just before the
-        // observer loads it (at another offset and width) would stall the load.
-        for (y, u) in yc.chunks_exact_mut(stride).zip(&uc[..n]) {
-            for (i, &ui) in u.iter().enumerate() {
-                if self.active[i] {
-                    let d = &self.d[i * o..i * o + needed];
-                    for (yk, &dk) in y[..needed].iter_mut().zip(d) {
-                        *yk = A::madd(dk, ui, *yk);
-                    }
-                }
-            }
-        }
+        A::chunk_outputs(self.lanes, x, uc, (want, n), yc);
         let rows = Rows::new(&yc[..n * stride], stride, o);
         obs.observe_chunk(last + 1 - n as u64, self.dt, rows, &uc[..n]);
     }
@@ -1121,7 +1252,6 @@ fn advance_groups<A: Madd, const M: usize, const G: usize, const PAIRS: bool>(
 #[inline(always)]
 fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, obs: &mut O) {
     let (s, o) = (l.slots, l.outputs);
-    let stride = l.cz_stride();
     let dt = d[h::DT];
     let steps = d[h::STEPS] as u64;
     let first = (d[h::FIRST_STEP] as u64).min(steps);
@@ -1136,7 +1266,7 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
         .x
         .resize(scratch.lanes.groups() * (CHUNK + 1), [0.0; LANES]);
     scratch.y.clear();
-    scratch.y.resize(CHUNK * stride, 0.0);
+    scratch.y.resize(CHUNK * scratch.lanes.ystride, 0.0);
     scratch.u.clear();
     scratch.u.resize(CHUNK, [0.0; INPUTS]);
     scratch.f.clear();
@@ -1148,14 +1278,10 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
     let (x, yc, uc) = (&mut scratch.x[..], &mut scratch.y[..], &mut scratch.u[..]);
     let fc = &mut scratch.f[..];
     let dy = &mut scratch.dy[..o];
-    let active = exc.active();
     let chunk = Chunk {
         lanes,
-        stride,
         outputs: o,
         dt,
-        active,
-        d: &lanes.d,
     };
 
     // Eccentric phase at t, and its rotations by dt/2.
@@ -1179,25 +1305,41 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
     lanes.put(x, 0, zre, zim, &u_carry);
     // Steps 0..n of the chunk have their inputs; the states up to `done` are computed.
     let (mut n, mut done) = (0, 0);
+    // Without braking and rail inputs there are no jumps, and the eccentric input (the
+    // only one, if any) needs no time: each step's inputs come straight from the phasor,
+    // the same values `signals` gives, without its bookkeeping (most of the input cost
+    // of a step).
+    let eccentric_only = !exc.braking && !exc.rail;
     for step in first + 1..=steps {
-        let t0 = (step - 1) as f64 * dt;
         let ph_h = ph.rotate(half);
         let mut ph_1 = ph_h.rotate(half);
         // Re-anchor the rotated phasor now and then so round-off cannot drift its length.
         if step % 4096 == 0 {
             ph_1 = Phasor::at(exc.eccentric_angle(step as f64 * dt));
         }
-        let t1 = step as f64 * dt;
-        // In a step with a jump, uh and u1 continue the input across it (the jump itself
-        // is added exactly by `take_jumps` below).
-        let jump = jumps.next_time() <= t1;
-        let uh = signals(t0 + 0.5 * dt, ph_h, &jumps);
-        uc[n] = signals(t1, ph_1, &jumps);
-        let u0 = if n == 0 { &u_carry } else { &uc[n - 1] };
-        for (fk, &i) in fc[n].iter_mut().zip(&lanes.inputs) {
-            *fk = [u0[i], uh[i]];
-        }
+        let u0 = if n == 0 { u_carry[0] } else { uc[n - 1][0] };
+        let jump = if eccentric_only {
+            let e = |p: Phasor| if exc.eccentric { ecc(p) } else { 0.0 };
+            uc[n] = [e(ph_1), 0.0, 0.0, 0.0];
+            if exc.eccentric {
+                // The only active input.
+                fc[n][0] = [u0, e(ph_h)];
+            }
+            false
+        } else {
+            let (t0, t1) = ((step - 1) as f64 * dt, step as f64 * dt);
+            // In a step with a jump, uh and u1 continue the input across it (the jump
+            // itself is added exactly by `take_jumps` below).
+            let uh = signals(t0 + 0.5 * dt, ph_h, &jumps);
+            uc[n] = signals(t1, ph_1, &jumps);
+            let u0 = if n == 0 { &u_carry } else { &uc[n - 1] };
+            for (fk, &i) in fc[n].iter_mut().zip(&lanes.inputs) {
+                *fk = [u0[i], uh[i]];
+            }
+            jumps.next_time() <= t1
+        };
         if jump {
+            let t1 = step as f64 * dt;
             // The observer hears of the jump after the steps before it and before this one.
             advance::<A>(lanes, x, (done, n + 1), fc);
             chunk.flush::<A, O>(n, step - 1, x, uc, yc, obs);

@@ -412,6 +412,14 @@ impl Lanes<'_> {
     }
 }
 
+/// Widens the extremes (`hi`, `lo`) by the sample `v`; a NaN sample leaves them as they
+/// are, as `f64::max` / `f64::min` do (a select each, which vectorises).
+#[inline(always)]
+pub(crate) fn widen(hi: &mut f64, lo: &mut f64, v: f64) {
+    *hi = if v > *hi { v } else { *hi };
+    *lo = if v < *lo { v } else { *lo };
+}
+
 /// The streaming rainflow counter of every segment of a run (reused across variants).
 #[derive(Debug, Default)]
 pub struct Counter {
@@ -577,13 +585,57 @@ impl Counter {
         if self.spec.is_none() {
             return;
         }
-        let n = self.last.len();
-        if self.recording || !n.is_multiple_of(4) || offset + n > rows.outputs() {
+        if !self.fast_rows(rows, offset) {
             for y in rows.iter().skip(from) {
                 self.observe(&y[offset.min(y.len())..]);
             }
             return;
         }
+        self.rows_fast::<false>(rows, from, offset, &mut [], &mut []);
+    }
+
+    /// [`Counter::observe_rows`] that also widens `max` and `min`, the running extremes of
+    /// the same dynamic stresses (one per segment; a NaN sample leaves them as they are),
+    /// in the same pass over the samples: one load of each sample and one loop instead of
+    /// two. Returns false, and changes nothing, where that pass does not apply (no spec,
+    /// cycles being recorded, extremes of another length, segments not in fours or not
+    /// all in the rows): the caller then widens the extremes itself.
+    #[inline(always)]
+    pub fn observe_rows_with_extremes(
+        &mut self,
+        rows: crate::integrate::Rows<'_>,
+        from: usize,
+        offset: usize,
+        max: &mut [f64],
+        min: &mut [f64],
+    ) -> bool {
+        let n = self.last.len();
+        if self.spec.is_none() || max.len() != n || min.len() != n || !self.fast_rows(rows, offset)
+        {
+            return false;
+        }
+        self.rows_fast::<true>(rows, from, offset, max, min);
+        true
+    }
+
+    /// Whether the rows can take the pass by groups of four segments.
+    fn fast_rows(&self, rows: crate::integrate::Rows<'_>, offset: usize) -> bool {
+        let n = self.last.len();
+        !self.recording && n.is_multiple_of(4) && offset + n <= rows.outputs()
+    }
+
+    /// The pass of [`Counter::observe_rows`] (`fast_rows` holds), with the extremes
+    /// (`EXTREMES`, one per segment) widened alongside.
+    #[inline(always)]
+    fn rows_fast<const EXTREMES: bool>(
+        &mut self,
+        rows: crate::integrate::Rows<'_>,
+        from: usize,
+        offset: usize,
+        max: &mut [f64],
+        min: &mut [f64],
+    ) {
+        let n = self.last.len();
         let mut from = from;
         if !self.started {
             // The first sample starts every channel.
@@ -591,21 +643,44 @@ impl Counter {
                 return;
             };
             self.observe(&y[offset..]);
+            if EXTREMES {
+                for ((hi, lo), &v) in max
+                    .iter_mut()
+                    .zip(min.iter_mut())
+                    .zip(&y[offset..offset + n])
+                {
+                    widen(hi, lo, v);
+                }
+            }
             from += 1;
         }
         let (mut lanes, last, dir, statics) = self.lanes();
         let (l4, d4) = (last.as_chunks_mut::<4>().0, dir.as_chunks_mut::<4>().0);
         let o4 = statics.as_chunks::<4>().0;
+        let (max4, min4) = (max.as_chunks_mut::<4>().0, min.as_chunks_mut::<4>().0);
         for (g, ((l, d), o)) in l4.iter_mut().zip(d4).zip(o4).enumerate() {
             let (mut last, mut dir) = (*l, *d);
+            let (mut hi, mut lo) = if EXTREMES {
+                (max4[g], min4[g])
+            } else {
+                ([0.0; 4], [0.0; 4])
+            };
             let at = offset + 4 * g;
             for y in rows.from(from).iter() {
                 let Some(v) = y[at..].first_chunk::<4>() else {
                     break;
                 };
+                if EXTREMES {
+                    for k in 0..4 {
+                        widen(&mut hi[k], &mut lo[k], v[k]);
+                    }
+                }
                 lanes.sample(4 * g, &mut last, &mut dir, o, v);
             }
             (*l, *d) = (last, dir);
+            if EXTREMES {
+                (max4[g], min4[g]) = (hi, lo);
+            }
         }
     }
 

@@ -483,8 +483,7 @@ fn envelope(max: &mut [f64], min: &mut [f64], y: &[f64]) {
     let (y4, y_r) = y[..n].as_chunks::<4>();
     for ((mx, mn), v) in max4.iter_mut().zip(min4).zip(y4) {
         for k in 0..4 {
-            mx[k] = if v[k] > mx[k] { v[k] } else { mx[k] };
-            mn[k] = if v[k] < mn[k] { v[k] } else { mn[k] };
+            fatigue::widen(&mut mx[k], &mut mn[k], v[k]);
         }
     }
     for ((mx, mn), &v) in max_r.iter_mut().zip(min_r).zip(y_r) {
@@ -513,8 +512,7 @@ fn envelope_rows(max: &mut [f64], min: &mut [f64], rows: Rows<'_>, from: usize) 
                 break;
             };
             for k in 0..4 {
-                hi[k] = if v[k] > hi[k] { v[k] } else { hi[k] };
-                lo[k] = if v[k] < lo[k] { v[k] } else { lo[k] };
+                fatigue::widen(&mut hi[k], &mut lo[k], v[k]);
             }
         }
         (*mx, *mn) = (hi, lo);
@@ -653,8 +651,14 @@ impl Accumulator {
         if from == rows.len() {
             return;
         }
-        envelope_rows(&mut self.dyn_max, &mut self.dyn_min, rows, from);
-        self.fatigue.observe_rows(rows, from, OUT_STRESS);
+        let (max, min) = (&mut self.dyn_max[..], &mut self.dyn_min[..]);
+        if !self
+            .fatigue
+            .observe_rows_with_extremes(rows, from, OUT_STRESS, max, min)
+        {
+            envelope_rows(max, min, rows, from);
+            self.fatigue.observe_rows(rows, from, OUT_STRESS);
+        }
     }
 
     /// The cabin acceleration `a` after step `step` (`wk`: the Wk filter, taken out of
