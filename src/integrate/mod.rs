@@ -4,8 +4,9 @@
 //! (the metrics accumulator, optionally a time-history recorder), step by step in order.
 //! The steps of a chunk run in two passes: the modal recursion, lane group by lane group
 //! with the state in registers across the chunk's steps, then one register-blocked
-//! product for all the chunk's outputs, over output weights repacked per variant into the
-//! worker's [`Scratch`] (real slots give one row, complex slots two). Where the CPU has
+//! product for all the chunk's outputs (the feedthrough added before each block is
+//! stored; only the outputs the observer reads), over output weights repacked per variant
+//! into the worker's [`Scratch`] (real slots give one row, complex slots two). Where the CPU has
 //! AVX2 + FMA ([`Kernel`]) both use fused multiply-add, the product as intrinsics.
 //!
 //! Two pieces sit beside the step loop: the initial state ([`steady_state`]: the exact
