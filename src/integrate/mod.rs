@@ -1318,14 +1318,14 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
         if step % 4096 == 0 {
             ph_1 = Phasor::at(exc.eccentric_angle(step as f64 * dt));
         }
-        let u0 = if n == 0 { u_carry[0] } else { uc[n - 1][0] };
         let jump = if eccentric_only {
             let e = |p: Phasor| if exc.eccentric { ecc(p) } else { 0.0 };
-            uc[n] = [e(ph_1), 0.0, 0.0, 0.0];
             if exc.eccentric {
-                // The only active input.
+                // The only active input, at the step's start and middle.
+                let u0 = if n == 0 { u_carry[0] } else { uc[n - 1][0] };
                 fc[n][0] = [u0, e(ph_h)];
             }
+            uc[n] = [e(ph_1), 0.0, 0.0, 0.0];
             false
         } else {
             let (t0, t1) = ((step - 1) as f64 * dt, step as f64 * dt);
