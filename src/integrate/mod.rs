@@ -138,7 +138,6 @@ impl Observer for crate::metrics::Accumulator {
         crate::metrics::Accumulator::observe(self, step, y);
     }
 
-    #[inline(always)]
     fn observe_chunk(&mut self, first: u64, _dt: f64, rows: Rows<'_>, _u: &[[f64; INPUTS]]) {
         crate::metrics::Accumulator::observe_chunk(self, first, rows);
     }
@@ -153,8 +152,9 @@ pub struct Scratch {
     y: Vec<f64>,
     /// The slots in lane order and their output rows (see [`Lanes`]).
     lanes: Lanes,
-    /// The states of one chunk of steps, group by group (see [`Lanes`]).
-    x: Vec<Group>,
+    /// The states of one chunk of steps, group by group (see [`Lanes`]), two groups to
+    /// a [`Line`].
+    x: Vec<Line>,
     /// Inputs of one chunk of steps.
     u: Vec<[f64; INPUTS]>,
     /// Forcing of one chunk of steps: per active input its values at t and t + dt/2.
@@ -163,6 +163,8 @@ pub struct Scratch {
     amp: Vec<C64>,
     /// Output jump of one input jump (see [`Observer::jump`]).
     dy: Vec<f64>,
+    /// The eccentric phase's rotations by m dt / 2, m = 0..=2 CHUNK (see `run_body`).
+    turns: Vec<Phasor>,
     /// Start from the state already in `zre`/`zim` instead of rest (tests, free vibration).
     keep_state: bool,
 }
@@ -341,7 +343,7 @@ impl Madd for Plain {
 
 /// Rotates (cos, sin) of the eccentric phase by fixed angles: two sin/cos per step would
 /// cost more than the whole state update.
-#[derive(Clone, Copy)]
+#[derive(Debug, Default, Clone, Copy)]
 struct Phasor {
     c: f64,
     s: f64,
@@ -571,6 +573,10 @@ const _: () = assert!(
         && PRODUCT_STEPS.is_multiple_of(STEP_BLOCK)
         && OUT_STRESS == PAIR
 );
+/// Steps between exact evaluations of the eccentric phase, from the run's first step
+/// (see `run_body`): a multiple of [`CHUNK`]; a sin and a cos per anchor cost nothing
+/// per step.
+const ANCHOR: u64 = 64 * CHUNK as u64;
 /// Lane groups the state recursion advances together (see [`advance_passes`]).
 const PASS: usize = 4;
 // `advance_passes` spells out the remainders 1..PASS.
@@ -579,6 +585,33 @@ const _: () = assert!(PASS == 4);
 const LANES: usize = 4;
 /// A lane group's state at one step.
 type Group = [f64; LANES];
+
+/// Two lane groups on one cache line: the chunk buffer's storage ([`Scratch::x`]). A
+/// `Vec<Group>` is aligned to 16 bytes only, so every other 4-wide load or store of a
+/// group straddled two lines (an extra load or store each, in the product's and the
+/// recursion's inner loops).
+#[derive(Debug, Default, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C, align(64))]
+struct Line([Group; 2]);
+
+/// The weights of one output block on one lane group ([`Lanes::w`]), cache-line aligned
+/// for the same reason as [`Line`].
+#[derive(Debug, Default, Clone, Copy)]
+#[repr(C, align(64))]
+struct Weights([Group; QUAD]);
+
+impl std::ops::Deref for Weights {
+    type Target = [Group; QUAD];
+    fn deref(&self) -> &[Group; QUAD] {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Weights {
+    fn deref_mut(&mut self) -> &mut [Group; QUAD] {
+        &mut self.0
+    }
+}
 
 /// The step loop's view of one variant, rebuilt per variant in the worker's scratch.
 ///
@@ -633,7 +666,7 @@ struct Lanes {
     /// row of group g of output k of block b (see [`Lanes::block_of`]; zero on pad rows
     /// and pad outputs); y = sum over rows of w x, w = cz_re on a real-part or real
     /// slot's row and -cz_im on an imaginary-part row.
-    w: Vec<[Group; QUAD]>,
+    w: Vec<Weights>,
 }
 
 /// What one step of a lane group needs, row by row: `p` = [pa, pb], and per active input
@@ -641,8 +674,9 @@ struct Lanes {
 /// recursion (see [`Lanes`]), A0 + P A1 and Ah, of each row (the real part's on a
 /// real-part row, the imaginary part's on an imaginary-part row); zero on pad rows. A
 /// fixed size, so the step loop reads them at constant offsets instead of copying them
-/// out per pass.
+/// out per pass; cache-line aligned for the reason given at [`Line`].
 #[derive(Debug, Default, Clone, Copy)]
+#[repr(C, align(64))]
 struct StepCoef {
     p: [Group; 2],
     a: [[Group; 2]; INPUTS],
@@ -725,7 +759,7 @@ impl Lanes {
         a1.clear();
         a1.resize(groups, [[0.0; LANES]; INPUTS]);
         w.clear();
-        w.resize(blocks * groups, [[0.0; LANES]; QUAD]);
+        w.resize(blocks * groups, Weights::default());
         for (r, j, part) in self.rows() {
             let (g, lane) = (r / LANES, r % LANES);
             let cg = &mut coef[g];
@@ -893,7 +927,7 @@ fn chunk_outputs<A: Madd>(
 /// One register block of [`chunk_outputs`]: a block's weights `w` (by group), its
 /// feedthrough `d` (from the block's first output, a row of `stride` per active input).
 struct Block<'a> {
-    w: &'a [[Group; QUAD]],
+    w: &'a [Weights],
     d: &'a [f64],
     inputs: &'a [usize],
     stride: usize,
@@ -1262,21 +1296,26 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
     scratch.dy.clear();
     scratch.dy.resize(o, 0.0);
     scratch.lanes.pack(d, l);
+    let x_len = scratch.lanes.groups() * (CHUNK + 1);
     scratch.x.clear();
-    scratch
-        .x
-        .resize(scratch.lanes.groups() * (CHUNK + 1), [0.0; LANES]);
+    scratch.x.resize(x_len.div_ceil(2), Line::default());
     scratch.y.clear();
     scratch.y.resize(CHUNK * scratch.lanes.ystride, 0.0);
     scratch.u.clear();
     scratch.u.resize(CHUNK, [0.0; INPUTS]);
     scratch.f.clear();
     scratch.f.resize(CHUNK, [[0.0; 2]; INPUTS]);
+    let half = 0.5 * exc.omega * dt;
+    scratch.turns.clear();
+    scratch
+        .turns
+        .extend((0..=2 * CHUNK).map(|m| Phasor::at(m as f64 * half)));
     start(d, first, s, scratch, obs);
     let lanes = &scratch.lanes;
     let zre = &mut scratch.zre[..s];
     let zim = &mut scratch.zim[..s];
-    let (x, yc, uc) = (&mut scratch.x[..], &mut scratch.y[..], &mut scratch.u[..]);
+    let x: &mut [Group] = &mut bytemuck::cast_slice_mut(&mut scratch.x[..])[..x_len];
+    let (yc, uc) = (&mut scratch.y[..], &mut scratch.u[..]);
     let fc = &mut scratch.f[..];
     let dy = &mut scratch.dy[..o];
     let chunk = Chunk {
@@ -1285,10 +1324,24 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
         dt,
     };
 
-    // Eccentric phase at t, and its rotations by dt/2.
-    let half = Phasor::at(0.5 * exc.omega * dt);
+    // The eccentric phase at the step `base` (moved on every CHUNK steps, by one rotation
+    // or, at multiples of ANCHOR, exactly, so round-off cannot drift it) and its
+    // rotations by m dt / 2, m = 0..=2 CHUNK: each step's phases at its middle and end
+    // are one rotation of the base each. A rotation step by step put two complex
+    // products per step on one dependency chain.
+    let turns = &scratch.turns[..];
     let t_start = first as f64 * dt;
-    let mut ph = Phasor::at(exc.eccentric_angle(t_start));
+    let ph = Phasor::at(exc.eccentric_angle(t_start));
+    let (mut base, mut ph_base) = (first, ph);
+    // The base phase at step `at` (a multiple of CHUNK after the first) from the one
+    // CHUNK steps before.
+    let next_base = |prev: Phasor, at: u64| {
+        if (at - first).is_multiple_of(ANCHOR) {
+            Phasor::at(exc.eccentric_angle(at as f64 * dt))
+        } else {
+            prev.rotate(turns[2 * CHUNK])
+        }
+    };
     let ecc = |p: Phasor| exc.ecc_k * p.c - exc.ecc_c * p.s;
     // Every jump at or before the start is already in the levels; later ones are taken
     // exactly in the step that contains them.
@@ -1307,40 +1360,62 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
     // Steps 0..n of the chunk have their inputs; the states up to `done` are computed.
     let (mut n, mut done) = (0, 0);
     // Without braking and rail inputs there are no jumps, and the eccentric input (the
-    // only one, if any) needs no time: each step's inputs come straight from the phasor,
-    // the same values `signals` gives, without its bookkeeping (most of the input cost
-    // of a step).
-    let eccentric_only = !exc.braking && !exc.rail;
-    for step in first + 1..=steps {
-        let ph_h = ph.rotate(half);
-        let mut ph_1 = ph_h.rotate(half);
-        // Re-anchor the rotated phasor now and then so round-off cannot drift its length.
-        if step % 4096 == 0 {
-            ph_1 = Phasor::at(exc.eccentric_angle(step as f64 * dt));
-        }
-        let jump = if eccentric_only {
-            let e = |p: Phasor| if exc.eccentric { ecc(p) } else { 0.0 };
+    // only one, if any) needs no time: whole chunks, each one's inputs in one loop
+    // straight from the phasor (the same values `signals` gives, without its
+    // bookkeeping), then its states and its outputs.
+    let mut from = first;
+    if !exc.braking && !exc.rail {
+        while from < steps {
+            let len = ((steps - from) as usize).min(CHUNK);
+            if from > first {
+                ph_base = next_base(ph_base, from);
+            }
             if exc.eccentric {
-                // The only active input, at the step's start and middle.
-                let u0 = if n == 0 { u_carry[0] } else { uc[n - 1][0] };
-                fc[n][0] = [u0, e(ph_h)];
+                // The only active input, at each step's start, middle and end.
+                let mut u0 = u_carry[0];
+                let rows = fc[..len].iter_mut().zip(&mut uc[..len]).enumerate();
+                for (k, (fk, uk)) in rows {
+                    let (uh, u1) = (
+                        ecc(ph_base.rotate(turns[2 * k + 1])),
+                        ecc(ph_base.rotate(turns[2 * k + 2])),
+                    );
+                    fk[0] = [u0, uh];
+                    *uk = [u1, 0.0, 0.0, 0.0];
+                    u0 = u1;
+                }
+            } else {
+                uc[..len].fill([0.0; INPUTS]);
             }
-            uc[n] = [e(ph_1), 0.0, 0.0, 0.0];
-            false
-        } else {
-            let (t0, t1) = ((step - 1) as f64 * dt, step as f64 * dt);
-            // In a step with a jump, uh and u1 continue the input across it (the jump
-            // itself is added exactly by `take_jumps` below).
-            let uh = signals(t0 + 0.5 * dt, ph_h, &jumps);
-            uc[n] = signals(t1, ph_1, &jumps);
-            let u0 = if n == 0 { &u_carry } else { &uc[n - 1] };
-            for (fk, &i) in fc[n].iter_mut().zip(&lanes.inputs) {
-                *fk = [u0[i], uh[i]];
+            if len < CHUNK {
+                // The last steps: the end below takes them.
+                n = len;
+                break;
             }
-            jumps.next_time() <= t1
-        };
-        if jump {
-            let t1 = step as f64 * dt;
+            from += CHUNK as u64;
+            advance::<A>(lanes, x, (0, CHUNK), fc);
+            chunk.flush::<A, O>(CHUNK, from, x, uc, yc, obs);
+            carry(x, CHUNK, 0);
+            u_carry = uc[CHUNK - 1];
+        }
+        from = steps;
+    }
+    for step in from + 1..=steps {
+        if step - base > CHUNK as u64 {
+            base += CHUNK as u64;
+            ph_base = next_base(ph_base, base);
+        }
+        let m = 2 * (step - base) as usize;
+        let (ph_h, ph_1) = (ph_base.rotate(turns[m - 1]), ph_base.rotate(turns[m]));
+        let (t0, t1) = ((step - 1) as f64 * dt, step as f64 * dt);
+        // In a step with a jump, uh and u1 continue the input across it (the jump
+        // itself is added exactly by `take_jumps` below).
+        let uh = signals(t0 + 0.5 * dt, ph_h, &jumps);
+        uc[n] = signals(t1, ph_1, &jumps);
+        let u0 = if n == 0 { &u_carry } else { &uc[n - 1] };
+        for (fk, &i) in fc[n].iter_mut().zip(&lanes.inputs) {
+            *fk = [u0[i], uh[i]];
+        }
+        if jumps.next_time() <= t1 {
             // The observer hears of the jump after the steps before it and before this one.
             advance::<A>(lanes, x, (done, n + 1), fc);
             chunk.flush::<A, O>(n, step - 1, x, uc, yc, obs);
@@ -1362,7 +1437,6 @@ fn run_body<A: Madd, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, o
             u_carry = uc[CHUNK - 1];
             (n, done) = (0, 0);
         }
-        ph = ph_1;
     }
     advance::<A>(lanes, x, (done, n), fc);
     chunk.flush::<A, O>(n, steps, x, uc, yc, obs);

@@ -383,32 +383,109 @@ impl Lanes<'_> {
         offset: &[f64; L],
         y: &[f64; L],
     ) {
-        let s: [f64; L] = std::array::from_fn(|k| y[k] + offset[k]);
-        let d: [f64; L] = std::array::from_fn(|k| s[k] - last[k]);
-        let reverses = (0..L).fold(false, |any, k| any | (d[k] * dir[k] < 0.0));
-        if reverses {
-            for k in 0..L {
-                if d[k] * dir[k] < 0.0 {
-                    // The previous sample was a peak or valley.
-                    Counter::reversal(
-                        &mut self.channels[first + k],
-                        last[k],
-                        self.spec,
-                        self.segments,
-                        first + k,
-                        self.recorded,
-                        self.recording,
-                        self.depth,
-                    );
-                }
+        let (s, d) = change(last, offset, y);
+        if reverses(&d, dir) {
+            self.reversals(first, *last, *dir, d);
+        }
+        turn(last, dir, &s, &d);
+    }
+
+    /// The reversals of one sample of the L segments from `first` (`d` its change from
+    /// the latest totals `last`, `dir` the latest directions), in segment order. Out of
+    /// line and with its arrays by value: a call inside the sample loop would make the
+    /// loop keep its running values in memory.
+    #[cold]
+    #[inline(never)]
+    fn reversals<const L: usize>(
+        &mut self,
+        first: usize,
+        last: [f64; L],
+        dir: [f64; L],
+        d: [f64; L],
+    ) {
+        for k in 0..L {
+            if d[k] * dir[k] < 0.0 {
+                // The previous sample was a peak or valley.
+                Counter::reversal(
+                    &mut self.channels[first + k],
+                    last[k],
+                    self.spec,
+                    self.segments,
+                    first + k,
+                    self.recorded,
+                    self.recording,
+                    self.depth,
+                );
             }
         }
-        for k in 0..L {
-            // sign(d), or the old direction where d is 0 (or NaN); a select, no branch.
-            let moved = (d[k] > 0.0) | (d[k] < 0.0);
-            dir[k] = if moved { 1f64.copysign(d[k]) } else { dir[k] };
-            last[k] = s[k];
+    }
+}
+
+/// A sample's totals (`y` plus the static `offset`) and their changes from `last`.
+#[inline(always)]
+fn change<const L: usize>(
+    last: &[f64; L],
+    offset: &[f64; L],
+    y: &[f64; L],
+) -> ([f64; L], [f64; L]) {
+    let s: [f64; L] = std::array::from_fn(|k| y[k] + offset[k]);
+    let d: [f64; L] = std::array::from_fn(|k| s[k] - last[k]);
+    (s, d)
+}
+
+/// The samples of four segments (at `at` of each row of `samples`, static `offset`) up
+/// to the first that reverses one of them: the extremes widened (`EXTREMES`), the
+/// latest totals and directions moved (`MOVING`: every direction is already non-zero,
+/// so none changes without a reversal). Returns that sample's totals and changes, its
+/// reversals not yet taken; `None` at the end of the rows.
+#[inline(always)]
+fn scan<'r, const EXTREMES: bool, const MOVING: bool>(
+    samples: &mut impl Iterator<Item = &'r [f64]>,
+    at: usize,
+    offset: &[f64; 4],
+    (last, dir): (&mut [f64; 4], &mut [f64; 4]),
+    (hi, lo): (&mut [f64; 4], &mut [f64; 4]),
+) -> Option<([f64; 4], [f64; 4])> {
+    let (mut l, mut dr, mut h, mut w) = (*last, *dir, *hi, *lo);
+    let mut found = None;
+    for y in samples {
+        let Some(v) = y[at..].first_chunk::<4>() else {
+            break;
+        };
+        if EXTREMES {
+            for k in 0..4 {
+                widen(&mut h[k], &mut w[k], v[k]);
+            }
         }
+        let (s, d) = change(&l, offset, v);
+        if reverses(&d, &dr) {
+            found = Some((s, d));
+            break;
+        }
+        if MOVING {
+            l = s;
+        } else {
+            turn(&mut l, &mut dr, &s, &d);
+        }
+    }
+    (*last, *dir, *hi, *lo) = (l, dr, h, w);
+    found
+}
+
+/// Whether a change `d` reverses any of the directions `dir`.
+#[inline(always)]
+fn reverses<const L: usize>(d: &[f64; L], dir: &[f64; L]) -> bool {
+    (0..L).fold(false, |any, k| any | (d[k] * dir[k] < 0.0))
+}
+
+/// Moves the latest totals to `s` and the directions to the sign of each change `d`.
+#[inline(always)]
+fn turn<const L: usize>(last: &mut [f64; L], dir: &mut [f64; L], s: &[f64; L], d: &[f64; L]) {
+    for k in 0..L {
+        // sign(d), or the old direction where d is 0 (or NaN); a select, no branch.
+        let moved = (d[k] > 0.0) | (d[k] < 0.0);
+        dir[k] = if moved { 1f64.copysign(d[k]) } else { dir[k] };
+        last[k] = s[k];
     }
 }
 
@@ -666,16 +743,34 @@ impl Counter {
                 ([0.0; 4], [0.0; 4])
             };
             let at = offset + 4 * g;
-            for y in rows.from(from).iter() {
-                let Some(v) = y[at..].first_chunk::<4>() else {
-                    break;
+            let mut samples = rows.from(from).iter();
+            // The samples up to the next reversal in a loop without calls (its running
+            // values stay in registers), then that reversal's work.
+            loop {
+                // Once every segment has moved, a sample that reverses none of them keeps
+                // every direction (its change is zero, NaN or of the same sign): that
+                // loop only moves the totals.
+                let moving = dir.iter().all(|&v| v != 0.0);
+                let reversal = if moving {
+                    scan::<EXTREMES, true>(
+                        &mut samples,
+                        at,
+                        o,
+                        (&mut last, &mut dir),
+                        (&mut hi, &mut lo),
+                    )
+                } else {
+                    scan::<EXTREMES, false>(
+                        &mut samples,
+                        at,
+                        o,
+                        (&mut last, &mut dir),
+                        (&mut hi, &mut lo),
+                    )
                 };
-                if EXTREMES {
-                    for k in 0..4 {
-                        widen(&mut hi[k], &mut lo[k], v[k]);
-                    }
-                }
-                lanes.sample(4 * g, &mut last, &mut dir, o, v);
+                let Some((s, d)) = reversal else { break };
+                lanes.reversals(4 * g, last, dir, d);
+                turn(&mut last, &mut dir, &s, &d);
             }
             (*l, *d) = (last, dir);
             if EXTREMES {

@@ -429,6 +429,11 @@ pub struct Accumulator {
     jumps: StepJumps,
     /// Streaming rainflow of every segment's static + dynamic stress.
     fatigue: fatigue::Counter,
+    /// [`Accumulator::observe_chunk`]'s buffers: the chunk's cabin acceleration, the Wk
+    /// filter's input and its output (capacity kept across chunks and variants).
+    cabin: Vec<f64>,
+    wk_in: Vec<f64>,
+    wk_out: Vec<f64>,
 }
 
 /// The cabin acceleration's jumps inside one step, in O(1): enough to place them at their
@@ -537,6 +542,9 @@ impl Accumulator {
             first: 1,
             jumps: StepJumps::default(),
             fatigue: fatigue::Counter::new(),
+            cabin: Vec::new(),
+            wk_in: Vec::new(),
+            wk_out: Vec::new(),
         }
     }
 
@@ -630,35 +638,111 @@ impl Accumulator {
         }
     }
 
-    /// [`Accumulator::observe`] of the steps `first..first + rows.len()`, the same result:
-    /// the cabin step by step, then the stresses of the steps inside the window four
-    /// segments at a time across the steps (their state stays in registers).
-    #[inline(always)]
+    /// [`Accumulator::observe`] of the steps `first..first + rows.len()`, the same result
+    /// (the same operations on each value, in the same order), pass by pass over the
+    /// chunk: the cabin acceleration through the Wk filter (skewed across its sections,
+    /// see [`WkFilter::run`]), the window's cabin figures with their running values in
+    /// locals, then the stresses of the steps inside the window four segments at a time
+    /// across the steps (their state stays in registers). Step by step, each of these
+    /// made a store and a reload of its running value part of every step's chain.
+    ///
+    /// Out of line, once per chunk, and built for AVX2 where the CPU has it (the passes
+    /// are the same operations either way: no fused multiply-adds): inlined into the
+    /// integrator's step loop, its passes competed for registers with the whole step and
+    /// their running values were spilled.
+    #[inline(never)]
     pub fn observe_chunk(&mut self, first: u64, rows: Rows<'_>) {
-        // The Wk filter's state in a local for the chunk: it stays in registers across
-        // the steps instead of making a store and a reload part of each step's
-        // recursion.
-        let mut wk = self.wk;
-        for (t, y) in rows.iter().enumerate() {
-            self.observe_cabin(&mut wk, first + t as u64, y[OUT_CABIN]);
-        }
-        self.wk = wk;
-        let Some(spec) = &self.spec else { return };
-        let from = spec
-            .window_start
-            .saturating_sub(first)
-            .min(rows.len() as u64) as usize;
-        if from == rows.len() {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked above).
+            unsafe { self.observe_chunk_avx2(first, rows) };
             return;
         }
-        let (max, min) = (&mut self.dyn_max[..], &mut self.dyn_min[..]);
-        if !self
-            .fatigue
-            .observe_rows_with_extremes(rows, from, OUT_STRESS, max, min)
-        {
-            envelope_rows(max, min, rows, from);
-            self.fatigue.observe_rows(rows, from, OUT_STRESS);
+        self.observe_chunk_inline(first, rows);
+    }
+
+    /// [`Accumulator::observe_chunk`] built for AVX2.
+    ///
+    /// # Safety
+    /// The CPU has AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn observe_chunk_avx2(&mut self, first: u64, rows: Rows<'_>) {
+        self.observe_chunk_inline(first, rows);
+    }
+
+    #[inline(always)]
+    fn observe_chunk_inline(&mut self, first: u64, rows: Rows<'_>) {
+        let n = rows.len();
+        if n == 0 {
+            return;
         }
+        let (mut cabin, mut wk_in, mut wk_out) = (
+            std::mem::take(&mut self.cabin),
+            std::mem::take(&mut self.wk_in),
+            std::mem::take(&mut self.wk_out),
+        );
+        cabin.clear();
+        cabin.extend(rows.iter().map(|y| y[OUT_CABIN]));
+        // Jumps come before a chunk's first step (the integrator ends a chunk at each).
+        let (kick, square) = if self.jumps.any {
+            let j = std::mem::take(&mut self.jumps);
+            (j.k1, j.square(cabin[0]))
+        } else {
+            (0.0, cabin[0] * cabin[0])
+        };
+        wk_in.clear();
+        wk_in.extend_from_slice(&cabin);
+        wk_in[0] += kick;
+        wk_out.clear();
+        wk_out.resize(n, f64::NAN);
+        if let Some(f) = &mut self.wk {
+            f.run(&wk_in, &mut wk_out);
+        }
+        if let Some(spec) = self.spec {
+            let from = spec.window_start.saturating_sub(first).min(n as u64) as usize;
+            if from < n {
+                self.observe_cabin_rows(&cabin, &wk_in, &wk_out, from, square, spec.periodic);
+                let (max, min) = (&mut self.dyn_max[..], &mut self.dyn_min[..]);
+                if !self
+                    .fatigue
+                    .observe_rows_with_extremes(rows, from, OUT_STRESS, max, min)
+                {
+                    envelope_rows(max, min, rows, from);
+                    self.fatigue.observe_rows(rows, from, OUT_STRESS);
+                }
+            }
+        }
+        (self.cabin, self.wk_in, self.wk_out) = (cabin, wk_in, wk_out);
+    }
+
+    /// The window's cabin figures of a chunk's steps `from..` (`cabin` the acceleration,
+    /// `wk_in` / `wk_out` the Wk filter's input and output; `square0` the first step's
+    /// corrected a^2, see [`StepJumps`]), as [`Accumulator::observe_cabin`] would add
+    /// them step by step.
+    #[inline(always)]
+    fn observe_cabin_rows(
+        &mut self,
+        cabin: &[f64],
+        wk_in: &[f64],
+        wk_out: &[f64],
+        from: usize,
+        square0: f64,
+        periodic: bool,
+    ) {
+        let (mut hi, mut lo, mut sq) = (self.acc_max, self.acc_min, self.acc_sq);
+        for (t, &a) in cabin.iter().enumerate().skip(from) {
+            hi = hi.max(a);
+            lo = lo.min(a);
+            sq += if t == 0 { square0 } else { a * a };
+        }
+        (self.acc_max, self.acc_min, self.acc_sq) = (hi, lo, sq);
+        self.count += (cabin.len() - from) as u64;
+        self.pp.push_all(&wk_out[from..]);
+        if !periodic {
+            self.history.extend_from_slice(&cabin[from..]);
+        }
+        self.decimated.push_all(&wk_in[from..]);
     }
 
     /// The cabin acceleration `a` after step `step` (`wk`: the Wk filter, taken out of

@@ -221,6 +221,30 @@ pub struct WkFilter {
     state: [[f64; 2]; 4],
 }
 
+/// One iteration of [`WkFilter::run`]'s skewed sections: section 0 takes `x0`, section
+/// k > 0 section k - 1's last output `y[k - 1]`; `c` the coefficients `[b0, b1, b2, a1,
+/// a2]` by section, `(s0, s1)` the states. Only the sections in `live` keep the result.
+/// Returns section 3's output. The same operations as [`WkFilter::step`], lane by lane.
+#[inline(always)]
+fn skewed_step(
+    c: &[[f64; 4]; 5],
+    (s0, s1, y): (&mut [f64; 4], &mut [f64; 4], &mut [f64; 4]),
+    x0: f64,
+    live: [bool; 4],
+) -> f64 {
+    let [b0, b1, b2, a1, a2] = c;
+    let input = [x0, y[0], y[1], y[2]];
+    for k in 0..4 {
+        let yk = b0[k] * input[k] + s0[k];
+        let n0 = b1[k] * input[k] - a1[k] * yk + s1[k];
+        let n1 = b2[k] * input[k] - a2[k] * yk;
+        if live[k] {
+            (y[k], s0[k], s1[k]) = (yk, n0, n1);
+        }
+    }
+    y[3]
+}
+
 impl WkFilter {
     /// Designs the filter for sample interval `dt` seconds.
     ///
@@ -281,6 +305,54 @@ impl WkFilter {
             s[1] = c[2] * input - c[4] * y;
         }
         y
+    }
+
+    /// [`WkFilter::step`] of each sample of `x` in turn, the weighted samples into `out`
+    /// (`out.len()` of them, at most `x.len()`): the same operations on the same values,
+    /// so the same bits.
+    ///
+    /// Why not a loop of `step`: each section's state update waits on its previous one
+    /// (a multiply and three adds, about twelve cycles), and the four sections of one
+    /// sample wait on each other. Skewed, section k filters sample j - k while section 0
+    /// takes sample j, so one 4-wide update per sample does all four sections with their
+    /// states in two vector registers (in the scalar loop LLVM kept them on the stack,
+    /// a store and a reload in each section's chain).
+    #[inline(always)]
+    pub fn run(&mut self, x: &[f64], out: &mut [f64]) {
+        let n = out.len().min(x.len());
+        if n == 0 {
+            return;
+        }
+        let lane = |i: usize| -> [f64; 4] { std::array::from_fn(|k| self.coef[k][i]) };
+        let c = [lane(0), lane(1), lane(2), lane(3), lane(4)];
+        let mut s0: [f64; 4] = std::array::from_fn(|k| self.state[k][0]);
+        let mut s1: [f64; 4] = std::array::from_fn(|k| self.state[k][1]);
+        // Each section's last output: the next section's input one iteration later.
+        let mut y = [0.0; 4];
+        // Iteration j feeds sample j to section 0 (while j < n) and gives sample j - 3's
+        // output (from j = 3 on).
+        let live = |j: usize| -> [bool; 4] { std::array::from_fn(|k| j >= k && j < n + k) };
+        let edge = 3.min(n);
+        for (j, &xj) in x[..edge].iter().enumerate() {
+            let v = skewed_step(&c, (&mut s0, &mut s1, &mut y), xj, live(j));
+            if j >= 3 {
+                out[j - 3] = v;
+            }
+        }
+        if n > 3 {
+            for (o, &xj) in out[..n - 3].iter_mut().zip(&x[3..n]) {
+                *o = skewed_step(&c, (&mut s0, &mut s1, &mut y), xj, [true; 4]);
+            }
+        }
+        for j in n.max(edge)..n + 3 {
+            let v = skewed_step(&c, (&mut s0, &mut s1, &mut y), 0.0, live(j));
+            if j >= 3 {
+                out[j - 3] = v;
+            }
+        }
+        for k in 0..4 {
+            self.state[k] = [s0[k], s1[k]];
+        }
     }
 
     /// Clears the filter state (as after [`WkFilter::new`]); the design is kept.
@@ -392,27 +464,51 @@ impl HalfCyclePp {
     /// Feeds one sample.
     #[inline]
     pub fn push(&mut self, x: f64) {
-        if !x.is_finite() {
-            return;
-        }
-        let mag = x.abs();
-        if self.sign == 0 {
-            if mag > self.band {
-                self.sign = if x > 0.0 { 1 } else { -1 };
-                self.cur_peak = mag;
+        self.push_all(std::slice::from_ref(&x));
+    }
+
+    /// [`HalfCyclePp::push`] of each sample of `xs` in turn, with the state in locals
+    /// for the run: the samples up to the next crossing go through a loop that neither
+    /// stores nor calls (through `self`, or with the values' `Vec` growing inside the
+    /// loop, the current peak was a store and a reload in every sample's chain).
+    #[inline]
+    pub fn push_all(&mut self, xs: &[f64]) {
+        let (mut sign, mut cur, mut prev, band) =
+            (self.sign, self.cur_peak, self.prev_peak, self.band);
+        let mut samples = xs.iter();
+        loop {
+            // The magnitude of the sample that crosses, if one does.
+            let mut crossing = None;
+            for &x in samples.by_ref() {
+                if !x.is_finite() {
+                    continue;
+                }
+                let mag = x.abs();
+                if sign == 0 {
+                    if mag > band {
+                        sign = if x > 0.0 { 1 } else { -1 };
+                        cur = mag;
+                    }
+                    continue;
+                }
+                let along = if sign > 0 { x } else { -x };
+                if along > 0.0 {
+                    // The larger of two finite non-negative values: `f64::max` without
+                    // its NaN handling.
+                    cur = if mag > cur { mag } else { cur };
+                } else if -along > band {
+                    crossing = Some(mag);
+                    break;
+                }
             }
-            return;
+            let Some(mag) = crossing else { break };
+            // The current half-cycle ends here.
+            self.values.push(prev + cur);
+            prev = cur;
+            sign = -sign;
+            cur = mag;
         }
-        let along = if self.sign > 0 { x } else { -x };
-        if along > 0.0 {
-            self.cur_peak = self.cur_peak.max(mag);
-        } else if -along > self.band {
-            // A crossing: the current half-cycle ends here.
-            self.values.push(self.prev_peak + self.cur_peak);
-            self.prev_peak = self.cur_peak;
-            self.sign = -self.sign;
-            self.cur_peak = mag;
-        }
+        (self.sign, self.cur_peak, self.prev_peak) = (sign, cur, prev);
     }
 
     /// The peak-to-peak value of the last, still open pair of half-cycles, if any.
@@ -518,13 +614,23 @@ impl Decimator {
     /// dropped).
     #[inline(always)]
     pub fn push(&mut self, x: f64) {
-        self.sum += x;
-        self.filled += 1;
-        if self.filled >= self.k.max(1) {
-            self.record.push(self.sum / self.filled as f64);
-            self.sum = 0.0;
-            self.filled = 0;
+        self.push_all(std::slice::from_ref(&x));
+    }
+
+    /// [`Decimator::push`] of each sample of `xs` in turn, the running sum in a local.
+    #[inline(always)]
+    pub fn push_all(&mut self, xs: &[f64]) {
+        let (k, mut filled, mut sum) = (self.k.max(1), self.filled, self.sum);
+        for &x in xs {
+            sum += x;
+            filled += 1;
+            if filled >= k {
+                self.record.push(sum / filled as f64);
+                sum = 0.0;
+                filled = 0;
+            }
         }
+        (self.filled, self.sum) = (filled, sum);
     }
 
     /// Block length k.

@@ -174,6 +174,46 @@ fn wk_filter_reset_copy_and_nan() {
     assert!(a.step(1.0).is_finite());
 }
 
+/// The skewed block filter is the sample-by-sample one, bit for bit: at every record
+/// length around its three-sample skew (shorter than it included), from rest and from a
+/// state left by an earlier block, and with a NaN in the record.
+#[test]
+fn wk_filter_run_is_step_by_step_bit_for_bit() {
+    let input: Vec<f64> = (0..200)
+        .map(|i| (i as f64 * 0.061).sin() + 0.3 * (i as f64 * 0.53).cos())
+        .collect();
+    for dt in [1e-3, 2.5e-3, 1e-4] {
+        let fresh = WkFilter::new(dt).expect("valid dt");
+        for len in (0..=9).chain([47, 48, 49, 200]) {
+            for warm in [0, 13] {
+                let (mut a, mut b) = (fresh, fresh);
+                for &x in &input[..warm] {
+                    a.step(x);
+                    b.step(x);
+                }
+                let want: Vec<f64> = input[..len].iter().map(|&x| a.step(x)).collect();
+                let mut got = vec![0.0; len];
+                b.run(&input[..len], &mut got);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(
+                    bits(&got),
+                    bits(&want),
+                    "dt {dt}, length {len}, warm {warm}"
+                );
+                // The state carries on identically too.
+                assert_eq!(a.step(0.25).to_bits(), b.step(0.25).to_bits());
+            }
+        }
+        let mut with_nan = input[..20].to_vec();
+        with_nan[7] = f64::NAN;
+        let (mut a, mut b) = (fresh, fresh);
+        let want: Vec<f64> = with_nan.iter().map(|&x| a.step(x)).collect();
+        let mut got = vec![0.0; with_nan.len()];
+        b.run(&with_nan, &mut got);
+        assert_eq!(format!("{got:?}"), format!("{want:?}"));
+    }
+}
+
 // --- Wk steady state -----------------------------------------------------------
 
 #[test]
@@ -386,6 +426,27 @@ fn pp_few_half_cycles() {
     assert_eq!((s.count, s.max_pp, s.a95_pp), (2, 2.0, 2.0));
     let s = summarise(&half_cycles(&[1.0, -2.0, 3.0, -1.0]));
     assert_eq!((s.count, s.max_pp, s.a95_pp), (4, 5.0, 5.0));
+}
+
+/// Feeding a record in pieces of any length gives the values of feeding it whole (the
+/// block evaluation carries its state across the pieces), crossings at the pieces' ends
+/// included.
+#[test]
+fn pp_push_all_in_pieces_is_the_whole_record() {
+    let signal: Vec<f64> = (0..400)
+        .map(|i| (i as f64 * 0.09).sin() * (1.0 + 0.5 * (i as f64 * 0.013).cos()))
+        .collect();
+    let mut whole = HalfCyclePp::with_band(0.05);
+    for &x in &signal {
+        whole.push(x);
+    }
+    for piece in [1, 2, 3, 7, 48, 399] {
+        let mut pieces = HalfCyclePp::with_band(0.05);
+        for c in signal.chunks(piece) {
+            pieces.push_all(c);
+        }
+        assert_eq!(pieces.finish(), whole.clone().finish(), "pieces of {piece}");
+    }
 }
 
 #[test]
