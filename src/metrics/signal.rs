@@ -311,12 +311,13 @@ impl WkFilter {
     /// (`out.len()` of them, at most `x.len()`): the same operations on the same values,
     /// so the same bits.
     ///
-    /// Why not a loop of `step`: each section's state update waits on its previous one
-    /// (a multiply and three adds, about twelve cycles), and the four sections of one
-    /// sample wait on each other. Skewed, section k filters sample j - k while section 0
-    /// takes sample j, so one 4-wide update per sample does all four sections with their
-    /// states in two vector registers (in the scalar loop LLVM kept them on the stack,
-    /// a store and a reload in each section's chain).
+    /// Why not a loop of `step`: in that loop, inlined into the accumulator's chunk pass,
+    /// LLVM kept the eight state values on the stack, so each section's chain (a
+    /// multiply and three adds, about twelve cycles a sample) also carried a store and a
+    /// reload. Skewed, section k filters sample j - k while section 0 takes sample j:
+    /// one iteration per sample updates all four sections from the previous iteration's
+    /// values only, and the states stay in registers (LLVM emits it as scalar code; the
+    /// chain is the same length either way).
     #[inline(always)]
     pub fn run(&mut self, x: &[f64], out: &mut [f64]) {
         let n = out.len().min(x.len());
