@@ -3,11 +3,11 @@
 //! and the start of a trip from the static equilibrium of the resting car.
 
 use elevib::excitation::{input_vectors, Scenario};
+use elevib::metrics::ride::ride_report;
 use elevib::model::dofs::RopeSection;
 use elevib::model::Model;
 use elevib::reduced::layout::OUT_STRESS;
 use elevib::reduced::physical_output_rows;
-use elevib::travel::ride::ride_report;
 use elevib::travel::{simulate_travel_with, TravelOptions};
 use elevib::Params;
 use nalgebra::DVector;

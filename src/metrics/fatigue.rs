@@ -12,6 +12,7 @@
 
 use serde::Serialize;
 
+use crate::integrate::observer::Rows;
 use crate::model::dofs::RopeSection;
 use crate::params::{Fatigue, MeanCorrection, Params, Residue};
 
@@ -658,7 +659,7 @@ impl Counter {
     /// latest totals and directions in registers. (Cycles being recorded keep the sample
     /// by sample order, in which the record lists them.)
     #[inline(always)]
-    pub fn observe_rows(&mut self, rows: crate::integrate::Rows<'_>, from: usize, offset: usize) {
+    pub fn observe_rows(&mut self, rows: Rows<'_>, from: usize, offset: usize) {
         if self.spec.is_none() {
             return;
         }
@@ -680,7 +681,7 @@ impl Counter {
     #[inline(always)]
     pub fn observe_rows_with_extremes(
         &mut self,
-        rows: crate::integrate::Rows<'_>,
+        rows: Rows<'_>,
         from: usize,
         offset: usize,
         max: &mut [f64],
@@ -696,7 +697,7 @@ impl Counter {
     }
 
     /// Whether the rows can take the pass by groups of four segments.
-    fn fast_rows(&self, rows: crate::integrate::Rows<'_>, offset: usize) -> bool {
+    fn fast_rows(&self, rows: Rows<'_>, offset: usize) -> bool {
         let n = self.last.len();
         !self.recording && n.is_multiple_of(4) && offset + n <= rows.outputs()
     }
@@ -706,7 +707,7 @@ impl Counter {
     #[inline(always)]
     fn rows_fast<const EXTREMES: bool>(
         &mut self,
-        rows: crate::integrate::Rows<'_>,
+        rows: Rows<'_>,
         from: usize,
         offset: usize,
         max: &mut [f64],

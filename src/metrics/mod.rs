@@ -1,30 +1,24 @@
 //! Ride and rope metrics accumulated on the fly over the analysis window (no full time
 //! history is kept: a decimated cabin acceleration for the spectrum, and for transient
 //! runs the window's cabin acceleration for the duration), and their JSON / CSV names.
-//! Signal processing (Wk, P-P, spectrum) lives in [`signal`], rope fatigue (rainflow +
-//! Miner) in [`fatigue`]; the EN 81 rope check is `model::en81`.
+//! Signal processing (Wk, P-P, spectrum) lives in [`signal`], the ISO 18738-1 ride report
+//! of a recorded trip in [`ride`], rope fatigue (rainflow + Miner) in [`fatigue`]; the
+//! EN 81 rope check is `model::en81`.
 
 pub mod fatigue;
+pub mod ride;
 pub mod signal;
 
 use serde::Serialize;
 
-use crate::integrate::{Rows, SteadyOutputs};
+use crate::excitation::INPUTS;
+use crate::integrate::observer::{Observer, Rows, SteadyOutputs};
 use crate::model::dofs::RopeSection;
 use crate::model::en81::RopeCode;
 use crate::reduced::layout::{OUT_CABIN, OUT_STRESS};
-use crate::travel::RideReport;
+use ride::RideReport;
+pub use signal::PP_HYSTERESIS;
 use signal::{vibration_duration, Decimator, HalfCyclePp, Spectrum, WkFilter};
-
-/// Hysteresis band of the half-cycle P-P on the Wk-weighted cabin acceleration, m/s^2: a
-/// half-cycle ends only where the signal goes more than this beyond zero on the other
-/// side (see [`signal::HalfCyclePp`]). 1e-3 m/s^2 is a fifteenth of the median perception
-/// threshold of Wk-weighted vertical vibration (0.015 m/s^2 peak, ISO 2631-1:1997 Annex
-/// C.3), far above f64 / f32 rounding noise: smaller oscillations, such as a negligible
-/// added input before an event, cannot cut the event's swings. P-P values of a vibration
-/// whose peaks stay within the band are not resolved (reported as 0). Shared by the CPU
-/// accumulator and the shader.
-pub const PP_HYSTERESIS: f64 = 1e-3;
 
 /// Stress figures of one rope section, MPa.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -856,6 +850,35 @@ impl Accumulator {
             sections: stress.sections,
             ride: None,
         }
+    }
+}
+
+/// The accumulator is what a sweep's run observes.
+impl Observer for Accumulator {
+    fn begin(&mut self, first: u64, steady: Option<SteadyOutputs<'_>>) {
+        Accumulator::begin(self, first, steady);
+    }
+
+    fn jump(&mut self, _step: u64, after: f64, dy: &[f64]) {
+        Accumulator::jump(self, after, dy);
+    }
+
+    fn needs_all_outputs(&self, step: u64) -> bool {
+        Accumulator::needs_stresses(self, step)
+    }
+
+    /// The metrics read the cabin acceleration and the stresses only.
+    fn needs_frame(&self) -> bool {
+        false
+    }
+
+    #[inline(always)]
+    fn observe(&mut self, step: u64, _t: f64, y: &[f64], _u: &[f64; INPUTS]) {
+        Accumulator::observe(self, step, y);
+    }
+
+    fn observe_chunk(&mut self, first: u64, _dt: f64, rows: Rows<'_>, _u: &[[f64; INPUTS]]) {
+        Accumulator::observe_chunk(self, first, rows);
     }
 }
 

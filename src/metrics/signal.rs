@@ -389,6 +389,16 @@ impl WkFilter {
 // ISO 18738-1 peak-to-peak between zero crossings
 // ---------------------------------------------------------------------------
 
+/// Hysteresis band of the half-cycle P-P on the Wk-weighted cabin acceleration, m/s^2: a
+/// half-cycle ends only where the signal goes more than this beyond zero on the other
+/// side (see [`HalfCyclePp`]). 1e-3 m/s^2 is a fifteenth of the median perception
+/// threshold of Wk-weighted vertical vibration (0.015 m/s^2 peak, ISO 2631-1:1997 Annex
+/// C.3), far above f64 / f32 rounding noise: smaller oscillations, such as a negligible
+/// added input before an event, cannot cut the event's swings. P-P values of a vibration
+/// whose peaks stay within the band are not resolved (reported as 0). Shared by the CPU
+/// accumulator and the shader.
+pub const PP_HYSTERESIS: f64 = 1e-3;
+
 /// Summary of the peak-to-peak values of a record, see [`HalfCyclePp`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PpSummary {

@@ -29,19 +29,21 @@
 //! rest, the eccentric force of the resting sheave as a static load), so the first
 //! samples carry no start-up step (docs/model.md section 9).
 //!
-//! The steps are separate modules: [`profile`] (the nominal motion), `bands` (the frozen
-//! bands, their exact propagators, the trip's inputs and the step loop) and [`ride`] (the
-//! ISO 18738-1 ride report of the recorded trip); this module runs them and folds the
-//! samples into [`Metrics`].
+//! The steps are separate modules: [`profile`] (the nominal motion) and `bands` (the frozen
+//! bands, their exact propagators, the trip's inputs and the step loop); the ISO 18738-1
+//! ride report of the recorded trip is signal processing that knows nothing of the model,
+//! so it lives in [`ride`] under `metrics`. This module runs them and folds the samples
+//! into [`Metrics`].
 
 mod bands;
 pub mod profile;
-pub mod ride;
 
 use serde::Serialize;
 
 use crate::error::{Error, ParamError, SimError};
 use crate::metrics::fatigue::FatigueSpec;
+use crate::metrics::ride;
+pub use crate::metrics::ride::RideReport;
 use crate::metrics::{Accumulator, Metrics, SectionStress, WindowSpec};
 use crate::model::dofs::RopeSection;
 use crate::model::en81::RopeCode;
@@ -50,7 +52,6 @@ use crate::reduced::layout::{OUT_CABIN, OUT_STRESS};
 use crate::reduced::MAX_STEPS;
 use bands::Trip;
 pub use profile::Profile;
-pub use ride::RideReport;
 
 /// Knobs of a trip simulation that are not model parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -7,9 +7,8 @@
 
 use serde::Serialize;
 
+use super::signal::{HalfCyclePp, WkFilter, PP_HYSTERESIS, WK_MIN_SAMPLE_RATE};
 use crate::error::{Error, ParamError};
-use crate::metrics::signal::{HalfCyclePp, WkFilter, WK_MIN_SAMPLE_RATE};
-use crate::metrics::PP_HYSTERESIS;
 
 /// -3 dB corner of the low-pass applied before acceleration, deceleration and jerk are
 /// read, Hz (ISO 18738-1).
