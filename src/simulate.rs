@@ -8,6 +8,7 @@ use crate::error::{Error, SimError};
 use crate::excitation::{Scenario, INPUTS};
 use crate::integrate::{self, Observer, Scratch};
 use crate::metrics::fatigue::{CountedCycle, FatigueSpec};
+use crate::metrics::signal::{WkFilter, WK_MIN_SAMPLE_RATE};
 use crate::metrics::{Accumulator, Metrics, WindowSpec};
 use crate::model::en81::RopeCode;
 use crate::params::Params;
@@ -40,6 +41,15 @@ impl Prepared {
             return Err(SimError::NoExcitation.into());
         }
         let grid = TimeGrid::choose(&reduced, &params.sim)?;
+        // The Wk metrics are never silently unweighted: refuse a step the filter cannot
+        // be designed for (the auto step, <= 1 ms, always can be).
+        if WkFilter::new(grid.dt).is_none() {
+            return Err(SimError::WkDt {
+                dt: grid.dt,
+                max_dt: 1.0 / WK_MIN_SAMPLE_RATE,
+            }
+            .into());
+        }
         let packed = reduced.pack(&grid);
         if grid.steady && reduced.excitation.eccentric {
             let (s, o) = (reduced.slots(), reduced.outputs());

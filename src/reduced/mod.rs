@@ -421,7 +421,9 @@ pub const AUTO_DT_STABILITY_FRACTION: f64 = 0.5;
 pub const AUTO_DT_ACCURACY: f64 = 0.2;
 
 impl TimeGrid {
-    /// `sim.dt` as given (checked against RK4 stability) or auto.
+    /// `sim.dt` as given (checked against RK4 stability) or auto. Whether the metrics can
+    /// weight a signal sampled at the step is checked where they are attached
+    /// (`simulate::Prepared`).
     pub fn choose(reduced: &Reduced, sim: &crate::params::Sim) -> Result<TimeGrid, Error> {
         let exc = &reduced.excitation;
         let dt = match sim.dt {
@@ -466,15 +468,6 @@ impl TimeGrid {
             .into());
         }
         let steps = (steps_f as u64).max(1);
-        // The Wk metrics are never silently unweighted: refuse a step the filter cannot
-        // be designed for (the auto step, <= 1 ms, always can be).
-        if crate::metrics::signal::WkFilter::new(dt).is_none() {
-            return Err(SimError::WkDt {
-                dt,
-                max_dt: 1.0 / crate::metrics::signal::WK_MIN_SAMPLE_RATE,
-            }
-            .into());
-        }
         // The window is settle < t <= duration, so a settle of 0 and a settle of N dt
         // see the same number of samples.
         let window_start = (whole_steps(sim.settle, dt) + 1).min(steps);
