@@ -3,8 +3,8 @@
 // back to the host.
 //
 // The layout constants (H_*, OUT_*, INPUTS, HEADER_LEN, LAYOUT_VERSION), the region word
-// indices (C_*, F_*, FATIGUE_STACK, ...) and the backend bounds (MAX_SLOTS, MAX_OUTPUTS,
-// TOPK, WG_*, PP_HYSTERESIS) are NOT defined here: the host prepends a prelude generated
+// indices and sizes (C_*, F_*, FATIGUE_STACK, TOPK, ...) and the backend bounds (MAX_SLOTS,
+// MAX_OUTPUTS, WG_*, PP_HYSTERESIS) are NOT defined here: the host prepends a prelude generated
 // from src/reduced/layout.rs, src/backend/gpu/regions.rs and src/backend/gpu/shader.rs.
 // Mirrors src/integrate/mod.rs `run_body` (the reference), src/excitation/mod.rs
 // `Excitation::signals_between_jumps` / `Jumps`, and src/metrics (`Accumulator`,
@@ -596,7 +596,7 @@ fn pp_record(cb: u32, sc: ptr<function, Sc>, v: f32) {
     let n = min((*sc).pp_count, TOPK);
     (*sc).pp_count = (*sc).pp_count + 1u;
     (*sc).pp_max = max((*sc).pp_max, v);
-    let t = cb + C_TOPK;
+    let t = cb + C_TOP_PP;
     if (n == TOPK && v <= rf(t + TOPK - 1u)) {
         return;
     }

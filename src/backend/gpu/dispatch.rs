@@ -13,8 +13,8 @@ use rayon::prelude::*;
 
 use super::context::{Faults, Kernel, Kernels};
 use super::pack::{self, HostVariant, Params, VarRec};
-use super::regions::{cold_words, hot_words, FATIGUE_STACK};
-use super::shader::{TOPK, WG_GROUP, WG_INIT, WG_LANES};
+use super::regions::{cold_words, hot_words, FATIGUE_STACK, TOPK};
+use super::shader::{WG_GROUP, WG_INIT, WG_LANES};
 use crate::error::Error;
 use crate::excitation::{Jumps, INPUTS};
 use crate::simulate::Prepared;

@@ -16,7 +16,7 @@
 //! input jumps taken exactly (`excitation::Jumps`, as `integrate::take_jumps`), and the
 //! window metrics as `metrics::Accumulator::observe`: acceleration max / min / sum of
 //! squares (Kahan), the Wk-weighted half-cycle P-P with its hysteresis band (count, max
-//! and the [`TOPK`](shader::TOPK) largest values), the decimated cabin record behind
+//! and the [`TOPK`](regions::TOPK) largest values), the decimated cabin record behind
 //! `dominant_freq_hz` (block means as `signal::Decimator`), a last-exceedance tracker for
 //! `vib_duration_s` (the same answer as `signal::vibration_duration` on the stored
 //! history: the last sample above 10 % of the final peak is the last one above 10 % of

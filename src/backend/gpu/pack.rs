@@ -8,8 +8,8 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use super::regions::{self, c, f, F_LEN};
-use super::shader::{MAX_OUTPUTS, MAX_SLOTS, TOPK};
+use super::regions::{self, c, f, F_LEN, TOPK};
+use super::shader::{MAX_OUTPUTS, MAX_SLOTS};
 use super::wk::WkModal;
 use crate::error::Error;
 use crate::excitation::Jumps;
@@ -413,7 +413,7 @@ pub fn metrics(p: &Prepared, w: &Words<'_>, spectrum: &mut Spectrum) -> Result<M
     );
     let (amax, amin) = (fw(cw(c::ACC_MAX)) as f64, fw(cw(c::ACC_MIN)) as f64);
     let count = cw(c::COUNT) as u64;
-    let topk: Vec<f32> = w.cold[c::TOPK..c::TOPK + TOPK]
+    let topk: Vec<f32> = w.cold[c::TOP_PP..c::TOP_PP + TOPK]
         .iter()
         .map(|&x| fw(x))
         .collect();
@@ -445,7 +445,7 @@ pub fn metrics(p: &Prepared, w: &Words<'_>, spectrum: &mut Spectrum) -> Result<M
     let mut depth = 0usize;
     let channels: Vec<ChannelState> = (0..stresses)
         .map(|k| {
-            let fb = c::LEN + k * F_LEN;
+            let fb = regions::COLD_LEN + k * F_LEN;
             let n = (w.cold[fb + f::DEPTH] as usize).min(regions::FATIGUE_STACK);
             depth = depth.max(w.cold[fb + f::MAX_DEPTH] as usize);
             let st = p.reduced.static_top[k];

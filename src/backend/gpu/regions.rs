@@ -18,8 +18,6 @@
 //! workgroup interleaved word by word (`hot_stride` = lanes, the per-lane kernel), so the
 //! lanes of a workgroup read consecutive addresses each step.
 
-use super::shader::TOPK;
-
 /// Cold scalar word indices.
 pub mod c {
     /// Steps done (the state is at t = DONE dt).
@@ -58,10 +56,9 @@ pub mod c {
     pub const VD_FLAGS: usize = 30;
     /// [`STATUS_FATIGUE_OVERFLOW`] and friends.
     pub const STATUS: usize = 31;
-    /// The TOPK largest P-P values, descending.
-    pub const TOPK: usize = 32;
-    /// Words in the cold scalars.
-    pub const LEN: usize = TOPK + super::TOPK;
+    /// The [`TOPK`](super::TOPK) largest P-P values, descending: the last cold words
+    /// (see [`COLD_LEN`](super::COLD_LEN)).
+    pub const TOP_PP: usize = 32;
 
     pub const VD_ANY: u32 = 1;
     pub const VD_NEXT: u32 = 2;
@@ -69,6 +66,13 @@ pub mod c {
     /// A segment's reversal stack overflowed: the variant reruns on the CPU.
     pub const STATUS_FATIGUE_OVERFLOW: u32 = 1;
 }
+
+/// How many of the largest Wk P-P values each variant keeps for the A95 percentile (the
+/// words from [`c::TOP_PP`] on).
+pub const TOPK: usize = 32;
+
+/// Words in the cold scalars.
+pub const COLD_LEN: usize = c::TOP_PP + TOPK;
 
 /// Per-segment fatigue word indices.
 pub mod f {
@@ -102,7 +106,7 @@ pub fn hot_words(slots: usize, stresses: usize) -> usize {
 
 /// Cold + fatigue words of a variant (the record follows).
 pub fn cold_words(stresses: usize) -> usize {
-    c::LEN + stresses * F_LEN
+    COLD_LEN + stresses * F_LEN
 }
 
 /// WGSL constants mirroring this module.
@@ -135,8 +139,8 @@ pub fn wgsl_constants() -> String {
         ("C_VD_DNEXT", c::VD_DNEXT),
         ("C_VD_FLAGS", c::VD_FLAGS),
         ("C_STATUS", c::STATUS),
-        ("C_TOPK", c::TOPK),
-        ("C_LEN", c::LEN),
+        ("C_TOP_PP", c::TOP_PP),
+        ("C_LEN", COLD_LEN),
         ("F_DEPTH", f::DEPTH),
         ("F_DAMAGE", f::DAMAGE),
         ("F_CYCLES", f::CYCLES),
@@ -146,6 +150,7 @@ pub fn wgsl_constants() -> String {
         ("F_STACK", f::STACK),
         ("F_LEN", F_LEN),
         ("FATIGUE_STACK", FATIGUE_STACK),
+        ("TOPK", TOPK),
     ] {
         s.push_str(&format!("const {name}: u32 = {v}u;\n"));
     }

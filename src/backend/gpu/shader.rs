@@ -11,8 +11,6 @@ use crate::reduced::layout::Layout;
 pub const MAX_SLOTS: usize = 512;
 /// Most outputs (2 + 4 n) a variant may have on the GPU path: n <= 47.
 pub const MAX_OUTPUTS: usize = 192;
-/// How many of the largest Wk P-P values each variant keeps for the A95 percentile.
-pub const TOPK: usize = 32;
 /// Workgroup size of the `init` entry point.
 pub const WG_INIT: u32 = 64;
 /// Variants per workgroup of the one-variant-per-invocation entry point (`rk4_lanes`):
@@ -36,7 +34,6 @@ pub fn prelude() -> String {
     for (name, v) in [
         ("MAX_SLOTS", MAX_SLOTS as u32),
         ("MAX_OUTPUTS", MAX_OUTPUTS as u32),
-        ("TOPK", TOPK as u32),
         ("WG_INIT", WG_INIT),
         ("WG_LANES", WG_LANES),
         ("WG_GROUP", WG_GROUP),
