@@ -4,7 +4,7 @@
 //! runs, the window's cabin acceleration (vibration duration).
 
 use super::fatigue;
-use super::fold::StressFold;
+use super::fold::{StressFold, WindowFigures};
 use super::schema::Metrics;
 use super::signal::{
     vibration_duration, Decimator, HalfCyclePp, Spectrum, WkFilter, PP_HYSTERESIS,
@@ -424,11 +424,7 @@ impl Accumulator {
         });
         let pp = self.pp.finish();
         // Never an unweighted value under a weighted name.
-        let (wk_max, wk_a95) = if self.wk.is_some() {
-            (pp.max_pp, pp.a95_pp)
-        } else {
-            (f64::NAN, f64::NAN)
-        };
+        let wk_pp = self.wk.is_some().then_some((pp.max_pp, pp.a95_pp));
         let stress = StressFold::new(
             spec.segments,
             static_top,
@@ -463,27 +459,21 @@ impl Accumulator {
         let dominant_freq_hz = self
             .spectrum
             .dominant_frequency(self.decimated.record(), rate);
-        let count = self.count.max(1) as f64;
-        Metrics {
-            acc_peak: self.acc_max.abs().max(self.acc_min.abs()),
-            acc_pp: self.acc_max - self.acc_min,
-            acc_rms: (self.acc_sq / count).sqrt(),
-            acc_wk_max_pp: wk_max,
-            acc_wk_a95_pp: wk_a95,
+        Metrics::from_window(WindowFigures {
+            acc_max: self.acc_max,
+            acc_min: self.acc_min,
+            acc_sq: self.acc_sq,
+            count: self.count,
+            wk_pp,
             dominant_freq_hz,
             vib_duration_s,
-            stress_max_mpa: stress.max_mpa,
-            stress_min_mpa: stress.min_mpa,
-            stress_dyn_pp_mpa: stress.dyn_pp_mpa,
-            safety_factor_min: stress.safety_factor,
-            rope_code: spec.rope_code,
+            stress,
             // The window holds `count` samples, one per step of dt.
-            fatigue: Some(self.fatigue.finish(self.count as f64 * spec.dt)),
+            fatigue: self.fatigue.finish(self.count as f64 * spec.dt),
+            rope_code: spec.rope_code,
             dt: spec.dt,
             steps: spec.steps.saturating_sub(self.first - 1),
-            sections: stress.sections,
-            ride: None,
-        }
+        })
     }
 }
 

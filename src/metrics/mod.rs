@@ -15,6 +15,6 @@ mod schema;
 pub mod signal;
 
 pub use accumulator::{Accumulator, WindowSpec};
-pub use fold::StressFold;
+pub use fold::{StressFold, WindowFigures};
 pub use schema::{Column, Metrics, SectionStress};
 pub use signal::PP_HYSTERESIS;

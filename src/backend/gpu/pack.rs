@@ -15,7 +15,7 @@ use crate::error::Error;
 use crate::excitation::Jumps;
 use crate::metrics::fatigue::{ChannelState, Counter};
 use crate::metrics::signal::{Decimator, Spectrum};
-use crate::metrics::{Metrics, StressFold, WindowSpec};
+use crate::metrics::{Metrics, StressFold, WindowFigures, WindowSpec};
 use crate::params::{MeanCorrection, Residue};
 use crate::reduced::complex_modes::C64;
 use crate::reduced::layout::{h, Layout, OUT_CABIN, OUT_STRESS};
@@ -427,10 +427,10 @@ pub fn metrics(p: &Prepared, w: &Words<'_>, spectrum: &mut Spectrum) -> Result<M
     );
     // As on the CPU: never an unweighted value under a weighted name.
     let weighted = WkModal::new(p.grid.dt).is_some();
-    let (wk_max, wk_a95) = if weighted {
-        (pp_max, a95(pp_count, &top).ok_or(Rerun::A95)?)
+    let wk_pp = if weighted {
+        Some((pp_max, a95(pp_count, &top).ok_or(Rerun::A95)?))
     } else {
-        (f64::NAN, f64::NAN)
+        None
     };
     // The spectrum of the decimated record, as the CPU takes it.
     let n_rec = (cw(c::REC_N) as usize).min(w.record.len());
@@ -465,25 +465,20 @@ pub fn metrics(p: &Prepared, w: &Words<'_>, spectrum: &mut Spectrum) -> Result<M
         .collect();
     counter.restore(count > 0, depth, &channels);
     let fatigue = counter.finish(count as f64 * spec.dt);
-    Ok(Metrics {
-        acc_peak: amax.abs().max(amin.abs()),
-        acc_pp: amax - amin,
-        acc_rms: (fw(cw(c::ACC_SQ)) as f64 / count.max(1) as f64).sqrt(),
-        acc_wk_max_pp: wk_max,
-        acc_wk_a95_pp: wk_a95,
+    Ok(Metrics::from_window(WindowFigures {
+        acc_max: amax,
+        acc_min: amin,
+        acc_sq: fw(cw(c::ACC_SQ)) as f64,
+        count,
+        wk_pp,
         dominant_freq_hz,
         vib_duration_s,
-        stress_max_mpa: stress.max_mpa,
-        stress_min_mpa: stress.min_mpa,
-        stress_dyn_pp_mpa: stress.dyn_pp_mpa,
-        safety_factor_min: stress.safety_factor,
+        stress,
+        fatigue,
         rope_code: spec.rope_code,
-        fatigue: Some(fatigue),
         dt: p.grid.dt,
         steps: p.grid.integrated(),
-        sections: stress.sections,
-        ride: None,
-    })
+    }))
 }
 
 /// `vibration_duration` from the GPU's streamed tracker: the same peak, last exceedance
