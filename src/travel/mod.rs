@@ -44,6 +44,7 @@ use crate::error::{Error, ParamError, SimError};
 use crate::metrics::fatigue::FatigueSpec;
 use crate::metrics::ride;
 pub use crate::metrics::ride::RideReport;
+use crate::metrics::signal::amplitude_spectrum;
 use crate::metrics::{Accumulator, Metrics, SectionStress, WindowSpec};
 use crate::model::dofs::RopeSection;
 use crate::model::en81::RopeCode;
@@ -358,36 +359,6 @@ fn rms(x: &[f64]) -> f64 {
         return 0.0;
     }
     (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
-}
-
-/// Single-sided amplitude spectrum (Hann window, amplitude-corrected) up to 25 Hz, and
-/// the bin width.
-pub fn amplitude_spectrum(signal: &[f64], dt: f64) -> (Vec<(f64, f64)>, f64) {
-    use rustfft::num_complex::Complex;
-    let n = signal.len();
-    if n < 8 || dt.is_nan() || dt <= 0.0 {
-        return (Vec::new(), f64::NAN);
-    }
-    let mean = signal.iter().sum::<f64>() / n as f64;
-    let mut buf: Vec<Complex<f64>> = signal
-        .iter()
-        .enumerate()
-        .map(|(i, &x)| {
-            let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / n as f64).cos();
-            Complex::new((x - mean) * w, 0.0)
-        })
-        .collect();
-    rustfft::FftPlanner::new()
-        .plan_fft_forward(n)
-        .process(&mut buf);
-    let bin = 1.0 / (n as f64 * dt);
-    // Hann coherent gain 0.5; single-sided doubles.
-    let scale = 2.0 / (0.5 * n as f64);
-    let spec = (1..=n / 2)
-        .map(|k| (k as f64 * bin, buf[k].norm() * scale))
-        .take_while(|(f, _)| *f <= 25.0)
-        .collect();
-    (spec, bin)
 }
 
 /// The `--out` CSV header of a trip: the [`TravelRow`] fields, stresses per section.

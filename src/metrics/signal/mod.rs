@@ -11,6 +11,7 @@ mod wk;
 pub use duration::vibration_duration;
 pub use pp::{HalfCyclePp, PpSummary, PP_HYSTERESIS};
 pub use spectrum::{
-    dominant_frequency, Decimator, Spectrum, DOMINANT_FLOOR_HZ, SPECTRUM_LEN, SPECTRUM_MIN_RATE,
+    amplitude_spectrum, dominant_frequency, Decimator, Spectrum, DOMINANT_FLOOR_HZ, SPECTRUM_LEN,
+    SPECTRUM_MIN_RATE,
 };
 pub use wk::{wk_magnitude, WkFilter, WK_MIN_SAMPLE_RATE, WK_TABLE};

@@ -1,5 +1,6 @@
-//! The dominant frequency of a record: block means on the fly ([`Decimator`]) and the
-//! Hann-windowed power spectrum with a cached FFT plan ([`Spectrum`]).
+//! Spectra of a record, all from one Hann-windowed transform: the dominant frequency
+//! (block means on the fly, [`Decimator`], and the power spectrum with a cached FFT plan,
+//! [`Spectrum`]) and the amplitude spectrum of a whole record ([`amplitude_spectrum`]).
 
 use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
@@ -131,25 +132,11 @@ impl Spectrum {
         }
     }
 
-    fn hann_for(&mut self, len: usize) {
-        if self.hann.len() != len {
-            self.hann.clear();
-            self.hann
-                .extend((0..len).map(|i| 0.5 - 0.5 * (2.0 * PI * i as f64 / len as f64).cos()));
-        }
-    }
-
     /// Adds the Hann-windowed power spectrum of `seg` (mean `mean` removed, zero-padded to
     /// SPECTRUM_LEN) to `self.power`.
     fn add_segment(&mut self, seg: &[f64], mean: f64) {
-        for (b, (&x, &w)) in self.buffer.iter_mut().zip(seg.iter().zip(&self.hann)) {
-            *b = Complex::new((x - mean) * w, 0.0);
-        }
-        for b in &mut self.buffer[seg.len()..] {
-            *b = Complex::new(0.0, 0.0);
-        }
-        self.fft
-            .process_with_scratch(&mut self.buffer, &mut self.work);
+        let (buffer, work) = (&mut self.buffer[..], &mut self.work[..]);
+        windowed_fft(&*self.fft, seg, mean, &self.hann, buffer, work);
         for (p, b) in self.power.iter_mut().zip(&self.buffer) {
             *p += b.norm_sqr();
         }
@@ -173,13 +160,13 @@ impl Spectrum {
             return None;
         }
         let n = SPECTRUM_LEN;
-        let mean = record.iter().sum::<f64>() / m as f64;
+        let mean = mean(record);
         self.power.fill(0.0);
         if m <= n {
-            self.hann_for(m);
+            hann_window(&mut self.hann, m);
             self.add_segment(record, mean);
         } else {
-            self.hann_for(n);
+            hann_window(&mut self.hann, n);
             let mut start = 0;
             loop {
                 self.add_segment(&record[start..start + n], mean);
@@ -213,6 +200,65 @@ impl Spectrum {
         }
         Some((best as f64 + delta) * df)
     }
+}
+
+/// The mean of a non-empty record.
+fn mean(x: &[f64]) -> f64 {
+    x.iter().sum::<f64>() / x.len() as f64
+}
+
+/// A periodic Hann window of `len` samples into `hann` (left as it is when it already has
+/// that length: every variant of a sweep usually has the same).
+fn hann_window(hann: &mut Vec<f64>, len: usize) {
+    if hann.len() != len {
+        hann.clear();
+        hann.extend((0..len).map(|i| 0.5 - 0.5 * (2.0 * PI * i as f64 / len as f64).cos()));
+    }
+}
+
+/// The windowed transform every spectrum here is taken from: `seg` with `mean` removed,
+/// times `hann` (as long as `seg`), zero-padded to the transform's length
+/// (`buffer.len()`), into `buffer`, transformed in place by `fft` (`work` its scratch).
+fn windowed_fft(
+    fft: &dyn Fft<f64>,
+    seg: &[f64],
+    mean: f64,
+    hann: &[f64],
+    buffer: &mut [Complex<f64>],
+    work: &mut [Complex<f64>],
+) {
+    for (b, (&x, &w)) in buffer.iter_mut().zip(seg.iter().zip(hann)) {
+        *b = Complex::new((x - mean) * w, 0.0);
+    }
+    for b in &mut buffer[seg.len()..] {
+        *b = Complex::new(0.0, 0.0);
+    }
+    fft.process_with_scratch(buffer, work);
+}
+
+/// Single-sided amplitude spectrum of `signal` sampled every `dt` s (mean removed,
+/// periodic Hann window, amplitude-corrected, one transform of the whole record) up to
+/// 25 Hz, and the bin width; empty (and a NaN width) for fewer than 8 samples or a `dt`
+/// that is not positive.
+pub fn amplitude_spectrum(signal: &[f64], dt: f64) -> (Vec<(f64, f64)>, f64) {
+    let n = signal.len();
+    if n < 8 || dt.is_nan() || dt <= 0.0 {
+        return (Vec::new(), f64::NAN);
+    }
+    let fft = FftPlanner::new().plan_fft_forward(n);
+    let mut hann = Vec::with_capacity(n);
+    hann_window(&mut hann, n);
+    let mut buffer = vec![Complex::new(0.0, 0.0); n];
+    let mut work = vec![Complex::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+    windowed_fft(&*fft, signal, mean(signal), &hann, &mut buffer, &mut work);
+    let bin = 1.0 / (n as f64 * dt);
+    // Hann coherent gain 0.5; single-sided doubles.
+    let scale = 2.0 / (0.5 * n as f64);
+    let spec = (1..=n / 2)
+        .map(|k| (k as f64 * bin, buffer[k].norm() * scale))
+        .take_while(|(f, _)| *f <= 25.0)
+        .collect();
+    (spec, bin)
 }
 
 /// [`Spectrum::dominant_frequency`] with a fresh (unshared) plan.
