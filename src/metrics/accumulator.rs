@@ -3,6 +3,7 @@
 //! the time history is kept but the decimated cabin record (spectrum) and, for transient
 //! runs, the window's cabin acceleration (vibration duration).
 
+use super::envelope::Envelope;
 use super::fatigue;
 use super::fold::{StressFold, WindowFigures};
 use super::schema::Metrics;
@@ -42,8 +43,11 @@ pub struct Accumulator {
     acc_min: f64,
     acc_sq: f64,
     count: u64,
-    dyn_max: Vec<f64>,
-    dyn_min: Vec<f64>,
+    /// The window's dynamic stress of every segment.
+    dynamic: Envelope,
+    /// Where the static stress moves during the run ([`Accumulator::follow_static_stress`]):
+    /// the window's total stress of every segment, and the static stress now.
+    moving: Option<MovingStatic>,
     /// Cabin acceleration over the window at the step rate, for the vibration duration
     /// (kept for transient runs only).
     history: Vec<f64>,
@@ -99,56 +103,18 @@ impl StepJumps {
     }
 }
 
+/// The static stress of a run where it moves (see [`Accumulator::follow_static_stress`])
+/// and the window's total stress envelope under it.
+#[derive(Debug, Clone)]
+struct MovingStatic {
+    total: Envelope,
+    top: Vec<f64>,
+    bottom: Vec<f64>,
+}
+
 impl Default for Accumulator {
     fn default() -> Self {
         Accumulator::new()
-    }
-}
-
-/// Widens the envelope (`max`, `min`) by one sample per segment, four segments at a time
-/// (fixed groups vectorise without the run-time overlap checks a slice loop gets). A NaN
-/// sample leaves the envelope as it is, as `f64::max` / `f64::min` do.
-#[inline(always)]
-fn envelope(max: &mut [f64], min: &mut [f64], y: &[f64]) {
-    let n = max.len().min(min.len()).min(y.len());
-    let (max4, max_r) = max[..n].as_chunks_mut::<4>();
-    let (min4, min_r) = min[..n].as_chunks_mut::<4>();
-    let (y4, y_r) = y[..n].as_chunks::<4>();
-    for ((mx, mn), v) in max4.iter_mut().zip(min4).zip(y4) {
-        for k in 0..4 {
-            fatigue::widen(&mut mx[k], &mut mn[k], v[k]);
-        }
-    }
-    for ((mx, mn), &v) in max_r.iter_mut().zip(min_r).zip(y_r) {
-        *mx = mx.max(v);
-        *mn = mn.min(v);
-    }
-}
-
-/// [`envelope`] of the stresses of `rows` from row `from` on, four segments at a time
-/// across the rows.
-#[inline(always)]
-fn envelope_rows(max: &mut [f64], min: &mut [f64], rows: Rows<'_>, from: usize) {
-    let n = max.len().min(min.len());
-    if !n.is_multiple_of(4) || OUT_STRESS + n > rows.outputs() {
-        for y in rows.iter().skip(from) {
-            envelope(max, min, &y[OUT_STRESS.min(y.len())..]);
-        }
-        return;
-    }
-    let (max4, min4) = (max.as_chunks_mut::<4>().0, min.as_chunks_mut::<4>().0);
-    for (g, (mx, mn)) in max4.iter_mut().zip(min4).enumerate() {
-        let (mut hi, mut lo) = (*mx, *mn);
-        let at = OUT_STRESS + 4 * g;
-        for y in rows.from(from).iter() {
-            let Some(v) = y[at..].first_chunk::<4>() else {
-                break;
-            };
-            for k in 0..4 {
-                fatigue::widen(&mut hi[k], &mut lo[k], v[k]);
-            }
-        }
-        (*mx, *mn) = (hi, lo);
     }
 }
 
@@ -162,8 +128,8 @@ impl Accumulator {
             acc_min: f64::INFINITY,
             acc_sq: 0.0,
             count: 0,
-            dyn_max: Vec::new(),
-            dyn_min: Vec::new(),
+            dynamic: Envelope::default(),
+            moving: None,
             history: Vec::new(),
             decimated: Decimator::default(),
             spectrum: Spectrum::new(),
@@ -184,11 +150,8 @@ impl Accumulator {
         self.acc_min = f64::INFINITY;
         self.acc_sq = 0.0;
         self.count = 0;
-        let stresses = 4 * spec.segments;
-        self.dyn_max.clear();
-        self.dyn_max.resize(stresses, f64::NEG_INFINITY);
-        self.dyn_min.clear();
-        self.dyn_min.resize(stresses, f64::INFINITY);
+        self.dynamic.reset(4 * spec.segments);
+        self.moving = None;
         self.history.clear();
         if !spec.periodic {
             self.history
@@ -202,9 +165,34 @@ impl Accumulator {
     }
 
     /// Sets the static stress the fatigue counter adds to each segment's dynamic stress,
-    /// Pa (zero after `reset`; the travel scenario moves it band by band).
+    /// Pa (zero after `reset`). The stress figures add the static stress that `finish`
+    /// is given.
     pub fn set_static_stress(&mut self, static_top: &[f64]) {
         self.fatigue.set_static(static_top);
+    }
+
+    /// The static stress of each segment now, Pa, where it moves during the run (a trip:
+    /// it follows the car, band by band): from here on the fatigue counter adds
+    /// `static_top`, and every window sample widens an envelope of the total stress
+    /// (`static_top` + dynamic for the maximum, `static_bottom` + dynamic for the
+    /// minimum), which `finish` folds instead of its static stresses plus the dynamic
+    /// extremes. Called before the steps it applies to; `reset` ends it.
+    pub fn follow_static_stress(&mut self, static_top: &[f64], static_bottom: &[f64]) {
+        self.fatigue.set_static(static_top);
+        let segments = self.dynamic.segments();
+        let m = self.moving.get_or_insert_with(|| {
+            let mut total = Envelope::default();
+            total.reset(segments);
+            MovingStatic {
+                total,
+                top: Vec::new(),
+                bottom: Vec::new(),
+            }
+        });
+        m.top.clear();
+        m.top.extend_from_slice(static_top);
+        m.bottom.clear();
+        m.bottom.extend_from_slice(static_bottom);
     }
 
     /// Keeps every counted cycle of this run (after `reset`; for `simulate --cycles`).
@@ -260,8 +248,11 @@ impl Accumulator {
         let inside = self.observe_cabin(&mut wk, step, y[OUT_CABIN]);
         self.wk = wk;
         if inside {
-            let stresses = &y[OUT_STRESS..OUT_STRESS + self.dyn_max.len()];
-            envelope(&mut self.dyn_max, &mut self.dyn_min, stresses);
+            let stresses = &y[OUT_STRESS..OUT_STRESS + self.dynamic.segments()];
+            self.dynamic.widen(stresses);
+            if let Some(m) = &mut self.moving {
+                m.total.widen_total(stresses, &m.top, &m.bottom);
+            }
             self.fatigue.observe(stresses);
         }
     }
@@ -331,13 +322,20 @@ impl Accumulator {
             let from = spec.window_start.saturating_sub(first).min(n as u64) as usize;
             if from < n {
                 self.observe_cabin_rows(&cabin, &wk_in, &wk_out, from, square, spec.periodic);
-                let (max, min) = (&mut self.dyn_max[..], &mut self.dyn_min[..]);
+                let (max, min) = self.dynamic.extremes_mut();
                 if !self
                     .fatigue
                     .observe_rows_with_extremes(rows, from, OUT_STRESS, max, min)
                 {
-                    envelope_rows(max, min, rows, from);
+                    self.dynamic.widen_rows(rows, from);
                     self.fatigue.observe_rows(rows, from, OUT_STRESS);
+                }
+                if let Some(m) = &mut self.moving {
+                    let n = self.dynamic.segments();
+                    for y in rows.from(from).iter() {
+                        let stresses = &y[OUT_STRESS..OUT_STRESS + n];
+                        m.total.widen_total(stresses, &m.top, &m.bottom);
+                    }
                 }
             }
         }
@@ -405,7 +403,8 @@ impl Accumulator {
         true
     }
 
-    /// Final metrics; `static_top` / `static_bottom` are the segments' static stresses, Pa.
+    /// Final metrics; `static_top` / `static_bottom` are the segments' static stresses, Pa
+    /// (unused where the static stress moved: see [`Accumulator::follow_static_stress`]).
     pub fn finish(&mut self, static_top: &[f64], static_bottom: &[f64]) -> Metrics {
         let spec = self.spec.unwrap_or_else(|| {
             let p = crate::params::Params::paper();
@@ -425,13 +424,23 @@ impl Accumulator {
         let pp = self.pp.finish();
         // Never an unweighted value under a weighted name.
         let wk_pp = self.wk.is_some().then_some((pp.max_pp, pp.a95_pp));
-        let stress = StressFold::new(
-            spec.segments,
-            static_top,
-            static_bottom,
-            |k| (self.dyn_max[k], self.dyn_min[k]),
-            spec.breaking_strength,
-        );
+        let dynamic = |k: usize| self.dynamic.get(k);
+        let stress = match &self.moving {
+            Some(m) => {
+                let segment = |k: usize| {
+                    let ((tmax, tmin), (dmax, dmin)) = (m.total.get(k), dynamic(k));
+                    (tmax, tmin, dmax - dmin)
+                };
+                StressFold::from_segments(spec.segments, segment, spec.breaking_strength)
+            }
+            None => StressFold::new(
+                spec.segments,
+                static_top,
+                static_bottom,
+                dynamic,
+                spec.breaking_strength,
+            ),
+        };
         let window_t0 = spec.window_start as f64 * spec.dt;
         let vib_duration_s = if spec.periodic {
             None
@@ -503,5 +512,105 @@ impl Observer for Accumulator {
 
     fn observe_chunk(&mut self, first: u64, _dt: f64, rows: Rows<'_>, _u: &[[f64; INPUTS]]) {
         Accumulator::observe_chunk(self, first, rows);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+
+    const SEGMENTS: usize = 2;
+    const OUTPUTS: usize = OUT_STRESS + 4 * SEGMENTS;
+    const STEPS: usize = 200;
+
+    fn spec() -> WindowSpec {
+        let p = Params::paper();
+        WindowSpec {
+            dt: 1e-3,
+            steps: STEPS as u64,
+            window_start: 20,
+            segments: SEGMENTS,
+            periodic: true,
+            onset: 0.0,
+            rail_period: None,
+            breaking_strength: p.hoist_rope.breaking_strength,
+            fatigue: fatigue::FatigueSpec::new(&p, false),
+            rope_code: RopeCode::new(&p),
+        }
+    }
+
+    /// Outputs of `STEPS` steps: a cabin acceleration and dynamic stresses of a few MPa.
+    fn outputs() -> Vec<f64> {
+        (0..STEPS * OUTPUTS)
+            .map(|i| {
+                let (t, k) = ((i / OUTPUTS) as f64, (i % OUTPUTS) as f64);
+                let x = (0.05 * t * (1.0 + 0.3 * k)).sin() + 0.2 * (0.31 * t + k).cos();
+                if (k as usize) < OUT_STRESS {
+                    x
+                } else {
+                    2e6 * x
+                }
+            })
+            .collect()
+    }
+
+    /// The static stress of band `b` (a trip's moves with the car).
+    fn statics(b: usize) -> (Vec<f64>, Vec<f64>) {
+        let top: Vec<f64> = (0..4 * SEGMENTS)
+            .map(|k| 3e8 + 1e6 * k as f64 - 2e5 * b as f64)
+            .collect();
+        let bottom = top.iter().map(|t| t - 4e5).collect();
+        (top, bottom)
+    }
+
+    #[test]
+    fn a_static_stress_that_does_not_move_folds_as_a_fixed_one() {
+        let (y, (top, bottom)) = (outputs(), statics(0));
+        let mut fixed = Accumulator::new();
+        fixed.reset(spec());
+        fixed.set_static_stress(&top);
+        let mut moving = Accumulator::new();
+        moving.reset(spec());
+        for (t, row) in y.chunks_exact(OUTPUTS).enumerate() {
+            fixed.observe(t as u64 + 1, row);
+            moving.follow_static_stress(&top, &bottom);
+            moving.observe(t as u64 + 1, row);
+        }
+        // Rounding is monotone, so max(top + d) is top + max(d) exactly.
+        let (a, b) = (fixed.finish(&top, &bottom), moving.finish(&[], &[]));
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    }
+
+    #[test]
+    fn a_moving_static_stress_folds_the_same_by_steps_and_by_chunks() {
+        let (y, band) = (outputs(), 50);
+        let (mut steps, mut chunks) = (Accumulator::new(), Accumulator::new());
+        steps.reset(spec());
+        chunks.reset(spec());
+        for (b, part) in y.chunks(band * OUTPUTS).enumerate() {
+            let (top, bottom) = statics(b);
+            for (t, row) in part.chunks_exact(OUTPUTS).enumerate() {
+                steps.follow_static_stress(&top, &bottom);
+                steps.observe((b * band + t) as u64 + 1, row);
+            }
+            chunks.follow_static_stress(&top, &bottom);
+            let rows = Rows::new(part, OUTPUTS, OUTPUTS);
+            chunks.observe_chunk((b * band) as u64 + 1, rows);
+        }
+        let (a, b) = (steps.finish(&[], &[]), chunks.finish(&[], &[]));
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        // The band's static stress moved the maximum: not the first band's plus the
+        // dynamic maximum.
+        let (top0, bottom0) = statics(0);
+        let mut fixed = Accumulator::new();
+        fixed.reset(spec());
+        for (t, row) in y.chunks_exact(OUTPUTS).enumerate() {
+            fixed.observe(t as u64 + 1, row);
+        }
+        let c = fixed.finish(&top0, &bottom0);
+        assert!(a.stress_max_mpa < c.stress_max_mpa, "{a:?} {c:?}");
+        assert!(a.stress_min_mpa < c.stress_min_mpa, "{a:?} {c:?}");
+        assert_eq!(a.stress_dyn_pp_mpa, c.stress_dyn_pp_mpa);
     }
 }

@@ -12,6 +12,7 @@
 
 use serde::Serialize;
 
+use super::envelope::widen;
 use crate::integrate::observer::Rows;
 use crate::model::dofs::RopeSection;
 use crate::params::{Fatigue, MeanCorrection, Params, Residue};
@@ -488,14 +489,6 @@ fn turn<const L: usize>(last: &mut [f64; L], dir: &mut [f64; L], s: &[f64; L], d
         dir[k] = if moved { 1f64.copysign(d[k]) } else { dir[k] };
         last[k] = s[k];
     }
-}
-
-/// Widens the extremes (`hi`, `lo`) by the sample `v`; a NaN sample leaves them as they
-/// are, as `f64::max` / `f64::min` do (a select each, which vectorises).
-#[inline(always)]
-pub(crate) fn widen(hi: &mut f64, lo: &mut f64, v: f64) {
-    *hi = if v > *hi { v } else { *hi };
-    *lo = if v < *lo { v } else { *lo };
 }
 
 /// The streaming rainflow counter of every segment of a run (reused across variants).

@@ -30,6 +30,21 @@ impl StressFold {
         dynamic: impl Fn(usize) -> (f64, f64),
         breaking_strength: f64,
     ) -> StressFold {
+        let segment = |k: usize| {
+            let (dmax, dmin) = dynamic(k);
+            (static_top[k] + dmax, static_bottom[k] + dmin, dmax - dmin)
+        };
+        StressFold::from_segments(segments, segment, breaking_strength)
+    }
+
+    /// `segment(k)` gives segment k's largest and smallest total stress and the range of
+    /// its dynamic stress, Pa, k in loop order (where the static stress moves during the
+    /// run, the total's extremes are not the static plus the dynamic ones).
+    pub fn from_segments(
+        segments: usize,
+        segment: impl Fn(usize) -> (f64, f64, f64),
+        breaking_strength: f64,
+    ) -> StressFold {
         let mpa = 1e-6;
         let mut sections = Vec::with_capacity(4);
         let mut hoist_max = f64::NEG_INFINITY;
@@ -38,10 +53,10 @@ impl StressFold {
             let mut smin = f64::INFINITY;
             let mut dpp = 0.0_f64;
             for k in si * segments..(si + 1) * segments {
-                let (dmax, dmin) = dynamic(k);
-                smax = smax.max(static_top[k] + dmax);
-                smin = smin.min(static_bottom[k] + dmin);
-                dpp = dpp.max(dmax - dmin);
+                let (tmax, tmin, range) = segment(k);
+                smax = smax.max(tmax);
+                smin = smin.min(tmin);
+                dpp = dpp.max(range);
             }
             if section.is_hoist() {
                 hoist_max = hoist_max.max(smax);

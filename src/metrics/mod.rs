@@ -8,6 +8,7 @@
 //! [`fatigue`]. The EN 81 rope check is `model::en81`.
 
 mod accumulator;
+mod envelope;
 pub mod fatigue;
 mod fold;
 pub mod ride;

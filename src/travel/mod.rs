@@ -45,7 +45,7 @@ use crate::metrics::fatigue::FatigueSpec;
 use crate::metrics::ride;
 pub use crate::metrics::ride::RideReport;
 use crate::metrics::signal::amplitude_spectrum;
-use crate::metrics::{Accumulator, Metrics, SectionStress, WindowSpec};
+use crate::metrics::{Accumulator, Metrics, WindowSpec};
 use crate::model::dofs::RopeSection;
 use crate::model::en81::RopeCode;
 use crate::params::{Direction, Params};
@@ -215,7 +215,6 @@ pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelRe
     let trip = Trip::new(p, &profile, opts.dz, h, steps, opts.profile_inertia)?;
 
     let n = p.hoistway.segments as usize;
-    let ns = trip.bands[0].stresses();
     let window_start = ((p.sim.settle / h).ceil() as u64).max(1);
     let mut acc = Accumulator::new();
     acc.reset(WindowSpec {
@@ -230,10 +229,6 @@ pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelRe
         fatigue: FatigueSpec::new(p, false),
         rope_code: RopeCode::new(p),
     });
-    let mut sec_max = [f64::NEG_INFINITY; 4];
-    let mut sec_min = [f64::INFINITY; 4];
-    let mut dyn_max = vec![f64::NEG_INFINITY; ns];
-    let mut dyn_min = vec![f64::INFINITY; ns];
     let every = opts.record_every.max(1) as u64;
     let mut history = Vec::with_capacity((steps / every) as usize + 2);
     // The record the ride report reads: profile + vibration at every sample.
@@ -247,18 +242,11 @@ pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelRe
         let cabin = s.y[OUT_CABIN];
         acc_z.push(s.profile_acc + cabin);
         // Every step, so the Wk filter state runs through the lead-in; the accumulator
-        // itself only records from the window on. Rainflow counts static + dynamic
-        // stress, and the static part follows the car.
-        acc.set_static_stress(&s.band.static_top);
+        // itself only records from the window on. The stress figures and the rainflow
+        // take static + dynamic stress, and the static part follows the car.
+        acc.follow_static_stress(&s.band.static_top, &s.band.static_bottom);
         acc.observe(s.step, s.y);
         if s.step >= window_start {
-            for (k, &d) in dstress.iter().enumerate() {
-                let si = k / n;
-                dyn_max[k] = dyn_max[k].max(d);
-                dyn_min[k] = dyn_min[k].min(d);
-                sec_max[si] = sec_max[si].max(s.band.static_top[k] + d);
-                sec_min[si] = sec_min[si].min(s.band.static_bottom[k] + d);
-            }
             win.push(cabin);
             if s.t >= t_cruise.0 && s.t <= t_cruise.1 {
                 cruise.push((s.t, cabin));
@@ -292,36 +280,8 @@ pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelRe
         row.acc_wk = signals.wk[i];
     }
 
-    let zeros = vec![0.0; ns];
-    let mut metrics = acc.finish(&zeros, &zeros);
-    let mpa = 1e-6;
-    let mut hoist_max = f64::NEG_INFINITY;
-    metrics.sections = RopeSection::ALL
-        .into_iter()
-        .enumerate()
-        .map(|(si, section)| {
-            let dpp = (si * n..(si + 1) * n)
-                .map(|k| dyn_max[k] - dyn_min[k])
-                .fold(0.0, f64::max);
-            if section.is_hoist() {
-                hoist_max = hoist_max.max(sec_max[si]);
-            }
-            SectionStress {
-                section,
-                stress_max_mpa: sec_max[si] * mpa,
-                stress_min_mpa: sec_min[si] * mpa,
-                stress_dyn_pp_mpa: dpp * mpa,
-            }
-        })
-        .collect();
-    metrics.stress_max_mpa = sec_max.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)) * mpa;
-    metrics.stress_min_mpa = sec_min.iter().fold(f64::INFINITY, |a, &b| a.min(b)) * mpa;
-    metrics.stress_dyn_pp_mpa = metrics
-        .sections
-        .iter()
-        .map(|s| s.stress_dyn_pp_mpa)
-        .fold(0.0, f64::max);
-    metrics.safety_factor_min = p.hoist_rope.breaking_strength / hoist_max;
+    // The static stress followed the car (see `follow_static_stress`): no fixed one here.
+    let mut metrics = acc.finish(&[], &[]);
     metrics.ride = Some(report);
 
     // The spectrum of the window's cabin vibration (the samples the metrics saw).
