@@ -2,10 +2,11 @@
 // evaluated here and every metric accumulated here, so only compact per-variant state goes
 // back to the host.
 //
-// The layout constants (H_*, OUT_*, INPUTS, HEADER_LEN, LAYOUT_VERSION), the region word
-// indices and sizes (C_*, F_*, FATIGUE_STACK, TOPK, ...) and the backend bounds (MAX_SLOTS,
-// MAX_OUTPUTS, WG_*, PP_HYSTERESIS) are NOT defined here: the host prepends a prelude generated
-// from src/reduced/layout.rs, src/backend/gpu/regions.rs and src/backend/gpu/shader.rs.
+// The layout constants (H_*, OUT_*, INPUTS, HEADER_LEN, LAYOUT_VERSION), the excitation's
+// `struct Exc` and its loader `load_exc`, the region word indices and sizes (C_*, F_*,
+// FATIGUE_STACK, TOPK, ...) and the backend bounds (MAX_SLOTS, MAX_OUTPUTS, WG_*,
+// PP_HYSTERESIS) are NOT defined here: the host prepends a prelude generated from
+// src/reduced/layout.rs, src/backend/gpu/regions.rs and src/backend/gpu/shader.rs.
 // Mirrors src/integrate/mod.rs `run_body` (the reference), src/excitation/mod.rs
 // `Excitation::signals_between_jumps` / `Jumps`, and src/metrics (`Accumulator`,
 // `HalfCyclePp`, `Decimator`, `vibration_duration`, `fatigue::Counter`).
@@ -172,57 +173,11 @@ fn a_off(f: View, w: u32, i: u32, im: u32) -> u32 {
 // Excitations (excitation::Excitation, Jumps)
 // ---------------------------------------------------------------------------------
 
-struct Exc {
-    ecc: bool,
-    ecc_k: f32,
-    ecc_c: f32,
-    brk: bool,
-    torque_max: f32,
-    brake_start: f32,
-    rise: f32,
-    hold_end: f32,
-    end_t: f32,
-    decay: f32,
-    rail: bool,
-    step_h: f32,
-    rail_start: f32,
-    period: f32,
-    pulse: f32,
-    rect: bool,
-    k3: f32,
-    c3: f32,
-    k4: f32,
-    c4: f32,
-}
-
-fn load_exc(b: u32) -> Exc {
-    var e: Exc;
-    e.ecc = inp[b + H_ECC_ON] != 0.0;
-    e.ecc_k = inp[b + H_ECC_K];
-    e.ecc_c = inp[b + H_ECC_C];
-    e.brk = inp[b + H_BRK_ON] != 0.0;
-    e.torque_max = inp[b + H_TORQUE];
-    e.brake_start = inp[b + H_BRK_START];
-    e.rise = inp[b + H_RISE];
-    e.hold_end = inp[b + H_HOLD];
-    e.end_t = inp[b + H_END];
-    e.decay = inp[b + H_DECAY];
-    e.rail = inp[b + H_RAIL_ON] != 0.0;
-    e.step_h = inp[b + H_STEP];
-    e.rail_start = inp[b + H_RAIL_START];
-    e.period = inp[b + H_PERIOD];
-    e.pulse = inp[b + H_PULSE];
-    e.rect = inp[b + H_RECT] != 0.0;
-    e.k3 = inp[b + H_K3];
-    e.c3 = inp[b + H_C3];
-    e.k4 = inp[b + H_K4];
-    e.c4 = inp[b + H_C4];
-    return e;
-}
+// `struct Exc` and `load_exc` are generated (see the prelude).
 
 // Bit i: input i can be non-zero (Excitation::active).
 fn live_mask(e: Exc) -> u32 {
-    return select(0u, 1u, e.ecc) | select(0u, 2u, e.brk) | select(0u, 12u, e.rail);
+    return select(0u, 1u, e.eccentric) | select(0u, 2u, e.braking) | select(0u, 12u, e.rail);
 }
 
 // The braking torque without its cut to zero at t3 (the cut is a jump, see Jumps).
@@ -249,7 +204,7 @@ fn haversine(e: Exc, t: f32) -> vec2<f32> {
         return vec2<f32>(0.0, 0.0);
     }
     let w = TAU / e.pulse;
-    return vec2<f32>(0.5 * e.step_h * (1.0 - cos(w * phase)), 0.5 * e.step_h * w * sin(w * phase));
+    return vec2<f32>(0.5 * e.rail_step * (1.0 - cos(w * phase)), 0.5 * e.rail_step * w * sin(w * phase));
 }
 
 struct Jumps {
@@ -262,7 +217,7 @@ struct Jumps {
 const NO_JUMP: f32 = 3.0e38;
 
 fn rail_jumps(e: Exc) -> bool {
-    return e.rail && e.rect && e.step_h != 0.0;
+    return e.rail && e.rectangular && e.rail_step != 0.0;
 }
 
 fn next_rail_edge(e: Exc, j: Jumps) -> f32 {
@@ -274,7 +229,7 @@ fn next_rail_edge(e: Exc, j: Jumps) -> f32 {
 }
 
 fn next_brake_cut(e: Exc, j: Jumps) -> f32 {
-    return select(NO_JUMP, e.brake_start + e.end_t, e.brk && (j.flags & 2u) == 0u);
+    return select(NO_JUMP, e.brake_start + e.end, e.braking && (j.flags & 2u) == 0u);
 }
 
 fn next_jump(e: Exc, j: Jumps) -> f32 {
@@ -301,8 +256,8 @@ fn take_jump(e: Exc, j: ptr<function, Jumps>) -> Jump {
     out.t = rail_t;
     let up = ((*j).flags & 1u) != 0u;
     let sgn = select(1.0, -1.0, up);
-    out.du.z = sgn * e.k3 * e.step_h;
-    out.du.w = sgn * e.k4 * e.step_h;
+    out.du.z = sgn * e.k3 * e.rail_step;
+    out.du.w = sgn * e.k4 * e.rail_step;
     if (up) {
         (*j).rail_m = (*j).rail_m + 1u;
         (*j).flags = (*j).flags & ~1u;
@@ -336,19 +291,19 @@ fn jump_phi(lr: f32, li: f32, tau: f32) -> vec2<f32> {
 // from the jump state; `turns` is the eccentric angle in turns (any range).
 fn signals(e: Exc, t: f32, turns: f32, j: Jumps) -> vec4<f32> {
     var u = vec4<f32>(0.0, 0.0, 0.0, 0.0);
-    if (e.ecc) {
+    if (e.eccentric) {
         // Reduce to [-1/2, 1/2] turn first: the trigonometric builtins are only
         // accurate near zero on GPUs.
         let a = TAU * (turns - round(turns));
         u.x = e.ecc_k * cos(a) - e.ecc_c * sin(a);
     }
-    if (e.brk && (j.flags & 2u) == 0u) {
+    if (e.braking && (j.flags & 2u) == 0u) {
         u.y = torque_uncut(e, t);
     }
     if (e.rail) {
         var m = vec2<f32>(0.0, 0.0);
-        if (e.rect) {
-            m.x = select(0.0, e.step_h, (j.flags & 1u) != 0u);
+        if (e.rectangular) {
+            m.x = select(0.0, e.rail_step, (j.flags & 1u) != 0u);
         } else {
             m = haversine(e, t);
         }

@@ -149,7 +149,8 @@ pub struct Excitation {
     pub end: f64,
     pub decay: f64,
     pub rail: bool,
-    pub step: f64,
+    /// Rail joint step height, m.
+    pub rail_step: f64,
     /// Absolute time of the first joint, s.
     pub rail_start: f64,
     /// L_r / v, s.
@@ -183,7 +184,7 @@ impl Excitation {
             end: x.braking.end,
             decay: x.braking.decay,
             rail: x.rail.enabled,
-            step: x.rail.step,
+            rail_step: x.rail.step,
             rail_start: p.sim.settle + x.rail.first_joint,
             period: x.rail.rail_length / v,
             pulse: x.rail.joint_length / v,
@@ -252,12 +253,12 @@ impl Excitation {
         if self.rectangular {
             // The step pair's derivative is a pair of impulses; they are dropped (the paper's
             // c u' term is then zero), the k u term carries the pulse.
-            (self.step, 0.0)
+            (self.rail_step, 0.0)
         } else {
             let w = 2.0 * std::f64::consts::PI / self.pulse;
             (
-                0.5 * self.step * (1.0 - (w * phase).cos()),
-                0.5 * self.step * w * (w * phase).sin(),
+                0.5 * self.rail_step * (1.0 - (w * phase).cos()),
+                0.5 * self.rail_step * w * (w * phase).sin(),
             )
         }
     }
@@ -305,7 +306,7 @@ impl Excitation {
         };
         let (k3, k4) = if self.rail {
             let (d, v) = if self.rectangular {
-                (if j.rail_up { self.step } else { 0.0 }, 0.0)
+                (if j.rail_up { self.rail_step } else { 0.0 }, 0.0)
             } else {
                 self.rail_motion(t)
             };
@@ -375,7 +376,7 @@ impl Jumps {
                 j.brake_next = cut;
             }
         }
-        if e.rail && e.rectangular && e.step != 0.0 {
+        if e.rail && e.rectangular && e.rail_step != 0.0 {
             let tau = t_start - e.rail_start;
             if tau < 0.0 {
                 j.rail_next = e.rail_start;
@@ -424,8 +425,8 @@ impl Jumps {
         }
         let t = self.rail_next;
         let sign = if self.rail_up { -1.0 } else { 1.0 };
-        du[2] = sign * e.k3 * e.step;
-        du[3] = sign * e.k4 * e.step;
+        du[2] = sign * e.k3 * e.rail_step;
+        du[3] = sign * e.k4 * e.rail_step;
         if self.rail_up {
             self.rail_m += 1.0;
             self.rail_next = e.rail_start + self.rail_m * e.period;

@@ -63,37 +63,6 @@ impl Scratch {
     }
 }
 
-impl Excitation {
-    /// Reads the excitation constants back from a packed header.
-    pub fn from_header(d: &[f64]) -> Excitation {
-        Excitation {
-            eccentric: d[h::ECC_ON] != 0.0,
-            ecc_k: d[h::ECC_K],
-            ecc_c: d[h::ECC_C],
-            omega: d[h::OMEGA],
-            phase: d[h::PHASE],
-            phase_t0: d[h::ECC_T0],
-            braking: d[h::BRK_ON] != 0.0,
-            torque_max: d[h::TORQUE],
-            brake_start: d[h::BRK_START],
-            rise: d[h::RISE],
-            hold_end: d[h::HOLD],
-            end: d[h::END],
-            decay: d[h::DECAY],
-            rail: d[h::RAIL_ON] != 0.0,
-            step: d[h::STEP],
-            rail_start: d[h::RAIL_START],
-            period: d[h::PERIOD],
-            pulse: d[h::PULSE],
-            rectangular: d[h::RECT] != 0.0,
-            k3: d[h::K3],
-            c3: d[h::C3],
-            k4: d[h::K4],
-            c4: d[h::C4],
-        }
-    }
-}
-
 /// Why a packed buffer cannot be run.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct BadPacking;

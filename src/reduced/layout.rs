@@ -1,8 +1,10 @@
 //! The packed per-variant reduced model: ONE flat array layout shared by the CPU
 //! integrator (f64) and the WGSL shaders (f32). Everything a run needs is inside: the
 //! discrete RK4 propagator per complex mode, the output rows, the feedthrough, the static
-//! stresses and the excitation constants. The WGSL side receives these offsets as
-//! generated constants (`wgsl_constants`), so there is no second definition to drift.
+//! stresses and the excitation constants. The header is declared once (`header!`, and
+//! the excitation's fields in it once, `excitation_header!`): the packer, the CPU reader
+//! and the WGSL side's constants, `struct Exc` and `load_exc` (`wgsl_constants`,
+//! `wgsl_excitation`) are generated from it, so there is no second definition to drift.
 //!
 //! ```text
 //! [0 .. HEADER)                       header (indices below; integers stored exactly)
@@ -31,7 +33,7 @@
 //! reader holding a block alone subtracts the block's start (`h::OFF_P_RE` or
 //! `h::OFF_CZ_RE`). Nothing depends on the order of the slots.
 
-use crate::excitation::INPUTS;
+use crate::excitation::{Excitation, INPUTS};
 
 /// Bump when the meaning or order of any field changes.
 pub const LAYOUT_VERSION: u32 = 3;
@@ -39,64 +41,174 @@ pub const LAYOUT_VERSION: u32 = 3;
 /// Outputs are accumulated in blocks of this many (the cz stride is a multiple of it).
 pub const OUTPUT_BLOCK: usize = 8;
 
-/// Header field indices.
-pub mod h {
-    pub const VERSION: usize = 0;
-    pub const SLOTS: usize = 1;
-    pub const OUTPUTS: usize = 2;
+/// Declares the header fields once: each becomes a constant of [`h`] (its index) and an
+/// entry of `h::FIELDS`, from which the shader's `H_*` constants are generated.
+macro_rules! header {
+    ($(#[$len_doc:meta])* LEN = $len:literal; $($(#[$doc:meta])* $name:ident = $at:literal;)*) => {
+        /// Header field indices.
+        pub mod h {
+            $($(#[$doc])* pub const $name: usize = $at;)*
+            $(#[$len_doc])*
+            pub const LEN: usize = $len;
+            /// Every field by name, in index order (the shader gets each as `H_<name>`).
+            pub const FIELDS: &[(&str, usize)] = &[$((stringify!($name), $name)),*];
+        }
+    };
+}
+
+header! {
+    /// Number of header fields (44..48 reserved).
+    LEN = 48;
+    VERSION = 0;
+    SLOTS = 1;
+    OUTPUTS = 2;
     /// n, segments per rope section.
-    pub const SEGMENTS: usize = 3;
-    pub const DT: usize = 4;
-    pub const STEPS: usize = 5;
+    SEGMENTS = 3;
+    DT = 4;
+    STEPS = 5;
     /// First step index (1-based: the state after step k is at t = k dt) inside the window.
-    pub const WINDOW_START: usize = 6;
+    WINDOW_START = 6;
     /// Hoist rope breaking strength, Pa.
-    pub const BREAKING: usize = 7;
-    pub const ECC_ON: usize = 8;
-    pub const ECC_K: usize = 9;
-    pub const ECC_C: usize = 10;
-    pub const OMEGA: usize = 11;
-    pub const PHASE: usize = 12;
-    pub const BRK_ON: usize = 13;
-    pub const TORQUE: usize = 14;
-    pub const BRK_START: usize = 15;
-    pub const RISE: usize = 16;
-    pub const HOLD: usize = 17;
-    pub const END: usize = 18;
-    pub const DECAY: usize = 19;
-    pub const RAIL_ON: usize = 20;
-    pub const STEP: usize = 21;
-    pub const RAIL_START: usize = 22;
-    pub const PERIOD: usize = 23;
-    pub const PULSE: usize = 24;
-    pub const RECT: usize = 25;
-    pub const K3: usize = 26;
-    pub const C3: usize = 27;
-    pub const K4: usize = 28;
-    pub const C4: usize = 29;
+    BREAKING = 7;
+    ECC_ON = 8;
+    ECC_K = 9;
+    ECC_C = 10;
+    OMEGA = 11;
+    PHASE = 12;
+    BRK_ON = 13;
+    TORQUE = 14;
+    BRK_START = 15;
+    RISE = 16;
+    HOLD = 17;
+    END = 18;
+    DECAY = 19;
+    RAIL_ON = 20;
+    /// Rail joint step height, m.
+    RAIL_STEP = 21;
+    RAIL_START = 22;
+    PERIOD = 23;
+    PULSE = 24;
+    RECT = 25;
+    K3 = 26;
+    C3 = 27;
+    K4 = 28;
+    C4 = 29;
     /// Offsets of the arrays below, so readers (the shader) need no layout arithmetic.
-    pub const OFF_P_RE: usize = 30;
-    pub const OFF_P_IM: usize = 31;
-    pub const OFF_A: usize = 32;
-    pub const OFF_CZ_RE: usize = 33;
-    pub const OFF_CZ_IM: usize = 34;
-    pub const OFF_D: usize = 35;
-    pub const OFF_ST_TOP: usize = 36;
-    pub const OFF_ST_BOT: usize = 37;
+    OFF_P_RE = 30;
+    OFF_P_IM = 31;
+    OFF_A = 32;
+    OFF_CZ_RE = 33;
+    OFF_CZ_IM = 34;
+    OFF_D = 35;
+    OFF_ST_TOP = 36;
+    OFF_ST_BOT = 37;
     /// Row stride of cz: outputs rounded up to a multiple of OUTPUT_BLOCK.
-    pub const CZ_STRIDE: usize = 38;
+    CZ_STRIDE = 38;
     /// Time at which the eccentric phase is PHASE (the window opening), s.
-    pub const ECC_T0: usize = 39;
+    ECC_T0 = 39;
     /// 1: the run starts from the periodic steady state of the eccentric input at
     /// FIRST_STEP (see `integrate::steady_state`); 0: from rest (z = 0) at FIRST_STEP = 0.
-    pub const STEADY: usize = 40;
+    STEADY = 40;
     /// Steps 1..=FIRST_STEP are not integrated: the state at t = FIRST_STEP dt is the
     /// initial state (exact: no transient input acts before the window opens).
-    pub const FIRST_STEP: usize = 41;
-    pub const OFF_LAM_RE: usize = 42;
-    pub const OFF_LAM_IM: usize = 43;
-    /// Number of header fields (44..48 reserved).
-    pub const LEN: usize = 48;
+    FIRST_STEP = 41;
+    OFF_LAM_RE = 42;
+    OFF_LAM_IM = 43;
+}
+
+// Every field inside the header, each index once.
+const _: () = {
+    let f = h::FIELDS;
+    let mut i = 0;
+    while i < f.len() {
+        assert!(f[i].1 < h::LEN);
+        let mut j = 0;
+        while j < i {
+            assert!(f[i].1 != f[j].1);
+            j += 1;
+        }
+        i += 1;
+    }
+};
+
+/// How an excitation field is stored in the header: `value` as is, `flag` as 1.0 / 0.0.
+macro_rules! stored {
+    (read value, $x:expr) => {
+        $x
+    };
+    (read flag, $x:expr) => {
+        $x != 0.0
+    };
+    (write value, $x:expr) => {
+        $x
+    };
+    (write flag, $x:expr) => {
+        if $x {
+            1.0
+        } else {
+            0.0
+        }
+    };
+    (is_flag value) => {
+        false
+    };
+    (is_flag flag) => {
+        true
+    };
+}
+
+/// Declares the excitation's header fields once, each as `header field => field of
+/// Excitation: how it is stored`: the packer ([`Excitation::write_header`]), the reader
+/// ([`Excitation::from_header`], which must name every field of the struct) and the
+/// shader's `Exc` struct with its loader ([`Layout::wgsl_excitation`]) are generated from
+/// the one list.
+macro_rules! excitation_header {
+    ($($at:ident => $field:ident: $kind:ident,)*) => {
+        impl Excitation {
+            /// Reads the excitation constants back from a packed header.
+            pub fn from_header(d: &[f64]) -> Excitation {
+                Excitation {
+                    $($field: stored!(read $kind, d[h::$at]),)*
+                }
+            }
+
+            /// Writes the excitation constants into a packed header.
+            pub fn write_header(&self, d: &mut [f64]) {
+                $(d[h::$at] = stored!(write $kind, self.$field);)*
+            }
+        }
+
+        /// The shader's view of each excitation field: (member of `Exc`, header field,
+        /// stored as a flag).
+        const EXCITATION_FIELDS: &[(&str, &str, bool)] =
+            &[$((stringify!($field), stringify!($at), stored!(is_flag $kind)),)*];
+    };
+}
+
+excitation_header! {
+    ECC_ON => eccentric: flag,
+    ECC_K => ecc_k: value,
+    ECC_C => ecc_c: value,
+    OMEGA => omega: value,
+    PHASE => phase: value,
+    ECC_T0 => phase_t0: value,
+    BRK_ON => braking: flag,
+    TORQUE => torque_max: value,
+    BRK_START => brake_start: value,
+    RISE => rise: value,
+    HOLD => hold_end: value,
+    END => end: value,
+    DECAY => decay: value,
+    RAIL_ON => rail: flag,
+    RAIL_STEP => rail_step: value,
+    RAIL_START => rail_start: value,
+    PERIOD => period: value,
+    PULSE => pulse: value,
+    RECT => rectangular: flag,
+    K3 => k3: value,
+    C3 => c3: value,
+    K4 => k4: value,
+    C4 => c4: value,
 }
 
 /// Output rows in packed order.
@@ -221,51 +333,10 @@ impl Layout {
         ));
         s.push_str(&format!("const INPUTS: u32 = {}u;\n", INPUTS));
         s.push_str(&format!("const HEADER_LEN: u32 = {}u;\n", h::LEN));
+        for &(name, v) in h::FIELDS {
+            s.push_str(&format!("const H_{name}: u32 = {v}u;\n"));
+        }
         for (name, v) in [
-            ("H_VERSION", h::VERSION),
-            ("H_SLOTS", h::SLOTS),
-            ("H_OUTPUTS", h::OUTPUTS),
-            ("H_SEGMENTS", h::SEGMENTS),
-            ("H_DT", h::DT),
-            ("H_STEPS", h::STEPS),
-            ("H_WINDOW_START", h::WINDOW_START),
-            ("H_BREAKING", h::BREAKING),
-            ("H_ECC_ON", h::ECC_ON),
-            ("H_ECC_K", h::ECC_K),
-            ("H_ECC_C", h::ECC_C),
-            ("H_OMEGA", h::OMEGA),
-            ("H_PHASE", h::PHASE),
-            ("H_BRK_ON", h::BRK_ON),
-            ("H_TORQUE", h::TORQUE),
-            ("H_BRK_START", h::BRK_START),
-            ("H_RISE", h::RISE),
-            ("H_HOLD", h::HOLD),
-            ("H_END", h::END),
-            ("H_DECAY", h::DECAY),
-            ("H_RAIL_ON", h::RAIL_ON),
-            ("H_STEP", h::STEP),
-            ("H_RAIL_START", h::RAIL_START),
-            ("H_PERIOD", h::PERIOD),
-            ("H_PULSE", h::PULSE),
-            ("H_RECT", h::RECT),
-            ("H_K3", h::K3),
-            ("H_C3", h::C3),
-            ("H_K4", h::K4),
-            ("H_C4", h::C4),
-            ("H_OFF_P_RE", h::OFF_P_RE),
-            ("H_OFF_P_IM", h::OFF_P_IM),
-            ("H_OFF_A", h::OFF_A),
-            ("H_OFF_CZ_RE", h::OFF_CZ_RE),
-            ("H_OFF_CZ_IM", h::OFF_CZ_IM),
-            ("H_OFF_D", h::OFF_D),
-            ("H_OFF_ST_TOP", h::OFF_ST_TOP),
-            ("H_OFF_ST_BOT", h::OFF_ST_BOT),
-            ("H_CZ_STRIDE", h::CZ_STRIDE),
-            ("H_ECC_T0", h::ECC_T0),
-            ("H_STEADY", h::STEADY),
-            ("H_FIRST_STEP", h::FIRST_STEP),
-            ("H_OFF_LAM_RE", h::OFF_LAM_RE),
-            ("H_OFF_LAM_IM", h::OFF_LAM_IM),
             ("OUT_CABIN", OUT_CABIN),
             ("OUT_FRAME", OUT_FRAME),
             ("OUT_STRESS", OUT_STRESS),
@@ -273,5 +344,56 @@ impl Layout {
             s.push_str(&format!("const {name}: u32 = {v}u;\n"));
         }
         s
+    }
+
+    /// The shader's view of the excitation header: `struct Exc` (one member per field of
+    /// [`Excitation`], f32 or bool) and `fn load_exc(b: u32) -> Exc`, which reads the
+    /// header that starts at word `b` of the shader's `inp` binding.
+    pub fn wgsl_excitation() -> String {
+        let mut s = String::from(
+            "// Generated from src/reduced/layout.rs (excitation_header!): do not edit by hand.\n",
+        );
+        s.push_str("struct Exc {\n");
+        for &(member, _, flag) in EXCITATION_FIELDS {
+            let ty = if flag { "bool" } else { "f32" };
+            s.push_str(&format!("    {member}: {ty},\n"));
+        }
+        s.push_str("}\n\nfn load_exc(b: u32) -> Exc {\n    var e: Exc;\n");
+        for &(member, at, flag) in EXCITATION_FIELDS {
+            let test = if flag { " != 0.0" } else { "" };
+            s.push_str(&format!("    e.{member} = inp[b + H_{at}]{test};\n"));
+        }
+        s.push_str("    return e;\n}\n");
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{Params, PulseShape};
+
+    #[test]
+    fn the_excitation_header_reads_back_what_was_written() {
+        let mut p = Params::paper();
+        let x = &mut p.excitation;
+        (x.eccentric.enabled, x.braking.enabled, x.rail.enabled) = (true, false, true);
+        x.rail.shape = PulseShape::Rectangular;
+        let e = Excitation::new(&p);
+        let mut d = vec![f64::NAN; h::LEN];
+        e.write_header(&mut d);
+        assert_eq!(Excitation::from_header(&d), e);
+        // Every header word the excitation writes is one the shader reads, by its name.
+        let wgsl = Layout::wgsl_excitation();
+        let constants = Layout::wgsl_constants();
+        for (i, v) in d.iter().enumerate() {
+            let Some(&(name, _)) = h::FIELDS.iter().find(|f| f.1 == i) else {
+                assert!(v.is_nan(), "word {i} written but not a field");
+                continue;
+            };
+            let read = format!("inp[b + H_{name}]");
+            assert_eq!(!v.is_nan(), wgsl.contains(&read), "{name}");
+            assert!(constants.contains(&format!("const H_{name}: u32 = {i}u;")));
+        }
     }
 }
