@@ -7,7 +7,7 @@
 // FATIGUE_STACK, TOPK, ...) and the backend bounds (MAX_SLOTS, MAX_OUTPUTS, WG_*,
 // PP_HYSTERESIS) are NOT defined here: the host prepends a prelude generated from
 // src/reduced/layout.rs, src/backend/gpu/regions.rs and src/backend/gpu/shader.rs.
-// Mirrors src/integrate/mod.rs `run_body` (the reference), src/excitation/mod.rs
+// Mirrors src/integrate/kernel.rs `run_body` (the reference), src/excitation/mod.rs
 // `Excitation::signals_between_jumps` / `Jumps`, and src/metrics (`Accumulator`,
 // `HalfCyclePp`, `Decimator`, `vibration_duration`, `fatigue::Counter`).
 //

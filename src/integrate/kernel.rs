@@ -1,0 +1,419 @@
+//! The step loop ([`run`], [`run_kernel`]; the body is `run_body`): a chunk of steps of
+//! the state recursion, then the chunk's outputs for the observer, the eccentric phase by
+//! rotations anchored every [`ANCHOR`] steps, input jumps taken exactly where they fall;
+//! and what a worker keeps across variants ([`Scratch`]).
+
+use super::arith::{Fused, Plain};
+use super::jumps::take_jumps;
+use super::lanes::{carry, Group, Lanes, Line, CHUNK};
+use super::observer::{Observer, Rows, SteadyOutputs};
+use super::product::{Product, Wanted};
+use super::recursion::{advance, Forcing};
+use super::steady::steady_state;
+use crate::excitation::{Excitation, Jumps, INPUTS};
+use crate::reduced::complex_modes::C64;
+use crate::reduced::layout::{h, Layout};
+
+/// Per-worker buffers, reused across variants.
+#[derive(Debug, Default, Clone)]
+pub struct Scratch {
+    zre: Vec<f64>,
+    zim: Vec<f64>,
+    /// Outputs of one chunk of steps, [step][cz stride].
+    y: Vec<f64>,
+    /// The slots in lane order and their output rows (see [`Lanes`]).
+    lanes: Lanes,
+    /// The states of one chunk of steps, group by group (see [`Lanes`]), two groups to
+    /// a [`Line`].
+    x: Vec<Line>,
+    /// Inputs of one chunk of steps.
+    u: Vec<[f64; INPUTS]>,
+    /// Forcing of one chunk of steps: per active input its values at t and t + dt/2.
+    f: Vec<Forcing>,
+    /// Steady-state output amplitudes (see [`SteadyOutputs`]).
+    amp: Vec<C64>,
+    /// Output jump of one input jump (see [`Observer::jump`]).
+    dy: Vec<f64>,
+    /// The eccentric phase's rotations by m dt / 2, m = 0..=2 CHUNK (see `run_body`).
+    turns: Vec<Phasor>,
+    /// Start from the state already in `zre`/`zim` instead of rest (tests, free vibration).
+    keep_state: bool,
+}
+
+impl Scratch {
+    /// The complex modal state (re, im) after the last run.
+    pub fn state(&self) -> (&[f64], &[f64]) {
+        (&self.zre, &self.zim)
+    }
+
+    /// Sets an initial modal state for the next run (instead of rest). The state of a
+    /// slot with a real eigenvalue is real: its imaginary part is not carried.
+    pub fn set_initial_state(&mut self, zre: &[f64], zim: &[f64]) {
+        self.zre = zre.to_vec();
+        self.zim = zim.to_vec();
+        self.keep_state = true;
+    }
+}
+
+/// Why a packed buffer cannot be run.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BadPacking;
+
+/// Which arithmetic the step loop uses: `Fma` fuses every a * b + c (one rounding) and
+/// needs AVX2 + FMA; `Portable` is plain multiply and add, compiled for the baseline
+/// target. Both run the same loop; they agree to round-off (a test holds them to 1e-12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    Portable,
+    Fma,
+}
+
+impl Kernel {
+    /// The fastest kernel this CPU runs.
+    pub fn best() -> Kernel {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                return Kernel::Fma;
+            }
+        }
+        Kernel::Portable
+    }
+
+    /// Whether this CPU can run the kernel.
+    pub fn available(self) -> bool {
+        self == Kernel::Portable || Kernel::best() == Kernel::Fma
+    }
+}
+
+/// Integrates one packed variant from its initial state (rest, or the periodic steady
+/// state: header STEADY / FIRST_STEP), calling `obs` after every step.
+pub fn run<O: Observer>(
+    packed: &[f64],
+    scratch: &mut Scratch,
+    obs: &mut O,
+) -> Result<(), BadPacking> {
+    run_kernel(Kernel::best(), packed, scratch, obs)
+}
+
+/// [`run`] on a chosen kernel; a kernel this CPU lacks runs the portable one.
+pub fn run_kernel<O: Observer>(
+    kernel: Kernel,
+    packed: &[f64],
+    scratch: &mut Scratch,
+    obs: &mut O,
+) -> Result<(), BadPacking> {
+    let layout = Layout::from_header(packed).ok_or(BadPacking)?;
+    #[cfg(target_arch = "x86_64")]
+    {
+        if kernel == Kernel::Fma && kernel.available() {
+            // SAFETY: the CPU supports the features the function was compiled for.
+            unsafe { run_fma(packed, layout, scratch, obs) };
+            return Ok(());
+        }
+    }
+    let _ = kernel;
+    run_body::<Plain, O>(packed, layout, scratch, obs);
+    Ok(())
+}
+
+/// The loop compiled with AVX2 + FMA (4-wide lanes, fused multiply-add). AVX-512 is not
+/// enabled: an AVX-512 build measured 1.7x slower on a Zen 4 test machine.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+pub(super) unsafe fn run_fma<O: Observer>(
+    packed: &[f64],
+    layout: Layout,
+    scratch: &mut Scratch,
+    obs: &mut O,
+) {
+    run_body::<Fused, O>(packed, layout, scratch, obs)
+}
+
+/// Rotates (cos, sin) of the eccentric phase by fixed angles: two sin/cos per step would
+/// cost more than the whole state update.
+#[derive(Debug, Default, Clone, Copy)]
+pub(super) struct Phasor {
+    c: f64,
+    s: f64,
+}
+
+impl Phasor {
+    pub(super) fn at(angle: f64) -> Phasor {
+        Phasor {
+            c: angle.cos(),
+            s: angle.sin(),
+        }
+    }
+
+    #[inline(always)]
+    pub(super) fn rotate(self, by: Phasor) -> Phasor {
+        Phasor {
+            c: self.c * by.c - self.s * by.s,
+            s: self.s * by.c + self.c * by.s,
+        }
+    }
+}
+
+/// Puts the initial state at step `first` into `scratch` and tells `obs`: the state set by
+/// [`Scratch::set_initial_state`], else the periodic steady state (header STEADY), else
+/// rest.
+pub(super) fn start<O: Observer>(
+    d: &[f64],
+    first: u64,
+    slots: usize,
+    scratch: &mut Scratch,
+    obs: &mut O,
+) {
+    if std::mem::take(&mut scratch.keep_state) {
+        scratch.zre.resize(slots, 0.0);
+        scratch.zim.resize(slots, 0.0);
+        obs.begin(first + 1, None);
+        return;
+    }
+    scratch.zre.clear();
+    scratch.zim.clear();
+    scratch.zre.resize(slots, 0.0);
+    scratch.zim.resize(slots, 0.0);
+    let rot = if d[h::STEADY] != 0.0 {
+        steady_state(
+            d,
+            first,
+            &mut scratch.zre,
+            &mut scratch.zim,
+            &mut scratch.amp,
+        )
+    } else {
+        None
+    };
+    match rot {
+        Some(rot) => {
+            let steady = SteadyOutputs {
+                rot,
+                amp: &scratch.amp,
+            };
+            obs.begin(first + 1, Some(steady));
+        }
+        None => {
+            // Rest (or no steady state: `Prepared` refuses that before a run).
+            scratch.zre.fill(0.0);
+            scratch.zim.fill(0.0);
+            obs.begin(first + 1, None);
+        }
+    }
+}
+
+/// Steps between exact evaluations of the eccentric phase, from the run's first step
+/// (see `run_body`): a multiple of [`CHUNK`]; a sin and a cos per anchor cost nothing
+/// per step.
+pub(super) const ANCHOR: u64 = 64 * CHUNK as u64;
+
+/// What turns a chunk of buffered states into outputs for the observer. A method, not a
+/// closure: a closure would not inherit `run_fma`'s target features (its `mul_add`
+/// would become a library call).
+pub(super) struct Chunk<'a> {
+    pub(super) lanes: &'a Lanes,
+    pub(super) outputs: usize,
+    pub(super) dt: f64,
+}
+
+impl Chunk<'_> {
+    /// The outputs of the `n` buffered steps ending at `last`, handed to `obs` in order.
+    /// Before the observer needs them (an accumulator before the window) only the
+    /// accelerations are computed.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn flush<A: Product, O: Observer>(
+        &self,
+        n: usize,
+        last: u64,
+        x: &[Group],
+        uc: &[[f64; INPUTS]],
+        yc: &mut [f64],
+        obs: &mut O,
+    ) {
+        if n == 0 {
+            return;
+        }
+        let (stride, o) = (self.lanes.ystride, self.outputs);
+        // Before the observer needs them only the accelerations.
+        let want = Wanted {
+            stresses: obs.needs_all_outputs(last),
+            frame: obs.needs_frame(),
+        };
+        A::chunk_outputs(self.lanes, x, uc, (want, n), yc);
+        let rows = Rows::new(&yc[..n * stride], stride, o);
+        obs.observe_chunk(last + 1 - n as u64, self.dt, rows, &uc[..n]);
+    }
+}
+
+/// The run: packs the lane view, sets the initial state, then steps chunk by chunk (the
+/// eccentric-only fast path, then the general loop that takes input jumps exactly) and
+/// leaves the final state in `scratch`.
+///
+/// One function, as the hot kernel: the loop state (the eccentric phase's base and its
+/// rotations, the jump cursor, the chunk's fill counters `n` / `done`, the carried
+/// inputs) lives in locals, in registers, across the whole run; split, it would travel
+/// through a struct or a dozen `&mut` parameters on the per-step path. Inlined into
+/// `run_fma`, all of it is compiled with AVX2 + FMA.
+#[inline(always)]
+fn run_body<A: Product, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, obs: &mut O) {
+    let (s, o) = (l.slots, l.outputs);
+    let dt = d[h::DT];
+    let steps = d[h::STEPS] as u64;
+    let first = (d[h::FIRST_STEP] as u64).min(steps);
+    let exc = Excitation::from_header(d);
+    scratch.amp.clear();
+    scratch.amp.resize(o, C64::new(0.0, 0.0));
+    scratch.dy.clear();
+    scratch.dy.resize(o, 0.0);
+    scratch.lanes.pack(d, l);
+    let x_len = scratch.lanes.groups() * (CHUNK + 1);
+    scratch.x.clear();
+    scratch.x.resize(x_len.div_ceil(2), Line::default());
+    scratch.y.clear();
+    scratch.y.resize(CHUNK * scratch.lanes.ystride, 0.0);
+    scratch.u.clear();
+    scratch.u.resize(CHUNK, [0.0; INPUTS]);
+    scratch.f.clear();
+    scratch.f.resize(CHUNK, [[0.0; 2]; INPUTS]);
+    let half = 0.5 * exc.omega * dt;
+    scratch.turns.clear();
+    scratch
+        .turns
+        .extend((0..=2 * CHUNK).map(|m| Phasor::at(m as f64 * half)));
+    start(d, first, s, scratch, obs);
+    let lanes = &scratch.lanes;
+    let zre = &mut scratch.zre[..s];
+    let zim = &mut scratch.zim[..s];
+    let x: &mut [Group] = &mut bytemuck::cast_slice_mut(&mut scratch.x[..])[..x_len];
+    let (yc, uc) = (&mut scratch.y[..], &mut scratch.u[..]);
+    let fc = &mut scratch.f[..];
+    let dy = &mut scratch.dy[..o];
+    let chunk = Chunk {
+        lanes,
+        outputs: o,
+        dt,
+    };
+
+    // The eccentric phase at the step `base` (moved on every CHUNK steps, by one rotation
+    // or, at multiples of ANCHOR, exactly, so round-off cannot drift it) and its
+    // rotations by m dt / 2, m = 0..=2 CHUNK: each step's phases at its middle and end
+    // are one rotation of the base each. A rotation step by step put two complex
+    // products per step on one dependency chain.
+    let turns = &scratch.turns[..];
+    let t_start = first as f64 * dt;
+    let ph = Phasor::at(exc.eccentric_angle(t_start));
+    let (mut base, mut ph_base) = (first, ph);
+    // The base phase at step `at` (a multiple of CHUNK after the first) from the one
+    // CHUNK steps before.
+    let next_base = |prev: Phasor, at: u64| {
+        if (at - first).is_multiple_of(ANCHOR) {
+            Phasor::at(exc.eccentric_angle(at as f64 * dt))
+        } else {
+            prev.rotate(turns[2 * CHUNK])
+        }
+    };
+    let ecc = |p: Phasor| exc.ecc_k * p.c - exc.ecc_c * p.s;
+    // Every jump at or before the start is already in the levels; later ones are taken
+    // exactly in the step that contains them.
+    let mut jumps = Jumps::new(&exc, t_start);
+    let signals = |t: f64, p: Phasor, j: &Jumps| {
+        let [_, torque, k3, k4] = exc.signals_between_jumps(t, j);
+        let e = if exc.eccentric { ecc(p) } else { 0.0 };
+        [e, torque, k3, k4]
+    };
+    // The inputs at the start of the chunk's first step (later steps start where the
+    // previous row of `uc` ends). Each step's end values are written straight into `uc`
+    // and read back scalar by scalar: a copy of a freshly built array would load it
+    // 4-wide from four 8-byte stores, which the CPU cannot forward (a stall per step).
+    let mut u_carry = signals(t_start, ph, &jumps);
+    lanes.put(x, 0, zre, zim, &u_carry);
+    // Steps 0..n of the chunk have their inputs; the states up to `done` are computed.
+    let (mut n, mut done) = (0, 0);
+    // Without braking and rail inputs there are no jumps, and the eccentric input (the
+    // only one, if any) needs no time: whole chunks, each one's inputs in one loop
+    // straight from the phasor (the same values `signals` gives, without its
+    // bookkeeping), then its states and its outputs.
+    let mut from = first;
+    if !exc.braking && !exc.rail {
+        while from < steps {
+            let len = ((steps - from) as usize).min(CHUNK);
+            if from > first {
+                ph_base = next_base(ph_base, from);
+            }
+            if exc.eccentric {
+                // The only active input, at each step's start, middle and end.
+                let mut u0 = u_carry[0];
+                let rows = fc[..len].iter_mut().zip(&mut uc[..len]).enumerate();
+                for (k, (fk, uk)) in rows {
+                    let (uh, u1) = (
+                        ecc(ph_base.rotate(turns[2 * k + 1])),
+                        ecc(ph_base.rotate(turns[2 * k + 2])),
+                    );
+                    fk[0] = [u0, uh];
+                    *uk = [u1, 0.0, 0.0, 0.0];
+                    u0 = u1;
+                }
+            } else {
+                uc[..len].fill([0.0; INPUTS]);
+            }
+            if len < CHUNK {
+                // The last steps: the end below takes them.
+                n = len;
+                break;
+            }
+            from += CHUNK as u64;
+            advance::<A>(lanes, x, (0, CHUNK), fc);
+            chunk.flush::<A, O>(CHUNK, from, x, uc, yc, obs);
+            carry(x, CHUNK, 0);
+            u_carry = uc[CHUNK - 1];
+        }
+        from = steps;
+    }
+    for step in from + 1..=steps {
+        if step - base > CHUNK as u64 {
+            base += CHUNK as u64;
+            ph_base = next_base(ph_base, base);
+        }
+        let m = 2 * (step - base) as usize;
+        let (ph_h, ph_1) = (ph_base.rotate(turns[m - 1]), ph_base.rotate(turns[m]));
+        let (t0, t1) = ((step - 1) as f64 * dt, step as f64 * dt);
+        // In a step with a jump, uh and u1 continue the input across it (the jump
+        // itself is added exactly by `take_jumps` below).
+        let uh = signals(t0 + 0.5 * dt, ph_h, &jumps);
+        uc[n] = signals(t1, ph_1, &jumps);
+        let u0 = if n == 0 { &u_carry } else { &uc[n - 1] };
+        for (fk, &i) in fc[n].iter_mut().zip(&lanes.inputs) {
+            *fk = [u0[i], uh[i]];
+        }
+        if jumps.next_time() <= t1 {
+            // The observer hears of the jump after the steps before it and before this one.
+            advance::<A>(lanes, x, (done, n + 1), fc);
+            chunk.flush::<A, O>(n, step - 1, x, uc, yc, obs);
+            carry(x, n + 1, 1);
+            // The state after the step, with the input continued across the jump (what
+            // the recursion's shift used), corrected by the jump, then shifted by the
+            // input after it.
+            lanes.get(x, 1, zre, zim, &uc[n]);
+            (n, done) = (0, 1);
+            take_jumps(d, l, &exc, &mut jumps, (step, t1, dt), zre, zim, dy, obs);
+            uc[0] = signals(t1, ph_1, &jumps);
+            lanes.put(x, 1, zre, zim, &uc[0]);
+        }
+        n += 1;
+        if n == CHUNK {
+            advance::<A>(lanes, x, (done, n), fc);
+            chunk.flush::<A, O>(n, step, x, uc, yc, obs);
+            carry(x, CHUNK, 0);
+            u_carry = uc[CHUNK - 1];
+            (n, done) = (0, 0);
+        }
+    }
+    advance::<A>(lanes, x, (done, n), fc);
+    chunk.flush::<A, O>(n, steps, x, uc, yc, obs);
+    let u_end = if n == 0 { u_carry } else { uc[n - 1] };
+    lanes.get(x, n, zre, zim, &u_end);
+}

@@ -1,0 +1,331 @@
+//! The outputs of a chunk of steps: one register-blocked product of the buffered states
+//! and the output weights, the feedthrough added before each block is stored
+//! ([`chunk_outputs`], and [`chunk_outputs_fma`] with intrinsics).
+
+use super::arith::{madd4, Fused, Madd, Plain};
+use super::lanes::{Group, Lanes, Weights, CHUNK, LANES, QUAD};
+use crate::excitation::INPUTS;
+use crate::reduced::layout::OUT_STRESS;
+
+/// Steps the output product takes together: every block of them (their states stay in
+/// L1 while the weights stream past).
+pub(super) const PRODUCT_STEPS: usize = 12;
+/// Steps of one register block of the stress quads (times [`QUAD`] outputs: 3 x 4
+/// accumulators of 4 lanes, twelve 4-wide registers).
+pub(super) const STEP_BLOCK: usize = 3;
+/// The accelerations' block, the outputs before `OUT_STRESS` (cabin and frame): 2 x 6
+/// accumulators, or the cabin alone over [`PRODUCT_STEPS`] steps where the observer
+/// does not read the frame (a sweep's metrics do not).
+pub(super) const PAIR: usize = 2;
+pub(super) const PAIR_STEPS: usize = 6;
+const _: () = assert!(
+    CHUNK.is_multiple_of(PRODUCT_STEPS)
+        && PRODUCT_STEPS.is_multiple_of(PAIR_STEPS)
+        && PRODUCT_STEPS.is_multiple_of(STEP_BLOCK)
+        && OUT_STRESS == PAIR
+);
+
+/// The output product of the two kernels: [`chunk_outputs`], which the fused one
+/// computes with intrinsics ([`chunk_outputs_fma`]), the same operations in the same
+/// order.
+pub(super) trait Product: Madd {
+    /// The outputs of a chunk ([`chunk_outputs`]).
+    #[inline(always)]
+    fn chunk_outputs(
+        lanes: &Lanes,
+        x: &[Group],
+        u: &[[f64; INPUTS]],
+        want: (Wanted, usize),
+        y: &mut [f64],
+    ) where
+        Self: Sized,
+    {
+        chunk_outputs::<Self>(lanes, x, u, want, y)
+    }
+}
+
+impl Product for Plain {}
+
+impl Product for Fused {
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn chunk_outputs(
+        lanes: &Lanes,
+        x: &[Group],
+        u: &[[f64; INPUTS]],
+        want: (Wanted, usize),
+        y: &mut [f64],
+    ) {
+        // SAFETY: `Fused` is only used by `run_fma`, which runs only where the CPU has
+        // AVX2 and FMA (`Kernel::available`).
+        unsafe { chunk_outputs_fma(lanes, x, u, want, y) }
+    }
+}
+
+/// Which outputs of a chunk the observer reads (see [`Observer::needs_all_outputs`] and
+/// [`Observer::needs_frame`]); the cabin acceleration always.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Wanted {
+    pub(super) stresses: bool,
+    pub(super) frame: bool,
+}
+
+/// The wanted outputs of the chunk's steps `0..n` (rounded up to [`PRODUCT_STEPS`];
+/// the others hold stale values): `y[t * ystride + k]` for step t of the chunk, from the
+/// states at t + 1 in the chunk buffer `x` and the inputs `u[t]` at the same time (the
+/// feedthrough [`Lanes::d`]). Twelve steps at a time, every block of them. Each
+/// accumulator sums one output at one step lane-wise over the groups (whole-vector loads
+/// of weights and states, no broadcasts); the four lanes are added at the end, then the
+/// feedthrough of each active input in input order, before the block is stored (a
+/// separate pass over the stored outputs cost about a sixth of the product). Each
+/// output's sum is the same whatever block computes it.
+#[inline(always)]
+pub(super) fn chunk_outputs<A: Madd>(
+    lanes: &Lanes,
+    x: &[Group],
+    u: &[[f64; INPUTS]],
+    (want, n): (Wanted, usize),
+    y: &mut [f64],
+) {
+    let (groups, ys) = (lanes.groups(), lanes.ystride);
+    let quads = if want.stresses { lanes.stress_quads } else { 0 };
+    let block = |b: usize| {
+        let first = Lanes::block_start(b);
+        (
+            Block {
+                w: &lanes.w[b * groups..(b + 1) * groups],
+                d: &lanes.d[first..],
+                inputs: &lanes.inputs,
+                stride: ys,
+            },
+            first,
+        )
+    };
+    for t0 in (0..n.div_ceil(PRODUCT_STEPS)).map(|b| b * PRODUCT_STEPS) {
+        let (head, _) = block(0);
+        if want.frame {
+            for t in (t0..t0 + PRODUCT_STEPS).step_by(PAIR_STEPS) {
+                head.run::<A, PAIR_STEPS, PAIR>(x, &u[t..], t, &mut y[t * ys..]);
+            }
+        } else {
+            head.run::<A, PRODUCT_STEPS, 1>(x, &u[t0..], t0, &mut y[t0 * ys..]);
+        }
+        for q in 0..quads {
+            let (b, first) = block(1 + q);
+            for t in (t0..t0 + PRODUCT_STEPS).step_by(STEP_BLOCK) {
+                b.run::<A, STEP_BLOCK, QUAD>(x, &u[t..], t, &mut y[t * ys + first..]);
+            }
+        }
+    }
+}
+
+/// One register block of [`chunk_outputs`]: a block's weights `w` (by group), its
+/// feedthrough `d` (from the block's first output, a row of `stride` per active input).
+pub(super) struct Block<'a> {
+    pub(super) w: &'a [Weights],
+    pub(super) d: &'a [f64],
+    pub(super) inputs: &'a [usize],
+    pub(super) stride: usize,
+}
+
+impl Block<'_> {
+    /// The first K outputs of the block at the chunk's steps t0..t0 + S (inputs `u` from
+    /// step t0), into `y[t * stride + k]` (t, k from 0).
+    #[inline(always)]
+    pub(super) fn run<A: Madd, const S: usize, const K: usize>(
+        &self,
+        x: &[Group],
+        u: &[[f64; INPUTS]],
+        t0: usize,
+        y: &mut [f64],
+    ) {
+        let stride = self.stride;
+        let mut acc = [[[0.0; LANES]; K]; S];
+        for (g, w) in self.w.iter().enumerate() {
+            let at = g * (CHUNK + 1) + 1 + t0;
+            for (a, xt) in acc.iter_mut().zip(&x[at..at + S]) {
+                for (ak, wk) in a.iter_mut().zip(&w[..K]) {
+                    *ak = madd4::<A>(wk, xt, ak);
+                }
+            }
+        }
+        for ((t, a), ut) in acc.iter().enumerate().zip(u) {
+            for (k, (yk, ak)) in y[t * stride..t * stride + K].iter_mut().zip(a).enumerate() {
+                let mut v = (ak[0] + ak[1]) + (ak[2] + ak[3]);
+                for (m, &i) in self.inputs.iter().enumerate() {
+                    v = A::madd(self.d[m * stride + k], ut[i], v);
+                }
+                *yk = v;
+            }
+        }
+    }
+}
+
+/// [`chunk_outputs`] with AVX2 + FMA intrinsics (LLVM vectorises the portable loop
+/// across the outputs, shuffles per multiply-add, instead of across the lanes): the same
+/// blocks, the same operations in the same order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+pub(super) unsafe fn chunk_outputs_fma(
+    lanes: &Lanes,
+    x: &[Group],
+    u: &[[f64; INPUTS]],
+    (want, n): (Wanted, usize),
+    y: &mut [f64],
+) {
+    let (groups, ys) = (lanes.groups(), lanes.ystride);
+    let quads = if want.stresses { lanes.stress_quads } else { 0 };
+    let steps = n.div_ceil(PRODUCT_STEPS) * PRODUCT_STEPS;
+    let inputs = &lanes.inputs[..];
+    // The bounds, checked once for the raw reads and writes below.
+    assert!(
+        x.len() >= groups * (CHUNK + 1)
+            && steps <= CHUNK
+            && u.len() >= steps
+            && lanes.w.len() >= (1 + quads) * groups
+            && lanes.d.len() >= inputs.len() * ys
+            && inputs.iter().all(|&i| i < INPUTS)
+            && y.len() >= steps * ys
+            && Lanes::block_start(1 + quads) <= ys
+    );
+    let (xp, wp, dp, up, yp) = (
+        x.as_ptr().cast::<f64>(),
+        lanes.w.as_ptr().cast::<f64>(),
+        lanes.d.as_ptr(),
+        u.as_ptr().cast::<f64>(),
+        y.as_mut_ptr(),
+    );
+    // Block b's weights, and its feedthrough and outputs from step t on.
+    // SAFETY (of the offsets): inside `lanes.w`, `lanes.d`, `u` and `y` for the blocks
+    // and steps used below (asserted).
+    let at = |b: usize, t: usize| {
+        let first = Lanes::block_start(b);
+        let feed = Feed {
+            d: dp.add(first),
+            u: up.add(t * INPUTS),
+            inputs,
+            stride: ys,
+        };
+        (
+            wp.add(b * groups * QUAD * LANES),
+            feed,
+            yp.add(t * ys + first),
+        )
+    };
+    for t0 in (0..steps).step_by(PRODUCT_STEPS) {
+        // SAFETY: the blocks' weights and feedthrough, the states at steps t + 1.., the
+        // inputs and the outputs of steps t.. lie inside `lanes.w`, `lanes.d`, `x`, `u`
+        // and `y` (asserted).
+        if want.frame {
+            for t in (t0..t0 + PRODUCT_STEPS).step_by(PAIR_STEPS) {
+                let (w, f, yt) = at(0, t);
+                block_fma::<PAIR_STEPS, PAIR>(w, xp, groups, t, &f, yt);
+            }
+        } else {
+            let (w, f, yt) = at(0, t0);
+            block_fma::<PRODUCT_STEPS, 1>(w, xp, groups, t0, &f, yt);
+        }
+        for q in 0..quads {
+            for t in (t0..t0 + PRODUCT_STEPS).step_by(STEP_BLOCK) {
+                let (w, f, yt) = at(1 + q, t);
+                block_fma::<STEP_BLOCK, QUAD>(w, xp, groups, t, &f, yt);
+            }
+        }
+    }
+}
+
+/// What [`block_fma`] adds to its sums: the feedthrough of the block's first output
+/// (`d`, a row of `stride` per active input) times the inputs of its first step (`u`,
+/// [`INPUTS`] per step).
+#[cfg(target_arch = "x86_64")]
+pub(super) struct Feed<'a> {
+    pub(super) d: *const f64,
+    pub(super) u: *const f64,
+    pub(super) inputs: &'a [usize],
+    pub(super) stride: usize,
+}
+
+/// [`Block::run`] with intrinsics, from raw pointers: `wq` the block's weights of
+/// group 0, `y` the first output of step t0 (the row stride is the feedthrough's). S <= K
+/// keeps the states in registers and streams the weights, S > K the other way round:
+/// twelve accumulators either way.
+///
+/// # Safety
+/// AVX2 + FMA; `groups` groups of weights from `wq`, states of steps t0 + 1..=t0 + S
+/// of every group in `x`, K feedthrough values per active input and S steps of inputs in
+/// `f`, and S rows of K outputs from `y` in bounds.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+pub(super) unsafe fn block_fma<const S: usize, const K: usize>(
+    wq: *const f64,
+    x: *const f64,
+    groups: usize,
+    t0: usize,
+    f: &Feed,
+    y: *mut f64,
+) {
+    use std::arch::x86_64::*;
+    let stride = f.stride;
+    let mut acc = [[_mm256_setzero_pd(); K]; S];
+    for g in 0..groups {
+        let xg = x.add((g * (CHUNK + 1) + 1 + t0) * LANES);
+        let wg = wq.add(g * QUAD * LANES);
+        if S <= K {
+            let xv: [__m256d; S] = std::array::from_fn(|t| _mm256_loadu_pd(xg.add(t * LANES)));
+            for k in 0..K {
+                let wv = _mm256_loadu_pd(wg.add(k * LANES));
+                for (a, &v) in acc.iter_mut().zip(&xv) {
+                    a[k] = _mm256_fmadd_pd(wv, v, a[k]);
+                }
+            }
+        } else {
+            let wv: [__m256d; K] = std::array::from_fn(|k| _mm256_loadu_pd(wg.add(k * LANES)));
+            for (t, a) in acc.iter_mut().enumerate() {
+                let v = _mm256_loadu_pd(xg.add(t * LANES));
+                for (ak, &w) in a.iter_mut().zip(&wv) {
+                    *ak = _mm256_fmadd_pd(w, v, *ak);
+                }
+            }
+        }
+    }
+    for (t, a) in acc.iter().enumerate() {
+        let (out, ut) = (y.add(t * stride), f.u.add(t * INPUTS));
+        match a[..] {
+            [a0, a1, a2, a3] => {
+                // [a0_0 + a0_1, a1_0 + a1_1, a0_2 + a0_3, a1_2 + a1_3] and the same of
+                // a2, a3: the halves added give (a_k0 + a_k1) + (a_k2 + a_k3), as the
+                // portable sum.
+                let h01 = _mm256_hadd_pd(a0, a1);
+                let h23 = _mm256_hadd_pd(a2, a3);
+                let lo = _mm256_permute2f128_pd::<0x20>(h01, h23);
+                let hi = _mm256_permute2f128_pd::<0x31>(h01, h23);
+                let mut v = _mm256_add_pd(lo, hi);
+                for (m, &i) in f.inputs.iter().enumerate() {
+                    let d = _mm256_loadu_pd(f.d.add(m * stride));
+                    v = _mm256_fmadd_pd(d, _mm256_broadcast_sd(&*ut.add(i)), v);
+                }
+                _mm256_storeu_pd(out, v);
+            }
+            [a0, a1] => {
+                let h = _mm256_hadd_pd(a0, a1);
+                let mut v = _mm_add_pd(_mm256_castpd256_pd128(h), _mm256_extractf128_pd::<1>(h));
+                for (m, &i) in f.inputs.iter().enumerate() {
+                    let d = _mm_loadu_pd(f.d.add(m * stride));
+                    v = _mm_fmadd_pd(d, _mm_set1_pd(*ut.add(i)), v);
+                }
+                _mm_storeu_pd(out, v);
+            }
+            [a0] => {
+                let h = _mm256_hadd_pd(a0, a0);
+                let sum = _mm_add_pd(_mm256_castpd256_pd128(h), _mm256_extractf128_pd::<1>(h));
+                let mut v = _mm_cvtsd_f64(sum);
+                for (m, &i) in f.inputs.iter().enumerate() {
+                    v = (*f.d.add(m * stride)).mul_add(*ut.add(i), v);
+                }
+                *out = v;
+            }
+            _ => unreachable!("register blocks are 4, 2 or 1 outputs wide"),
+        }
+    }
+}
