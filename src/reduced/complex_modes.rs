@@ -282,13 +282,14 @@ fn shifted_schur(
 
 /// Complex modes of q'' + C q' + diag(omega2) q, sorted by |lambda|. `c` must be symmetric.
 ///
-/// Why not faer 0.24 (which has a dense nonsymmetric eigensolver with vectors): on the
-/// Intel dev box of an earlier session, one core, faer's `eigen()` took 0.57 / 53 / 357 ms
-/// at 2N = 50 / 330 / 810 (n = 5 / 40 / 100) and nalgebra's Schur form 0.34 / 57 / 842 ms;
-/// [`super::schur`], which replaced nalgebra's, takes 0.29 / 35 / 756 ms on the AMD EPYC
-/// box (nalgebra there: 0.45 / 56 / 1295 ms). At the sizes sweeps use (n <= 40) that is
-/// faster than faer, and faer with a minimal feature set (`std`, `linalg`) alone takes
-/// 2 min 15 s of CPU time to build fresh, on top of today's first build.
+/// The eigenproblem is solved by this crate's real Schur form ([`super::schur`]) rather
+/// than a dense nonsymmetric eigensolver crate (faer): at the sizes sweeps use (n <= 40,
+/// 2N <= 330) it is the faster of the two, and it adds nothing to the build.
+///
+/// The steps: the balanced first-order matrix and its shifted Schur form, the
+/// eigenvectors of the Schur form ([`schur_vectors`]), their modal parts sorted by
+/// |lambda| ([`modal_parts`]), then the modes normalised and checked
+/// ([`normalised_modes`]).
 pub fn complex_modes(omega2: &[f64], c: &DMatrix<f64>) -> Result<Vec<ComplexMode>, ModelError> {
     let n = omega2.len();
     if n == 0 {
@@ -314,10 +315,18 @@ pub fn complex_modes(omega2: &[f64], c: &DMatrix<f64>) -> Result<Vec<ComplexMode
         }
     }
     let (sigma, q, t) = shifted_schur(&f, &w)?;
-    let blocks = blocks_of(&t);
+    let (x, eig) = schur_vectors(&t)?;
+    let y = &q * &x;
+    let (lambdas, vre, vim) = modal_parts(&w, sigma, &y, eig);
+    normalised_modes(omega2, c, &lambdas, &vre, &vim)
+}
 
-    // Eigenvectors of T: one column of X per real eigenvalue, a (re, im) pair of columns
-    // per conjugate pair (2N columns in all). `eig` holds (shifted eigenvalue, column).
+/// The eigenvectors of the real Schur form `t` by back substitution: one column of X per
+/// real eigenvalue, a (re, im) pair of columns per conjugate pair (2N columns in all),
+/// and (shifted eigenvalue, column) of each.
+fn schur_vectors(t: &DMatrix<f64>) -> Result<(DMatrix<f64>, Vec<(C64, usize)>), ModelError> {
+    let m = t.nrows();
+    let blocks = blocks_of(t);
     let ts = t.as_slice();
     let mut x = DMatrix::<f64>::zeros(m, m);
     let mut eig: Vec<(C64, usize)> = Vec::with_capacity(m);
@@ -335,7 +344,7 @@ pub fn complex_modes(omega2: &[f64], c: &DMatrix<f64>) -> Result<Vec<ComplexMode
                 col += 1;
             }
             Block::Pair(_) => {
-                let mu = pair_eigenvalue(&t, k).ok_or_else(|| {
+                let mu = pair_eigenvalue(t, k).ok_or_else(|| {
                     failure(format!(
                         "a 2 x 2 Schur block at row {k} has real eigenvalues"
                     ))
@@ -352,8 +361,19 @@ pub fn complex_modes(omega2: &[f64], c: &DMatrix<f64>) -> Result<Vec<ComplexMode
             }
         }
     }
-    let y = &q * &x;
+    Ok((x, eig))
+}
 
+/// The modal part v of each eigenvector y = [W v; lambda v] of the balanced first-order
+/// matrix (columns of `y` as `eig` gives them, eigenvalues shifted by `sigma`), sorted by
+/// |lambda|: the eigenvalues and the (re, im) parts of V (N x slots).
+fn modal_parts(
+    w: &[f64],
+    sigma: f64,
+    y: &DMatrix<f64>,
+    eig: Vec<(C64, usize)>,
+) -> (Vec<C64>, DMatrix<f64>, DMatrix<f64>) {
+    let n = w.len();
     // Modal part of each eigenvector: y = [W v; lambda v]. Each component is read from the
     // half with the larger factor (w_i or |lambda|), where its relative error is smallest.
     // (lambda, |lambda|, column), sorted by |lambda|.
@@ -387,8 +407,22 @@ pub fn complex_modes(omega2: &[f64], c: &DMatrix<f64>) -> Result<Vec<ComplexMode
         }
         lambdas.push(lambda);
     }
-    let cvre = c * &vre;
-    let cvim = c * &vim;
+    (lambdas, vre, vim)
+}
+
+/// The complex modes from the eigenvalues and eigenvectors (V = `vre` + i `vim`) of
+/// q'' + C q' + diag(omega2) q: A-orthogonal inside clusters, scaled, each checked by
+/// its residual, and the count checked against the 2N states.
+fn normalised_modes(
+    omega2: &[f64],
+    c: &DMatrix<f64>,
+    lambdas: &[C64],
+    vre: &DMatrix<f64>,
+    vim: &DMatrix<f64>,
+) -> Result<Vec<ComplexMode>, ModelError> {
+    let (n, slots, m) = (omega2.len(), lambdas.len(), 2 * omega2.len());
+    let cvre = c * vre;
+    let cvim = c * vim;
 
     let cnorm = (0..n)
         .map(|i| c.row(i).iter().map(|x| x.abs()).sum::<f64>())
@@ -401,7 +435,7 @@ pub fn complex_modes(omega2: &[f64], c: &DMatrix<f64>) -> Result<Vec<ComplexMode
     // (v, C v) of the modes so far, for the cluster projections.
     let mut kept: Vec<(Vec<C64>, Vec<C64>)> = Vec::with_capacity(slots);
     for (j, &lambda) in lambdas.iter().enumerate() {
-        let mut v = col_of(&vre, &vim, j);
+        let mut v = col_of(vre, vim, j);
         let mut cv = col_of(&cvre, &cvim, j);
         let real = lambda.im == 0.0;
         let cluster2 = (CLUSTER_TOLERANCE * lambda.norm().max(1.0)).powi(2);

@@ -257,81 +257,10 @@ impl Reduced {
             cz.push(row);
         }
 
-        // Completeness: the modal expansion of every input direction must reproduce
-        // A^-1 [g; 0] = [0; g]; this is what makes the modal model exact for the inputs.
-        for i in 0..INPUTS {
-            let gn = g[i].norm();
-            if gn == 0.0 {
-                continue;
-            }
-            let mut upper = DVector::<f64>::zeros(nm);
-            let mut lower = DVector::<f64>::zeros(nm);
-            for (j, (m, bj)) in cmodes.iter().zip(&b).enumerate() {
-                // Re(v (w b)) and Re(v (w lambda b)), column by column.
-                let u = bj[i] * m.weight;
-                let l = u * m.lambda;
-                upper.axpy(u.re, &vre.column(j), 1.0);
-                upper.axpy(-u.im, &vim.column(j), 1.0);
-                lower.axpy(l.re, &vre.column(j), 1.0);
-                lower.axpy(-l.im, &vim.column(j), 1.0);
-            }
-            let err = upper.norm().max((lower - &g[i]).norm()) / gn;
-            if err.is_nan() || err >= 1e-7 {
-                return Err(ModelError::ComplexModes {
-                    reason: format!(
-                        "modal expansion of input {i} is incomplete (relative residual {err:.2e})"
-                    ),
-                });
-            }
-        }
-
-        let rigid = modes.rigid.as_slice();
-        let mut d: [Vec<f64>; INPUTS] = std::array::from_fn(|_| vec![0.0; outputs]);
-        for i in 0..INPUTS {
-            for k in [OUT_CABIN, OUT_FRAME] {
-                // Direct force term of q'' plus the rigid mode's exact acceleration.
-                d[i][k] =
-                    cm.row(k).transpose().dot(&g[i]) + tap_dot(&taps[k], rigid) * rigid_force[i];
-            }
-        }
-        // Static correction: dropped modes respond quasi-statically, x = phi phi^T f / w^2.
-        for &j in &drop {
-            let col = modes.shapes.column(j);
-            let col = col.as_slice();
-            for i in 0..INPUTS {
-                let modal_force = forces[i]
-                    .as_slice()
-                    .iter()
-                    .zip(col)
-                    .map(|(f, c)| f * c)
-                    .sum::<f64>()
-                    / modes.omega2[j];
-                for (k, row) in taps.iter().enumerate().skip(OUT_STRESS) {
-                    d[i][k] += tap_dot(row, col) * modal_force;
-                }
-            }
-        }
-
-        let mut static_top = Vec::with_capacity(outputs - OUT_STRESS);
-        let mut static_bottom = Vec::with_capacity(outputs - OUT_STRESS);
-        for s in RopeSection::ALL {
-            for (top, bottom) in model.static_stress(s).segments {
-                static_top.push(top);
-                static_bottom.push(bottom);
-            }
-        }
-        // Along a ray into the closed left half-plane the radius is at least
-        // RK4_RADIUS_LEFT_MIN, so such a mode with RK4_RADIUS_LEFT_MIN / |lambda| above the
-        // smallest step found so far cannot lower it: fastest modes first, those skipped
-        // (the minimum is unchanged).
-        let mut max_stable_dt = f64::INFINITY;
-        for m in cmodes.iter().rev() {
-            let ln = m.lambda.norm();
-            if m.lambda.re <= 0.0 && RK4_RADIUS_LEFT_MIN / ln >= max_stable_dt {
-                continue;
-            }
-            max_stable_dt = max_stable_dt.min(rk4_stable_radius(m.lambda / ln) / ln);
-        }
+        check_complete(&cmodes, &b, (&vre, &vim), &g)?;
+        let d = feedthrough(modes, &drop, (&forces, &g, &rigid_force), &taps, &cm);
+        let (static_top, static_bottom) = static_stresses(model, outputs);
+        let max_stable_dt = max_stable_dt(&cmodes);
         Ok(Reduced {
             modes: cmodes,
             b,
@@ -375,6 +304,114 @@ impl Reduced {
     pub fn fastest_rate(&self) -> f64 {
         self.modes.iter().fold(0.0, |m, c| m.max(c.lambda.norm()))
     }
+}
+
+/// Completeness: the modal expansion of every input direction must reproduce
+/// A^-1 [g; 0] = [0; g]; this is what makes the modal model exact for the inputs.
+fn check_complete(
+    cmodes: &[ComplexMode],
+    b: &[[C64; INPUTS]],
+    (vre, vim): (&DMatrix<f64>, &DMatrix<f64>),
+    g: &[DVector<f64>],
+) -> Result<(), ModelError> {
+    let nm = vre.nrows();
+    for i in 0..INPUTS {
+        let gn = g[i].norm();
+        if gn == 0.0 {
+            continue;
+        }
+        let mut upper = DVector::<f64>::zeros(nm);
+        let mut lower = DVector::<f64>::zeros(nm);
+        for (j, (m, bj)) in cmodes.iter().zip(b).enumerate() {
+            // Re(v (w b)) and Re(v (w lambda b)), column by column.
+            let u = bj[i] * m.weight;
+            let l = u * m.lambda;
+            upper.axpy(u.re, &vre.column(j), 1.0);
+            upper.axpy(-u.im, &vim.column(j), 1.0);
+            lower.axpy(l.re, &vre.column(j), 1.0);
+            lower.axpy(-l.im, &vim.column(j), 1.0);
+        }
+        let err = upper.norm().max((lower - &g[i]).norm()) / gn;
+        if err.is_nan() || err >= 1e-7 {
+            return Err(ModelError::ComplexModes {
+                reason: format!(
+                    "modal expansion of input {i} is incomplete (relative residual {err:.2e})"
+                ),
+            });
+        }
+    }
+
+    Ok(())
+}
+
+/// The feedthrough of each input to each output: the direct force term of q'' and the
+/// rigid mode's exact acceleration for the accelerations, and the static correction of
+/// the dropped modes for the stresses.
+fn feedthrough(
+    modes: &Modes,
+    drop: &[usize],
+    (forces, g, rigid_force): (&[DVector<f64>], &[DVector<f64>], &[f64]),
+    taps: &[[(usize, f64); 2]],
+    cm: &DMatrix<f64>,
+) -> [Vec<f64>; INPUTS] {
+    let outputs = taps.len();
+    let rigid = modes.rigid.as_slice();
+    let mut d: [Vec<f64>; INPUTS] = std::array::from_fn(|_| vec![0.0; outputs]);
+    for i in 0..INPUTS {
+        for k in [OUT_CABIN, OUT_FRAME] {
+            // Direct force term of q'' plus the rigid mode's exact acceleration.
+            d[i][k] = cm.row(k).transpose().dot(&g[i]) + tap_dot(&taps[k], rigid) * rigid_force[i];
+        }
+    }
+    // Static correction: dropped modes respond quasi-statically, x = phi phi^T f / w^2.
+    for &j in drop {
+        let col = modes.shapes.column(j);
+        let col = col.as_slice();
+        for i in 0..INPUTS {
+            let modal_force = forces[i]
+                .as_slice()
+                .iter()
+                .zip(col)
+                .map(|(f, c)| f * c)
+                .sum::<f64>()
+                / modes.omega2[j];
+            for (k, row) in taps.iter().enumerate().skip(OUT_STRESS) {
+                d[i][k] += tap_dot(row, col) * modal_force;
+            }
+        }
+    }
+
+    d
+}
+
+/// The static stress of each segment at its upper and lower end, Pa, in output order.
+fn static_stresses(model: &Model, outputs: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut static_top = Vec::with_capacity(outputs - OUT_STRESS);
+    let mut static_bottom = Vec::with_capacity(outputs - OUT_STRESS);
+    for s in RopeSection::ALL {
+        for (top, bottom) in model.static_stress(s).segments {
+            static_top.push(top);
+            static_bottom.push(bottom);
+        }
+    }
+    (static_top, static_bottom)
+}
+
+/// The largest RK4-stable step over the modes.
+fn max_stable_dt(cmodes: &[ComplexMode]) -> f64 {
+    // Along a ray into the closed left half-plane the radius is at least
+    // RK4_RADIUS_LEFT_MIN, so such a mode with RK4_RADIUS_LEFT_MIN / |lambda| above the
+    // smallest step found so far cannot lower it: fastest modes first, those skipped
+    // (the minimum is unchanged).
+    let mut max_stable_dt = f64::INFINITY;
+    for m in cmodes.iter().rev() {
+        let ln = m.lambda.norm();
+        if m.lambda.re <= 0.0 && RK4_RADIUS_LEFT_MIN / ln >= max_stable_dt {
+            continue;
+        }
+        max_stable_dt = max_stable_dt.min(rk4_stable_radius(m.lambda / ln) / ln);
+    }
+    max_stable_dt
 }
 
 /// Step choice for one run.

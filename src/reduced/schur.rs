@@ -498,6 +498,11 @@ fn negligible(h: &Rows, k: usize, lo: usize, hi: usize, smlnum: f64) -> bool {
 /// The Francis double-shift QR iteration on the Hessenberg `h`, accumulating into `z`
 /// (`dlahqr` with wantt and wantz over the whole matrix). `false` if an eigenvalue took
 /// more than LAPACK's 30 max(10, m) iterations.
+///
+/// One function, as `dlahqr` is: the deflation search, the shifts, the bulge's start and
+/// its chase share the active window (`lo..=i`) and the exceptional-shift counter, and
+/// following LAPACK's routine step by step is how this one is checked. It is the Schur
+/// form's hot loop, inlined into both builds of [`real_schur`] (portable and AVX2).
 #[inline(always)]
 fn francis(h: &mut Rows, z: &mut Square) -> bool {
     let m = h.m;
@@ -688,8 +693,8 @@ fn francis(h: &mut Rows, z: &mut Square) -> bool {
 /// Real Schur form of `a`: (Q, T) with a = Q T Q^T, or `None` if the QR iteration did not
 /// converge. On x86-64 CPUs with AVX2 the same code runs compiled for 4-wide vectors (the
 /// vector loops are element-wise and FMA is not enabled, so the result is bit-identical to
-/// the baseline build's; a test checks it). Fused multiply-adds were tried and were slower
-/// (0.43 against 0.35 ms at 50 x 50): their longer latency sits on the chase's critical path.
+/// the baseline build's; a test checks it). FMA stays off: its longer latency would sit on
+/// the chase's critical path.
 pub fn real_schur(a: &DMatrix<f64>) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
