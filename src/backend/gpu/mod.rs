@@ -1,15 +1,16 @@
 //! The wgpu backend: runs batches of prepared variants on a GPU (or Mesa lavapipe) and
-//! returns the same [`Metrics`] as [`Prepared::run`], every column filled, computed in
-//! f32 in the shader and finished on the host in f64. This file only declares the parts
-//! and re-exports the public API ([`GpuContext`], [`GpuOptions`], [`AdapterSummary`],
+//! returns the same [`Metrics`](crate::metrics::Metrics) as
+//! [`Prepared::run`](crate::simulate::Prepared::run), every column filled, computed in f32
+//! in the shader and finished on the host in f64. This file only declares the parts and
+//! re-exports the public API ([`GpuContext`], [`GpuOptions`], [`AdapterSummary`],
 //! [`bench()`], [`TOLERANCES`]); the work is split into [`runner`] (the context a caller
-//! holds: options, decisions, batches), [`tolerances`] (the documented GPU-vs-CPU
-//! agreement), [`context`] (device setup, pipelines, fault capture), [`pack`] (host / WGSL
-//! structs, the per-variant host work, read-back -> metrics), [`regions`] (the
-//! read-write word layout), [`dispatch`] (the block arena, slicing, buffers, the
-//! asynchronous submit / collect), [`probe`] (batch size, kernel and backend choice by
-//! measurement), [`shader`] (sources and generated prelude) and [`wk`] (the Wk filter in
-//! modal form).
+//! holds: options, batches), `decide` (the kernel and batch size the probe decides),
+//! [`tolerances`] (the documented GPU-vs-CPU agreement), [`context`] (device setup,
+//! pipelines, fault capture), [`pack`] (host / WGSL structs, the per-variant host work,
+//! read-back -> metrics), [`regions`] (the read-write word layout), [`dispatch`] (the
+//! block arena, slicing, buffers, the asynchronous submit / collect), [`probe`] (batch
+//! size, kernel and backend choice by measurement), [`shader`] (sources and generated
+//! prelude) and [`wk`] (the Wk filter in modal form).
 //!
 //! # What the GPU path computes
 //!
@@ -74,6 +75,7 @@
 //! the CPU for the rest of a sweep.
 
 pub mod context;
+mod decide;
 pub mod dispatch;
 pub mod pack;
 pub mod probe;

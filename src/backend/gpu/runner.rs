@@ -8,7 +8,6 @@ use std::time::Instant;
 use super::context::{self, AdapterSummary, Faults, Kernel, KernelChoice, Kernels};
 use super::dispatch::{self, Engine, InFlight, Stepping};
 use super::pack::{self, Rerun};
-use super::probe;
 use crate::error::Error;
 use crate::metrics::Metrics;
 use crate::simulate::Prepared;
@@ -47,7 +46,7 @@ impl Default for GpuOptions {
     }
 }
 
-/// What the context decided by measurement (see [`probe`]).
+/// What the context decided by measurement (see `decide`).
 #[derive(Debug, Clone, Default)]
 pub struct Decisions {
     pub kernel: Option<Kernel>,
@@ -61,7 +60,7 @@ pub struct GpuContext {
     pub(super) adapter: AdapterSummary,
     engine: Mutex<Engine>,
     pub(super) options: GpuOptions,
-    decisions: Mutex<Decisions>,
+    pub(super) decisions: Mutex<Decisions>,
 }
 
 /// A submitted batch (see `backend::Accelerator::submit`).
@@ -169,23 +168,6 @@ impl GpuContext {
         self.decisions.lock().map(|d| d.clone()).unwrap_or_default()
     }
 
-    /// The kernel a batch runs with: the fixed one, or the probe's choice (probing
-    /// `variants` the first time).
-    fn kernel_for(&self, variants: &[&Prepared]) -> Result<Kernel, Error> {
-        if let KernelChoice::Fixed(k) = self.options.kernel {
-            return Ok(k);
-        }
-        if let Some(k) = self.decisions().kernel {
-            return Ok(k);
-        }
-        let (k, note) = probe::choose_kernel(self, variants)?;
-        if let Ok(mut d) = self.decisions.lock() {
-            d.kernel = Some(k);
-            d.kernel_note = Some(note);
-        }
-        Ok(k)
-    }
-
     /// Whether the GPU path can take this variant at all (the rest run on the CPU).
     pub fn accepts(&self, p: &Prepared) -> bool {
         let Ok(l) = pack::check(0, p) else {
@@ -238,23 +220,6 @@ impl GpuContext {
             .zip(variants)
             .map(|(r, v)| r.unwrap_or_else(|_| v.run()))
             .collect())
-    }
-
-    /// Variants per batch for a sweep whose variants look like `sample`: the fixed
-    /// option, else the probe's (see [`probe::batch_size`]), decided once.
-    pub fn batch_variants(&self, sample: Option<&Prepared>) -> Option<usize> {
-        if let Some(b) = self.options.batch {
-            return Some(b.max(1));
-        }
-        if let Some(b) = self.decisions().batch {
-            return Some(b);
-        }
-        let (b, note) = probe::batch_size(self, sample).ok()?;
-        if let Ok(mut d) = self.decisions.lock() {
-            d.batch = Some(b);
-            d.batch_note = Some(note);
-        }
-        Some(b)
     }
 
     /// Device memory one batch may use, bytes.
