@@ -6,7 +6,7 @@ use crate::excitation::{Excitation, Jumps};
 use crate::reduced::complex_modes::C64;
 use crate::reduced::layout::{Layout, Weight};
 /// (e^{x} - 1) without cancellation for small |x|.
-pub(super) fn expm1(x: C64) -> C64 {
+fn expm1(x: C64) -> C64 {
     let (sin, cos) = x.im.sin_cos();
     let half = (0.5 * x.im).sin();
     C64::new(x.re.exp_m1() * cos - 2.0 * half * half, x.re.exp() * sin)

@@ -120,28 +120,23 @@ pub fn run_kernel<O: Observer>(
 }
 
 /// The loop compiled with AVX2 + FMA (4-wide lanes, fused multiply-add). AVX-512 is not
-/// enabled: an AVX-512 build measured 1.7x slower on a Zen 4 test machine.
+/// enabled: this loop runs slower with it (1.7x on Zen 4).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-pub(super) unsafe fn run_fma<O: Observer>(
-    packed: &[f64],
-    layout: Layout,
-    scratch: &mut Scratch,
-    obs: &mut O,
-) {
+unsafe fn run_fma<O: Observer>(packed: &[f64], layout: Layout, scratch: &mut Scratch, obs: &mut O) {
     run_body::<Fused, O>(packed, layout, scratch, obs)
 }
 
 /// Rotates (cos, sin) of the eccentric phase by fixed angles: two sin/cos per step would
 /// cost more than the whole state update.
 #[derive(Debug, Default, Clone, Copy)]
-pub(super) struct Phasor {
+struct Phasor {
     c: f64,
     s: f64,
 }
 
 impl Phasor {
-    pub(super) fn at(angle: f64) -> Phasor {
+    fn at(angle: f64) -> Phasor {
         Phasor {
             c: angle.cos(),
             s: angle.sin(),
@@ -149,7 +144,7 @@ impl Phasor {
     }
 
     #[inline(always)]
-    pub(super) fn rotate(self, by: Phasor) -> Phasor {
+    fn rotate(self, by: Phasor) -> Phasor {
         Phasor {
             c: self.c * by.c - self.s * by.s,
             s: self.s * by.c + self.c * by.s,
@@ -160,13 +155,7 @@ impl Phasor {
 /// Puts the initial state at step `first` into `scratch` and tells `obs`: the state set by
 /// [`Scratch::set_initial_state`], else the periodic steady state (header STEADY), else
 /// rest.
-pub(super) fn start<O: Observer>(
-    d: &[f64],
-    first: u64,
-    slots: usize,
-    scratch: &mut Scratch,
-    obs: &mut O,
-) {
+fn start<O: Observer>(d: &[f64], first: u64, slots: usize, scratch: &mut Scratch, obs: &mut O) {
     if std::mem::take(&mut scratch.keep_state) {
         scratch.zre.resize(slots, 0.0);
         scratch.zim.resize(slots, 0.0);
@@ -208,15 +197,15 @@ pub(super) fn start<O: Observer>(
 /// Steps between exact evaluations of the eccentric phase, from the run's first step
 /// (see `run_body`): a multiple of [`CHUNK`]; a sin and a cos per anchor cost nothing
 /// per step.
-pub(super) const ANCHOR: u64 = 64 * CHUNK as u64;
+const ANCHOR: u64 = 64 * CHUNK as u64;
 
 /// What turns a chunk of buffered states into outputs for the observer. A method, not a
 /// closure: a closure would not inherit `run_fma`'s target features (its `mul_add`
 /// would become a library call).
-pub(super) struct Chunk<'a> {
-    pub(super) lanes: &'a Lanes,
-    pub(super) outputs: usize,
-    pub(super) dt: f64,
+struct Chunk<'a> {
+    lanes: &'a Lanes,
+    outputs: usize,
+    dt: f64,
 }
 
 impl Chunk<'_> {
@@ -225,7 +214,7 @@ impl Chunk<'_> {
     /// accelerations are computed.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub(super) fn flush<A: Product, O: Observer>(
+    fn flush<A: Product, O: Observer>(
         &self,
         n: usize,
         last: u64,

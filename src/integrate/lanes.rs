@@ -149,7 +149,7 @@ impl Lanes {
     /// The output block of output `k` and its place in it: block 0 holds the
     /// accelerations (outputs before `OUT_STRESS`), block 1 + q the stresses
     /// `OUT_STRESS + 4 q..`.
-    pub(super) fn block_of(k: usize) -> (usize, usize) {
+    fn block_of(k: usize) -> (usize, usize) {
         match k.checked_sub(OUT_STRESS) {
             None => (0, k),
             Some(s) => (1 + s / QUAD, s % QUAD),

@@ -9,15 +9,15 @@ use crate::reduced::layout::OUT_STRESS;
 
 /// Steps the output product takes together: every block of them (their states stay in
 /// L1 while the weights stream past).
-pub(super) const PRODUCT_STEPS: usize = 12;
+const PRODUCT_STEPS: usize = 12;
 /// Steps of one register block of the stress quads (times [`QUAD`] outputs: 3 x 4
 /// accumulators of 4 lanes, twelve 4-wide registers).
 pub(super) const STEP_BLOCK: usize = 3;
 /// The accelerations' block, the outputs before `OUT_STRESS` (cabin and frame): 2 x 6
 /// accumulators, or the cabin alone over [`PRODUCT_STEPS`] steps where the observer
 /// does not read the frame (a sweep's metrics do not).
-pub(super) const PAIR: usize = 2;
-pub(super) const PAIR_STEPS: usize = 6;
+const PAIR: usize = 2;
+const PAIR_STEPS: usize = 6;
 const _: () = assert!(
     CHUNK.is_multiple_of(PRODUCT_STEPS)
         && PRODUCT_STEPS.is_multiple_of(PAIR_STEPS)
@@ -121,7 +121,7 @@ pub(super) fn chunk_outputs<A: Madd>(
 
 /// One register block of [`chunk_outputs`]: a block's weights `w` (by group), its
 /// feedthrough `d` (from the block's first output, a row of `stride` per active input).
-pub(super) struct Block<'a> {
+struct Block<'a> {
     pub(super) w: &'a [Weights],
     pub(super) d: &'a [f64],
     pub(super) inputs: &'a [usize],
@@ -166,7 +166,7 @@ impl Block<'_> {
 /// blocks, the same operations in the same order.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-pub(super) unsafe fn chunk_outputs_fma(
+unsafe fn chunk_outputs_fma(
     lanes: &Lanes,
     x: &[Group],
     u: &[[f64; INPUTS]],
@@ -238,7 +238,7 @@ pub(super) unsafe fn chunk_outputs_fma(
 /// (`d`, a row of `stride` per active input) times the inputs of its first step (`u`,
 /// [`INPUTS`] per step).
 #[cfg(target_arch = "x86_64")]
-pub(super) struct Feed<'a> {
+struct Feed<'a> {
     pub(super) d: *const f64,
     pub(super) u: *const f64,
     pub(super) inputs: &'a [usize],
@@ -257,7 +257,7 @@ pub(super) struct Feed<'a> {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-pub(super) unsafe fn block_fma<const S: usize, const K: usize>(
+unsafe fn block_fma<const S: usize, const K: usize>(
     wq: *const f64,
     x: *const f64,
     groups: usize,

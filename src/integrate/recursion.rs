@@ -6,7 +6,7 @@ use super::lanes::{Group, Lanes, CHUNK, LANES};
 use crate::excitation::INPUTS;
 
 /// Lane groups the state recursion advances together (see [`advance_passes`]).
-pub(super) const PASS: usize = 4;
+const PASS: usize = 4;
 // `advance_passes` spells out the remainders 1..PASS.
 const _: () = assert!(PASS == 4);
 
@@ -38,7 +38,7 @@ pub(super) fn advance<A: Madd>(
 
 /// [`advance`] with `M` active inputs.
 #[inline(always)]
-pub(super) fn advance_m<A: Madd, const M: usize>(
+fn advance_m<A: Madd, const M: usize>(
     lanes: &Lanes,
     x: &mut [Group],
     span: (usize, usize),
@@ -55,7 +55,7 @@ pub(super) fn advance_m<A: Madd, const M: usize>(
 /// independent work fills that wait. A remainder of one joins the last
 /// pass (five groups) rather than running alone at the full latency.
 #[inline(always)]
-pub(super) fn advance_passes<A: Madd, const M: usize, const PAIRS: bool>(
+fn advance_passes<A: Madd, const M: usize, const PAIRS: bool>(
     lanes: &Lanes,
     x: &mut [Group],
     (from, to): (usize, usize),
@@ -82,7 +82,7 @@ pub(super) fn advance_passes<A: Madd, const M: usize, const PAIRS: bool>(
 /// [`advance`] of the `G` groups from `first` (`PAIRS`: with the lane swap of the
 /// complex pairs).
 #[inline(always)]
-pub(super) fn advance_groups<A: Madd, const M: usize, const G: usize, const PAIRS: bool>(
+fn advance_groups<A: Madd, const M: usize, const G: usize, const PAIRS: bool>(
     lanes: &Lanes,
     x: &mut [Group],
     first: usize,

@@ -262,13 +262,12 @@ impl Accumulator {
     /// chunk: the cabin acceleration through the Wk filter (skewed across its sections,
     /// see [`WkFilter::run`]), the window's cabin figures with their running values in
     /// locals, then the stresses of the steps inside the window four segments at a time
-    /// across the steps (their state stays in registers). Step by step, each of these
-    /// made a store and a reload of its running value part of every step's chain.
+    /// across the steps (their state stays in registers), so no running value is stored
+    /// and reloaded in every step's chain, as it is step by step.
     ///
     /// Out of line, once per chunk, and built for AVX2 where the CPU has it (the passes
     /// are the same operations either way: no fused multiply-adds): inlined into the
-    /// integrator's step loop, its passes competed for registers with the whole step and
-    /// their running values were spilled.
+    /// integrator's step loop, its passes would compete with the whole step for registers.
     #[inline(never)]
     pub fn observe_chunk(&mut self, first: u64, rows: Rows<'_>) {
         #[cfg(target_arch = "x86_64")]

@@ -3,12 +3,11 @@
 //! iteration with Ahues-Kressner deflation and exceptional shifts (`dlahqr`), each converged
 //! 2 x 2 block put in standard form (`dlanv2`).
 //!
-//! Why by hand: nalgebra's `Schur` has no exceptional shifts (it stalled in 6 of 150 models
-//! of a grid over n, car position and rope damping; this one converges in all of them) and
-//! spends most of its time in generic reflection code. faer has a fast solver but costs
-//! minutes of build time (see [`super::complex_modes`]). Measured on one core of the AMD
-//! EPYC (Zen 3) dev box, same session, fastest of many runs: 0.29 ms against nalgebra's
-//! 0.45 ms at 50 x 50 (n = 5), 35 ms against 56 ms at 330 x 330 (n = 40).
+//! Why by hand: nalgebra's `Schur` has no exceptional shifts (it stalls on 6 of 150 models
+//! of a grid over n, car position and rope damping; this one converges on all of them) and
+//! spends most of its time in generic reflection code, so it is also the slower of the two
+//! (by about 1.6x at n = 5 and n = 40). faer has a fast solver but costs minutes of build
+//! time (see [`super::complex_modes`]).
 //!
 //! What makes it faster: the Hessenberg reduction applies each reflector in one pass over
 //! the trailing columns (the right and left updates of a column fused, and the next

@@ -305,8 +305,8 @@ impl WkFilter {
     /// so the same bits.
     ///
     /// Why not a loop of `step`: in that loop, inlined into the accumulator's chunk pass,
-    /// LLVM kept the eight state values on the stack, so each section's chain (a
-    /// multiply and three adds, about twelve cycles a sample) also carried a store and a
+    /// LLVM keeps the eight state values on the stack, so each section's chain (a
+    /// multiply and three adds, about twelve cycles a sample) also carries a store and a
     /// reload. Skewed, section k filters sample j - k while section 0 takes sample j:
     /// one iteration per sample updates all four sections from the previous iteration's
     /// values only, and the states stay in registers (LLVM emits it as scalar code; the
