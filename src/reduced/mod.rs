@@ -1,4 +1,4 @@
-//! The reduced state-space model of one variant (issue "time-domain response"):
+//! The reduced state-space model of one variant:
 //! mass-normalised elastic modes (all, or those below `sim.f_cut`), the rigid loop mode
 //! kept apart as exact feedthrough, damping projected (C_r = Phi^T C Phi, full), then
 //! diagonalised into complex modes so one RK4 step is O(modes) per state and

@@ -4,7 +4,8 @@
 //! shared dynamics and model blocks, the initial state, the host-computed constants), and
 //! the conversion of a variant's read-back words into [`Metrics`] (the parts the CPU's
 //! `metrics::Accumulator::finish` does at the end: the open P-P pair, A95, the stress
-//! folds, the spectrum of the decimated record, the duration, the rainflow residue).
+//! folds, the spectrum of the decimated record, the duration, the rainflow residue; then
+//! the one constructor, `Metrics::from_window`).
 
 use bytemuck::{Pod, Zeroable};
 
