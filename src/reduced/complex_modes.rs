@@ -321,10 +321,14 @@ pub fn complex_modes(omega2: &[f64], c: &DMatrix<f64>) -> Result<Vec<ComplexMode
     normalised_modes(omega2, c, &lambdas, &vre, &vim)
 }
 
+/// Eigenvectors of a Schur form: the columns X, and (shifted eigenvalue, first column) of
+/// each eigenvalue (a conjugate pair's (re, im) parts are two adjacent columns).
+type SchurVectors = (DMatrix<f64>, Vec<(C64, usize)>);
+
 /// The eigenvectors of the real Schur form `t` by back substitution: one column of X per
 /// real eigenvalue, a (re, im) pair of columns per conjugate pair (2N columns in all),
 /// and (shifted eigenvalue, column) of each.
-fn schur_vectors(t: &DMatrix<f64>) -> Result<(DMatrix<f64>, Vec<(C64, usize)>), ModelError> {
+fn schur_vectors(t: &DMatrix<f64>) -> Result<SchurVectors, ModelError> {
     let m = t.nrows();
     let blocks = blocks_of(t);
     let ts = t.as_slice();
