@@ -6,6 +6,9 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
+mod common;
+
+use common::exact;
 use elevib::excitation::{input_vectors, INPUTS};
 use elevib::modal::{self, Solver};
 use elevib::model::dofs::Dof;
@@ -171,10 +174,7 @@ fn reduced_model_reproduces_the_physical_frequency_response_with_real_eigenvalue
         let mut modal = phys.clone();
         for (wi, &omega) in omegas.iter().enumerate() {
             let i_w = C64::new(0.0, omega);
-            let dyn_stiff = model.k.map(|x| C64::new(x, 0.0))
-                - model.m.map(|x| C64::new(x * omega * omega, 0.0))
-                + model.c.map(|x| C64::new(0.0, x * omega));
-            let lu = dyn_stiff.lu();
+            let lu = exact::dynamic_stiffness(&model, omega).lu();
             for i in 0..INPUTS {
                 let x = lu.solve(&forces[i].map(|v| C64::new(v, 0.0))).unwrap();
                 // Accelerations -w^2 x, stresses r . x.

@@ -2,6 +2,9 @@
 //! every machine; the device tests run on any adapter, Mesa lavapipe included, and are
 //! skipped only when no adapter exists at all (the reason goes to stderr).
 
+mod common;
+
+use common::batches::{batch, params};
 use std::time::Instant;
 
 use elevib::backend::gpu::dispatch::{variant_bytes, Engine};
@@ -13,8 +16,7 @@ use elevib::excitation::Scenario;
 use elevib::metrics::signal::WkFilter;
 use elevib::metrics::Metrics;
 use elevib::params::{Initial, PulseShape};
-use elevib::simulate::{with_scenario, Prepared};
-use elevib::Params;
+use elevib::simulate::Prepared;
 
 /// Relative tolerance on the acceleration metrics (acc_pp, acc_peak, acc_rms, Wk P-P).
 const ACC_REL_TOL: f64 = 5e-3;
@@ -119,42 +121,6 @@ fn modal_wk_steady_state_matches_the_reference_filter() {
         }
         assert!(worst < 1e-10, "dt {dt}: steady starts differ by {worst:e}");
     }
-}
-
-fn params(load: f64, speed: f64, ecc_mm: f64, scenario: Scenario) -> Params {
-    let mut p = Params::paper();
-    p.car.load = load;
-    p.run.speed = speed;
-    p.excitation.eccentric.eccentricity = ecc_mm * 1e-3;
-    p.sim.duration = 3.0;
-    p.sim.settle = 1.0;
-    with_scenario(&p, Some(scenario))
-}
-
-/// 4 loads x 4 speeds x 4 eccentricities x 4 scenarios = 256 variants.
-fn batch() -> Vec<Prepared> {
-    let mut out = Vec::new();
-    for sc in [
-        Scenario::Eccentric,
-        Scenario::Braking,
-        Scenario::Rail,
-        Scenario::Combined,
-    ] {
-        for li in 0..4 {
-            for si in 0..4 {
-                for ei in 0..4 {
-                    let p = params(
-                        li as f64 / 3.0,
-                        2.0 + 4.0 * si as f64 / 3.0,
-                        1.0 + ei as f64,
-                        sc,
-                    );
-                    out.push(Prepared::new(&p).expect("valid variant"));
-                }
-            }
-        }
-    }
-    out
 }
 
 /// A context on any adapter (lavapipe included); `None` only when none exists.

@@ -3,7 +3,11 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
+mod common;
+
 use approx::assert_relative_eq;
+use common::batches::kernel_batch;
+use common::exact;
 use elevib::excitation::{Scenario, INPUTS};
 use elevib::integrate::{self, Observer, Scratch};
 use elevib::metrics::Metrics;
@@ -154,10 +158,7 @@ fn modal_model_reproduces_the_physical_frequency_response_to_round_off() {
     let cab = model.index(Dof::CarCabin);
     for omega in [2.0, 20.0, 300.0] {
         let i_w = C64::new(0.0, omega);
-        let dyn_stiff = (model.k.map(|x| C64::new(x, 0.0))
-            - model.m.map(|x| C64::new(x * omega * omega, 0.0)))
-            + model.c.map(|x| C64::new(0.0, x * omega));
-        let lu = dyn_stiff.lu();
+        let lu = exact::dynamic_stiffness(&model, omega).lu();
         for i in 0..INPUTS {
             let x = lu.solve(&forces[i].map(|v| C64::new(v, 0.0))).unwrap();
             // Physical H for each output (acceleration = -w^2 x for the cabin).
@@ -202,15 +203,7 @@ fn eccentric_steady_state_pp_matches_the_frequency_domain_solution() {
     p.sim.settle = 150.0;
     let m = elevib::simulate::simulate(&p, None).unwrap();
     let model = Model::new(&p).unwrap();
-    let e = &p.excitation.eccentric;
-    let omega = p.run.speed / p.sheave.radius;
-    let g = &elevib::excitation::input_vectors(&model)[0];
-    let amp = C64::new(p.machine.rubber_upper_k, omega * p.machine.rubber_upper_c) * e.eccentricity;
-    let dyn_stiff = (model.k.map(|x| C64::new(x, 0.0))
-        - model.m.map(|x| C64::new(x * omega * omega, 0.0)))
-        + model.c.map(|x| C64::new(0.0, x * omega));
-    let x = dyn_stiff.lu().solve(&g.map(|v| amp * v)).unwrap();
-    let pp = 2.0 * omega * omega * x[model.index(Dof::CarCabin)].norm();
+    let pp = exact::eccentric_cabin_pp(&p, &model);
     eprintln!("P-P: rk4 {} vs frequency domain {pp}", m.acc_pp);
     assert_relative_eq!(m.acc_pp, pp, max_relative = 1e-3);
 }
@@ -498,14 +491,7 @@ fn steady_pp_equals_the_frequency_domain_amplitude_from_the_first_step() {
     let m = elevib::simulate::simulate(&p, None).unwrap();
     assert_eq!(m.steps, 10_000);
     let model = Model::new(&p).unwrap();
-    let e = &p.excitation.eccentric;
-    let g = &elevib::excitation::input_vectors(&model)[0];
-    let amp = C64::new(p.machine.rubber_upper_k, omega * p.machine.rubber_upper_c) * e.eccentricity;
-    let dyn_stiff = (model.k.map(|x| C64::new(x, 0.0))
-        - model.m.map(|x| C64::new(x * omega * omega, 0.0)))
-        + model.c.map(|x| C64::new(0.0, x * omega));
-    let x = dyn_stiff.lu().solve(&g.map(|v| amp * v)).unwrap();
-    let pp = 2.0 * omega * omega * x[model.index(Dof::CarCabin)].norm();
+    let pp = exact::eccentric_cabin_pp(&p, &model);
     let wk = elevib::metrics::signal::wk_magnitude(omega / (2.0 * std::f64::consts::PI));
     eprintln!(
         "P-P: rk4 {} vs frequency domain {pp}; Wk P-P {} vs {}",
@@ -783,13 +769,7 @@ fn steady_eccentric_damage_matches_the_frequency_domain_stress_amplitude() {
     let f = m.fatigue.clone().unwrap();
 
     let model = Model::new(&p).unwrap();
-    let e = &p.excitation.eccentric;
-    let g = &elevib::excitation::input_vectors(&model)[0];
-    let amp = C64::new(p.machine.rubber_upper_k, omega * p.machine.rubber_upper_c) * e.eccentricity;
-    let dyn_stiff = (model.k.map(|x| C64::new(x, 0.0))
-        - model.m.map(|x| C64::new(x * omega * omega, 0.0)))
-        + model.c.map(|x| C64::new(0.0, x * omega));
-    let x = dyn_stiff.lu().solve(&g.map(|v| amp * v)).unwrap();
+    let (_, x) = exact::eccentric_steady(&p, &model);
     let rows = physical_output_rows(&model);
     let (m_exp, s_ref, n_ref) = (
         p.fatigue.sn_exponent,
@@ -898,30 +878,6 @@ impl Observer for AllOutputs {
     fn observe(&mut self, step: u64, t: f64, y: &[f64], u: &[f64; INPUTS]) {
         Observer::observe(&mut self.0, step, t, y, u);
     }
-}
-
-/// The batch both kernel tests run: every scenario, one to twelve segments (n = 12 has 40
-/// real eigenvalues, overdamped rope modes), from rest and from the steady state, with
-/// jumps (braking, rail joints) inside chunks of steps. 4 000 - 20 000 steps each.
-fn kernel_batch() -> Vec<Prepared> {
-    let mut out = Vec::new();
-    for sc in [
-        Scenario::Eccentric,
-        Scenario::Braking,
-        Scenario::Rail,
-        Scenario::Combined,
-    ] {
-        for (n, z) in [(1, 50.0), (5, 50.0), (12, 50.0)] {
-            let mut p = with_scenario(&Params::paper(), Some(sc));
-            p.hoistway.segments = n;
-            p.hoistway.position = z;
-            p.sim.dt = None;
-            p.sim.duration = 2.0;
-            p.sim.settle = 0.5;
-            out.push(Prepared::new(&p).unwrap());
-        }
-    }
-    out
 }
 
 /// Outputs within 1e-12 of their peaks (measured: 1.3e-14; the difference grows with the

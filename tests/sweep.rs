@@ -4,6 +4,7 @@
 use std::path::Path;
 
 mod common;
+use common::fake::Fake;
 use common::{elevib, err_with, ok, positions_sweep, read, write, SMALL};
 
 #[test]
@@ -418,24 +419,6 @@ fn quiet_opts(out: &Path) -> elevib::sweep::SweepOptions {
     elevib::sweep::SweepOptions::new(out)
 }
 
-/// Succeeds on its first batch (with the CPU's own numbers), then fails like a lost device.
-struct FailsAfterOne {
-    calls: std::cell::Cell<u32>,
-}
-
-impl elevib::backend::Accelerator for FailsAfterOne {
-    fn run(
-        &self,
-        v: &[&elevib::simulate::Prepared],
-    ) -> Result<Vec<elevib::metrics::Metrics>, elevib::Error> {
-        self.calls.set(self.calls.get() + 1);
-        if self.calls.get() > 1 {
-            return Err(elevib::Error::Gpu("device lost (test)".into()));
-        }
-        Ok(v.iter().map(|p| p.run()).collect())
-    }
-}
-
 #[test]
 fn a_gpu_failing_mid_sweep_keeps_finished_variants_and_finishes_on_the_cpu() {
     use elevib::sweep::{run_on, Engine, Silent};
@@ -457,8 +440,10 @@ fn a_gpu_failing_mid_sweep_keeps_finished_variants_and_finishes_on_the_cpu() {
         &mut Silent,
     )
     .unwrap();
-    let fake = Box::new(FailsAfterOne {
-        calls: std::cell::Cell::new(0),
+    // Succeeds on its first batch, then fails like a lost device.
+    let fake = Box::new(Fake {
+        fail_from_call: Some(2),
+        ..Fake::default()
     });
     let s = run_on(
         &spec,
@@ -472,26 +457,6 @@ fn a_gpu_failing_mid_sweep_keeps_finished_variants_and_finishes_on_the_cpu() {
     assert_eq!(s.variants, 300);
     assert_eq!(s.failed, 0);
     assert_eq!(read(&a.join("variants.csv")), read(&b.join("variants.csv")));
-}
-
-/// Takes only light-load variants (like a GPU with a mode limit) and counts them.
-struct Picky {
-    taken: std::rc::Rc<std::cell::Cell<usize>>,
-}
-
-impl elevib::backend::Accelerator for Picky {
-    fn run(
-        &self,
-        v: &[&elevib::simulate::Prepared],
-    ) -> Result<Vec<elevib::metrics::Metrics>, elevib::Error> {
-        assert!(v.iter().all(|p| p.params.car.load < 0.6));
-        self.taken.set(self.taken.get() + v.len());
-        Ok(v.iter().map(|p| p.run()).collect())
-    }
-
-    fn accepts(&self, p: &elevib::simulate::Prepared) -> bool {
-        p.params.car.load < 0.6
-    }
 }
 
 #[test]
@@ -509,10 +474,13 @@ fn variants_an_accelerator_refuses_run_on_the_cpu_in_place() {
         &mut Silent,
     )
     .unwrap();
-    let taken = std::rc::Rc::new(std::cell::Cell::new(0));
-    let picky = Box::new(Picky {
-        taken: taken.clone(),
-    });
+    // Takes only light-load variants, like a GPU with a mode limit.
+    let picky = Fake {
+        load_below: Some(0.6),
+        ..Fake::default()
+    };
+    let taken = picky.taken.clone();
+    let picky = Box::new(picky);
     let s = run_on(
         &spec,
         &quiet_opts(&b),
@@ -529,27 +497,6 @@ fn variants_an_accelerator_refuses_run_on_the_cpu_in_place() {
     // braking does not read run.speed, so 2 of the 8 are copies, not integrations.
     assert_eq!(taken.get(), 6);
     assert_eq!(read(&a.join("variants.csv")), read(&b.join("variants.csv")));
-}
-
-/// Returns the CPU's metrics but an unknown (NaN) A95 for every braking variant, as the
-/// GPU does when a run has more half-cycles than its top-k buffer holds.
-struct NanA95;
-
-impl elevib::backend::Accelerator for NanA95 {
-    fn run(
-        &self,
-        v: &[&elevib::simulate::Prepared],
-    ) -> Result<Vec<elevib::metrics::Metrics>, elevib::Error> {
-        Ok(v.iter()
-            .map(|p| {
-                let mut m = p.run();
-                if p.params.excitation.braking.enabled {
-                    m.acc_wk_a95_pp = f64::NAN;
-                }
-                m
-            })
-            .collect())
-    }
 }
 
 #[test]
@@ -570,29 +517,18 @@ fn accelerator_results_with_a_non_finite_metric_are_computed_again_on_the_cpu() 
     let s = run_on(
         &spec,
         &quiet_opts(&b),
-        Engine::Accelerated(Box::new(NanA95)),
+        // The CPU's metrics but an unknown A95 for every braking variant, as the GPU
+        // returns when a run has more half-cycles than its top-k buffer holds.
+        Engine::Accelerated(Box::new(Fake {
+            nan_a95_on_braking: true,
+            ..Fake::default()
+        })),
         "gpu".into(),
         &mut Silent,
     )
     .unwrap();
     assert_eq!(s.failed, 0);
     assert_eq!(read(&a.join("variants.csv")), read(&b.join("variants.csv")));
-}
-
-/// Integrates what it is handed with the CPU's own numbers, counting the variants; a trip
-/// must never reach it (a fixed-position engine cannot integrate one).
-struct NoTrips {
-    taken: std::rc::Rc<std::cell::Cell<usize>>,
-}
-
-impl elevib::backend::Accelerator for NoTrips {
-    fn run(
-        &self,
-        v: &[&elevib::simulate::Prepared],
-    ) -> Result<Vec<elevib::metrics::Metrics>, elevib::Error> {
-        self.taken.set(self.taken.get() + v.len());
-        Ok(v.iter().map(|p| p.run()).collect())
-    }
 }
 
 /// Short trips (12 m at 2 m/s, with a constant-speed phase) and fixed-position eccentric
@@ -618,10 +554,9 @@ fn a_travel_sweep_runs_its_trips_on_the_cpu_and_fills_the_ride_columns() {
     let spec =
         elevib::sweep::spec::SweepSpec::parse(TRIPS, Path::new("trips.toml"), "h".into()).unwrap();
     assert_eq!(spec.len(), 6);
-    let taken = std::rc::Rc::new(std::cell::Cell::new(0));
-    let engine = Engine::Accelerated(Box::new(NoTrips {
-        taken: taken.clone(),
-    }));
+    let fake = Fake::default();
+    let taken = fake.taken.clone();
+    let engine = Engine::Accelerated(Box::new(fake));
     let out = d.path().join("r");
     let s = run_on(&spec, &quiet_opts(&out), engine, "gpu".into(), &mut Silent).unwrap();
     assert_eq!((s.variants, s.failed), (6, 0));
@@ -658,85 +593,6 @@ fn a_travel_sweep_runs_its_trips_on_the_cpu_and_fills_the_ride_columns() {
         .contains_key("ride_acc_max"));
 }
 
-/// A pipelined stand-in for the GPU: `submit` computes a batch with the CPU's own numbers
-/// and hands it back as a pending batch, `collect` returns it; the batch size and the
-/// depth are the engine's. From the `fail_at`-th collect on, it fails like a lost device
-/// (with later batches already submitted); variants whose load is 1 come back as reruns
-/// (a reversal stack that overflowed on the GPU).
-struct Pipelined {
-    batch: usize,
-    depth: usize,
-    fail_at: Option<u32>,
-    collects: std::cell::Cell<u32>,
-    in_flight: std::rc::Rc<std::cell::Cell<usize>>,
-    most_in_flight: std::rc::Rc<std::cell::Cell<usize>>,
-}
-
-impl Pipelined {
-    fn new(batch: usize, depth: usize, fail_at: Option<u32>) -> Pipelined {
-        Pipelined {
-            batch,
-            depth,
-            fail_at,
-            collects: std::cell::Cell::new(0),
-            in_flight: Default::default(),
-            most_in_flight: Default::default(),
-        }
-    }
-}
-
-impl elevib::backend::Accelerator for Pipelined {
-    fn run(
-        &self,
-        v: &[&elevib::simulate::Prepared],
-    ) -> Result<Vec<elevib::metrics::Metrics>, elevib::Error> {
-        Ok(v.iter().map(|p| p.run()).collect())
-    }
-
-    fn submit(
-        &self,
-        v: &[&elevib::simulate::Prepared],
-    ) -> Result<elevib::backend::Pending, elevib::Error> {
-        self.in_flight.set(self.in_flight.get() + 1);
-        self.most_in_flight
-            .set(self.most_in_flight.get().max(self.in_flight.get()));
-        let out: Vec<elevib::backend::Outcome> = v
-            .iter()
-            .map(|p| {
-                if p.params.car.load == 1.0 {
-                    elevib::backend::Outcome::Rerun(elevib::backend::Rerun::FatigueStack)
-                } else {
-                    elevib::backend::Outcome::Done(Box::new(p.run()))
-                }
-            })
-            .collect();
-        Ok(elevib::backend::Pending::new(out))
-    }
-
-    fn collect(
-        &self,
-        pending: elevib::backend::Pending,
-        v: &[&elevib::simulate::Prepared],
-    ) -> Result<Vec<elevib::backend::Outcome>, elevib::Error> {
-        self.in_flight.set(self.in_flight.get() - 1);
-        self.collects.set(self.collects.get() + 1);
-        if self.fail_at.is_some_and(|k| self.collects.get() >= k) {
-            return Err(elevib::Error::Gpu("device lost (test)".into()));
-        }
-        let out: Vec<elevib::backend::Outcome> = pending.into_inner()?;
-        assert_eq!(out.len(), v.len());
-        Ok(out)
-    }
-
-    fn depth(&self) -> usize {
-        self.depth
-    }
-
-    fn batch_variants(&self, _sample: Option<&elevib::simulate::Prepared>) -> Option<usize> {
-        Some(self.batch)
-    }
-}
-
 /// SMALL with more variants (eccentric and braking, 5 loads x 6 speeds; braking does not
 /// read run.speed, so most braking rows are copies, some from batches still in flight).
 fn pipeline_spec() -> elevib::sweep::spec::SweepSpec {
@@ -771,7 +627,7 @@ fn pipelined_rows_do_not_depend_on_the_batch_size_or_the_depth() {
     let want = read(&cpu.join("variants.csv"));
     for (batch, depth) in [(1, 1), (7, 1), (7, 3), (13, 4), (100, 2)] {
         let out = d.path().join(format!("b{batch}-d{depth}"));
-        let fake = Pipelined::new(batch, depth, None);
+        let fake = Fake::pipelined(batch, depth);
         let most = fake.most_in_flight.clone();
         let s = run_on(
             &spec,
@@ -825,7 +681,10 @@ fn a_device_lost_mid_pipeline_loses_no_finished_variant_and_the_rest_runs_on_the
     .unwrap();
     let out = d.path().join("lost");
     // Batches of 7, 3 in flight; the third collect fails with batches 4 and 5 submitted.
-    let fake = Pipelined::new(7, 3, Some(3));
+    let fake = Fake {
+        fail_from_call: Some(3),
+        ..Fake::pipelined(7, 3)
+    };
     let s = run_on(
         &spec,
         &quiet_opts(&out),

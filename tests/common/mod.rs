@@ -4,6 +4,10 @@
 //! Each test binary uses a subset, hence the `dead_code` allowance.
 #![allow(dead_code)]
 
+pub mod batches;
+pub mod exact;
+pub mod fake;
+
 use std::path::Path;
 use std::process::{Command, Output};
 
