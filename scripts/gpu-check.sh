@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # GPU check for a machine with a GPU (or, with small sizes, Mesa lavapipe): builds, runs
-# the GPU-vs-CPU accuracy tests (tests/gpu.rs, sweeps/paper.toml included; they print the
+# the GPU-vs-CPU accuracy tests (tests/suite/gpu.rs, sweeps/paper.toml included; they print the
 # measured worst deviation of every column beside its documented tolerance), then `elevib bench --backend gpu
 # --gpu-only` for each kernel at each size, and writes ONE JSON file with the adapter,
 # the figures and the tolerances. Meant to finish in under 8 minutes: a run that would
@@ -62,10 +62,10 @@ bin=${GPU_CHECK_BIN:-target/release/elevib}
 tests_status=skipped
 parity=null
 if $build_ok && [ "${GPU_CHECK_SKIP_TESTS:-0}" != 1 ]; then
-    echo "[gpu-check $(elapsed)s] cargo test --release --test gpu" >&2
+    echo "[gpu-check $(elapsed)s] cargo test --release --test suite gpu::" >&2
     tlog="$out/gpu-tests.log"
     # --include-ignored: the parity of the main job, sweeps/paper.toml, too.
-    if cargo test --release --test gpu -- --include-ignored --nocapture --test-threads 1 >"$tlog" 2>&1; then
+    if cargo test --release --test suite -- --include-ignored --nocapture --test-threads 1 gpu:: >"$tlog" 2>&1; then
         tests_status=passed
     else
         tests_status=failed

@@ -279,7 +279,7 @@ impl Reduced {
     }
 
     /// Model -> modes -> reduced model. The time-domain path uses nalgebra's symmetric
-    /// eigensolver: it agrees with the threshold Jacobi to 1e-9 (tests/model.rs) and is
+    /// eigensolver: it agrees with the threshold Jacobi to 1e-9 (tests/suite/model.rs) and is
     /// about 4x faster on the small matrices a sweep builds by the thousand.
     pub fn from_model(model: &Model) -> Result<Reduced, ModelError> {
         let modes = modal::solve(model, Solver::Nalgebra)?;
@@ -454,7 +454,7 @@ pub const AUTO_DT_CAP: f64 = 1e-3;
 /// Fraction of the stability limit the auto step never exceeds.
 pub const AUTO_DT_STABILITY_FRACTION: f64 = 0.5;
 /// Largest |dt lambda| over the retained modes for the auto step: keeps the RK4 error of
-/// the fastest (rope) modes below ~1e-4 of the stress peak (tests/response.rs measures it).
+/// the fastest (rope) modes below ~1e-4 of the stress peak (tests/suite/response.rs measures it).
 pub const AUTO_DT_ACCURACY: f64 = 0.2;
 
 impl TimeGrid {

@@ -50,7 +50,7 @@
 //! float-float pair (hi + lo) and reduced to [-1/2, 1/2] turn before cos / sin, so it
 //! does not drift over 10^7 steps. The Wk filter runs in modal form (see [`wk`]) because
 //! its direct form is not representable in f32. The measured agreement with the f64 CPU
-//! path, column by column, is in the README (`tests/gpu.rs` asserts [`TOLERANCES`]).
+//! path, column by column, is in the README (`tests/suite/gpu.rs` asserts [`TOLERANCES`]).
 //!
 //! # Kernels
 //!

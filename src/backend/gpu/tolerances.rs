@@ -1,5 +1,5 @@
 //! How close the GPU path's metrics are to the CPU's: the documented tolerance of every
-//! column the shader computes (`tests/gpu.rs` asserts it; the README gives the measured
+//! column the shader computes (`tests/suite/gpu.rs` asserts it; the README gives the measured
 //! worst cases).
 
 /// The documented GPU-vs-CPU tolerance of every metric column that the GPU computes

@@ -8,7 +8,7 @@
 //! direct-form biquad in f32 would put the pole in the wrong place. The pole and residue
 //! of the modal form are well conditioned: the pole moves by f32 rounding only.
 //!
-//! The design itself is `WkFilter`'s (its `coefficients()`); `tests/gpu.rs` checks
+//! The design itself is `WkFilter`'s (its `coefficients()`); `tests/suite/gpu.rs` checks
 //! [`WkModal::step`] (f64) against `WkFilter::step` sample by sample.
 
 use crate::metrics::signal::WkFilter;

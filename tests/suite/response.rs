@@ -3,11 +3,9 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
-mod common;
-
+use crate::common::batches::kernel_batch;
+use crate::common::exact;
 use approx::assert_relative_eq;
-use common::batches::kernel_batch;
-use common::exact;
 use elevib::excitation::{Scenario, INPUTS};
 use elevib::integrate::{self, Observer, Scratch};
 use elevib::metrics::Metrics;

@@ -6,9 +6,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
-mod common;
-
-use common::exact;
+use crate::common::exact;
 use elevib::excitation::{input_vectors, INPUTS};
 use elevib::modal::{self, Solver};
 use elevib::model::dofs::Dof;

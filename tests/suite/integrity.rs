@@ -12,8 +12,7 @@ use elevib::sweep::results::{self, Manifest};
 use elevib::sweep::spec::SweepSpec;
 use elevib::sweep::{run_with, Engine, Held, Progress, Reporter, SweepOptions};
 
-mod common;
-use common::{cmd, elevib, err_with, ok, positions_sweep, read, stderr, write, SMALL};
+use crate::common::{cmd, elevib, err_with, ok, positions_sweep, read, stderr, write, SMALL};
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()

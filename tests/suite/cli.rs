@@ -1,7 +1,6 @@
 //! The real executable: outputs, exports and the exit code 2 + message for bad input.
 
-mod common;
-use common::{elevib, stderr};
+use crate::common::{elevib, stderr};
 
 /// Exit code 2, no panic, and every `needle` in the message.
 fn rejects(args: &[&str], needles: &[&str]) {

@@ -5,8 +5,7 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-mod common;
-use common::{elevib, err_with, ok, read, write};
+use crate::common::{elevib, err_with, ok, read, write};
 
 /// 4 base points x (2 + 2) rows x 2 scenarios = 32 short variants.
 const SALTELLI: &str = r#"

@@ -2,9 +2,7 @@
 //! every machine; the device tests run on any adapter, Mesa lavapipe included, and are
 //! skipped only when no adapter exists at all (the reason goes to stderr).
 
-mod common;
-
-use common::batches::{batch, params};
+use crate::common::batches::{batch, params};
 use std::time::Instant;
 
 use elevib::backend::gpu::dispatch::{variant_bytes, Engine};
@@ -526,12 +524,12 @@ fn a_gpu_sweep_fills_every_cell_the_cpu_fills_within_the_tolerances() {
         "h".into(),
     )
     .expect("valid sweep");
-    let rows = sweep_parity(&spec, "tests/gpu.rs SWEEP");
+    let rows = sweep_parity(&spec, "tests/suite/gpu.rs SWEEP");
     assert_eq!(rows, 24);
 }
 
 /// The main job (264 variants x 10 s at the auto dt; about 40 s on lavapipe on 2 cores):
-/// `cargo test --release --test gpu -- --ignored` (scripts/gpu-check.sh runs it).
+/// `cargo test --release --test suite -- --ignored gpu::` (scripts/gpu-check.sh runs it).
 #[test]
 #[ignore]
 fn the_paper_sweep_on_the_gpu_is_within_the_tolerances() {

@@ -3,9 +3,8 @@
 
 use std::path::Path;
 
-mod common;
-use common::fake::Fake;
-use common::{elevib, err_with, ok, positions_sweep, read, write, SMALL};
+use crate::common::fake::Fake;
+use crate::common::{elevib, err_with, ok, positions_sweep, read, write, SMALL};
 
 #[test]
 fn results_files_have_the_documented_shape() {
