@@ -6,6 +6,7 @@
 
 mod common;
 
+mod architecture;
 mod cli;
 mod complex_modes;
 mod gpu;
