@@ -399,7 +399,7 @@ static REGISTRY: &[ParamSpec] = &[
         "kg",
         POS,
         NOMAX,
-        "m2, traction sheave assembly (paper's racking girder: 198.45)",
+        "m2, traction sheave, the mass on the upper rubber (paper's \"racking girder\": 198.45, read as the sheave; swapped with machine.mass, f1-f4 agree to 3 decimals and f5 moves 0.07 %)",
         sheave.mass
     ),
     real!(
@@ -567,7 +567,7 @@ static REGISTRY: &[ParamSpec] = &[
         "Pa",
         POS,
         NOMAX,
-        "E, hoist rope modulus (paper: 1.176e11)",
+        "E, hoist rope modulus on the metallic area (paper: 1.176e11; high for a fibre-core lift rope, and with the paper's area EA = 1.4e6 N per rope is about half a real 12 mm rope's)",
         hoist_rope.modulus
     ),
     real!(
@@ -578,6 +578,16 @@ static REGISTRY: &[ParamSpec] = &[
         "nominal strength of the hoist rope wire (paper: grade 1770, 1770e6)",
         hoist_rope.breaking_strength
     ),
+    ParamSpec {
+        key: "hoist_rope.min_breaking_force",
+        unit: "N",
+        doc: "F_min, certified minimum breaking force of one hoist rope, the breaking force of EN 81-20's safety factor; used when set (none: the nominal wire strength x metallic area, an upper bound without the spinning loss; the paper gives none; a catalogue 12 mm eight-strand fibre-core lift rope: about 84e3)",
+        access: Access::OptReal {
+            word: "none",
+            get: |p: &Params| p.hoist_rope.min_breaking_force,
+            set: |p: &mut Params, v: Option<f64>| p.hoist_rope.min_breaking_force = v,
+        },
+    },
     real!(
         "hoist_rope.damping_beta",
         "s",
@@ -965,7 +975,7 @@ static REGISTRY: &[ParamSpec] = &[
         "",
         POS,
         NOMAX,
-        "m, Basquin exponent of N(S) = N_ref (S_ref / S)^m (DNV-OS-E301 six / multi-strand wire rope: 4.0)",
+        "m, Basquin exponent of N(S) = N_ref (S_ref / S)^m (DNV-OS-E301 six / multi-strand wire rope: 4.0; a tension-tension curve of mooring ropes: bending over the sheave, what usually ends a lift rope's life, is not in this metric, EN 81-50's required factor covers it prescriptively)",
         fatigue.sn_exponent
     ),
     real!(
@@ -981,7 +991,7 @@ static REGISTRY: &[ParamSpec] = &[
         "",
         POS,
         NOMAX,
-        "N_ref, cycles to failure at S_ref (DNV-OS-E301 six / multi-strand wire rope: 3.4e6 at 100 MPa)",
+        "N_ref, cycles to failure at S_ref (DNV-OS-E301 six / multi-strand wire rope, a mooring-rope tension-tension curve: 3.4e6 at 100 MPa)",
         fatigue.reference_cycles
     ),
     ParamSpec {

@@ -88,7 +88,10 @@ pub struct Machine {
 /// Traction sheave [m2, I1, r1].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sheave {
-    /// m2, kg (paper's "racking girder", 198.45).
+    /// m2, kg: the mass on the upper rubber (paper's "racking girder", 198.45, read as the
+    /// sheave; its "equivalent mass of traction device", 2835, as m1, which its text calls
+    /// "the motor and the bedplate"). Read the other way round, f1-f4 agree to 3 decimals,
+    /// f5 moves 0.07 % and the eccentric P-P 2.7 % (docs/model.md, section 6).
     pub mass: f64,
     /// I1, kg m^2 (paper 50).
     pub inertia: f64,
@@ -156,6 +159,9 @@ pub struct Rope {
     pub damping_beta: f64,
     /// Nominal breaking strength, Pa (safety factor; Goodman mean-stress correction).
     pub breaking_strength: f64,
+    /// Certified minimum breaking force of one rope, N (EN 81 code check; hoist ropes
+    /// only); `None`: the nominal strength times the metallic area.
+    pub min_breaking_force: Option<f64>,
     /// Nominal rope diameter d_r, m (EN 81 code check; hoist ropes only).
     pub diameter: f64,
     /// EN 81-50 equivalent number of pulleys N_equiv of the rope's reeving (hoist ropes
@@ -348,6 +354,8 @@ impl Params {
                 modulus: 1.176e11,
                 damping_beta: 0.004,
                 breaking_strength: 1770e6,
+                // The paper gives none: the code check falls back to R A.
+                min_breaking_force: None,
                 diameter: 0.012,
                 equivalent_pulleys: 1.0,
             },
@@ -359,6 +367,7 @@ impl Params {
                 damping_beta: 0.004,
                 breaking_strength: 1770e6,
                 // Not used: the code check is for the suspension (hoist) ropes.
+                min_breaking_force: None,
                 diameter: 0.012,
                 equivalent_pulleys: 1.0,
             },
