@@ -52,7 +52,12 @@ pub(super) fn write(r: &mut Report, plan: &Plan, runs: &Runs) -> Result<(), Erro
         r.md,
         "\nThe joint step dh is assumed (the paper gives none; it was chosen so the 6 m/s \
          peak is near Table 4), so only the rise is a check. The rise comes from the \
-         shorter pulse (l_j / v) and the c u' term growing with v.\n"
+         shorter pulse (l_j / v) and the c u' term growing with v. The joint enters as the \
+         paper writes it, k3 u + c3 u' on the cabin and k4 u + c4 u' on the frame: a net \
+         external force on the car with no reaction on the rail (a guide shoe pushed by a \
+         joint pushes back on it), so part of it accelerates the whole rope loop. elevib \
+         keeps that reading to stay with the paper; a base-excitation model of the joint \
+         would differ.\n"
     );
     let settle = plan.base.sim.settle;
     r.chart(

@@ -9,6 +9,7 @@ use super::writer::{history_series, ratio, table, Report};
 use crate::chart::Chart;
 use crate::error::Error;
 use crate::model::dofs::RopeSection;
+use crate::model::en81::STEEL_DENSITY;
 
 pub(super) fn write(r: &mut Report, plan: &Plan, runs: &Runs) -> Result<(), Error> {
     let _ = writeln!(
@@ -63,16 +64,29 @@ pub(super) fn write(r: &mut Report, plan: &Plan, runs: &Runs) -> Result<(), Erro
         ),
         dpp[2] > dpp[1] && dpp[1] > dpp[0],
     );
+    let (h, c) = (&plan.base.hoist_rope, &plan.base.comp_rope);
     let _ = writeln!(
         r.md,
         "\nThe paper's total stresses (680-740 MPa) are about twice elevib's: with Table 2 \
          (15 ropes of 1.2e-5 m^2; frame + cabin + load + compensation rope + half the tension \
          sheave hanging on the car side) the static stress at the top of the car-side hoist \
          rope is {:.0} MPa at full load. The paper must have used a smaller metallic area or \
-         fewer ropes than it lists. Its dynamic P-P values are also larger; the rail-joint \
+         fewer ropes than it lists. Table 2's areas fit neither rope's mass per metre: \
+         {} kg/m on {:.1e} m^2 is {:.0} kg/m^3 for the hoist rope and {} kg/m on {:.1e} m^2 \
+         is {:.0} kg/m^3 for the compensation rope, {:.1}x and {:.1}x the {:.0} kg/m^3 of \
+         steel. Its dynamic P-P values are also larger; the rail-joint \
          stress in elevib is small because the joint pulse acts on the cabin and frame, \
          which the hitch springs and the long rope isolate from the rope.\n",
-        full_static
+        full_static,
+        h.density,
+        h.area,
+        h.density / h.area,
+        c.density,
+        c.area,
+        c.density / c.area,
+        h.density / h.area / STEEL_DENSITY,
+        c.density / c.area / STEEL_DENSITY,
+        STEEL_DENSITY,
     );
     let settle = plan.base.sim.settle;
     r.chart(

@@ -164,7 +164,7 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReportSummary, Error> {
     fig13::write(&mut r, &plan, &runs)?;
     fig14::write(&mut r, &plan, &runs)?;
     fig15::write(&mut r, &plan, &runs)?;
-    table4::write(&mut r, &runs);
+    table4::write(&mut r, &plan, &runs);
 
     // ---- Rope code check and fatigue -------------------------------------------------
     r.md.push_str(&rope_code::markdown(
@@ -202,11 +202,12 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReportSummary, Error> {
                 c.paper.clone(),
                 c.elevib.clone(),
                 c.verdict.markdown().into(),
+                c.note.clone(),
             ]
         })
         .collect();
     r.md.push_str(&table(
-        &["study", "claim", "paper", "elevib", "verdict"],
+        &["study", "claim", "paper", "elevib", "verdict", "note"],
         &rows,
     ));
     let _ = writeln!(r.md, "Run time {:.1} s.", started.elapsed().as_secs_f64());

@@ -5,7 +5,9 @@
 use std::fmt::Write as _;
 
 use crate::metrics::Metrics;
-use crate::model::en81::{RopeCode, MIN_SHEAVE_ROPE_RATIO};
+use crate::model::en81::{
+    code_rope_force, typical_mbf, RopeCode, MIN_ROPE_DIAMETER, MIN_SHEAVE_ROPE_RATIO,
+};
 use crate::params::Params;
 
 fn opt(x: Option<f64>, digits: usize) -> String {
@@ -31,10 +33,39 @@ pub fn markdown(base: &Params, events: &[(&str, &Metrics)]) -> String {
          (docs/model.md, section 8).\n"
     );
     let yes_no = |b: bool| if b { "yes" } else { "**no**" };
+    let f_max = code_rope_force(base);
+    let force_source = if r.min_breaking_force.is_some() {
+        "hoist_rope.min_breaking_force"
+    } else {
+        "R A: none set, nominal wire strength x metallic area"
+    };
+    let mut catalogue = *base;
+    catalogue.hoist_rope.min_breaking_force = Some(typical_mbf(r.diameter));
+    let cat = RopeCode::new(&catalogue);
     let rows = vec![
         vec![
-            "safety factor (EN 81-20 definition)".into(),
+            "largest static force per rope, rated load at the lowest landing (kN)".into(),
+            format!("{:.3}", 1e-3 * f_max),
+        ],
+        vec![
+            format!("breaking force per rope F (kN; {force_source})"),
+            format!("{:.1}", 1e-3 * c.rope_breaking_force),
+        ],
+        vec![
+            "safety factor F / F_max (EN 81-20 definition)".into(),
             format!("{:.2}", c.safety_factor_code),
+        ],
+        vec![
+            format!(
+                "... with a catalogue rope of d = {} mm, F = {:.0} kN (illustration)",
+                1e3 * r.diameter,
+                1e-3 * typical_mbf(r.diameter)
+            ),
+            format!(
+                "{:.2} ({})",
+                cat.safety_factor_code,
+                if cat.rope_code_ok { "passes" } else { "fails" }
+            ),
         ],
         vec![
             "required: max(EN 81-50, EN 81-20 minimum)".into(),
@@ -52,8 +83,16 @@ pub fn markdown(base: &Params, events: &[(&str, &Metrics)]) -> String {
             opt(c.rope_safety_factor_en81_20, 0),
         ],
         vec![
-            format!("D/d >= {MIN_SHEAVE_ROPE_RATIO}"),
+            format!(
+                "D/d = {:.3} / {} >= {MIN_SHEAVE_ROPE_RATIO}",
+                2.0 * base.sheave.radius,
+                r.diameter
+            ),
             yes_no(c.rope_sheave_ratio >= MIN_SHEAVE_ROPE_RATIO).into(),
+        ],
+        vec![
+            format!("d = {} m >= {MIN_ROPE_DIAMETER} m", r.diameter),
+            yes_no(c.rope_diameter_ok).into(),
         ],
         vec!["passes the code".into(), yes_no(c.rope_code_ok).into()],
     ];
@@ -64,9 +103,11 @@ pub fn markdown(base: &Params, events: &[(&str, &Metrics)]) -> String {
             s,
             "Rope fatigue of the report's events (rainflow of every segment's static + \
              dynamic stress, ASTM E1049-85; Miner damage on the S-N curve of `fatigue.*`, \
-             by default DNV-OS-E301's six/multi-strand rope curve, m = {}; tension \
-             fluctuations only: the bending fatigue of the ropes running over the sheave, \
-             usually what limits a lift rope's life, is not in this model).\n",
+             by default DNV-OS-E301's six/multi-strand rope curve, m = {}, a \
+             tension-tension curve written for mooring ropes. Tension fluctuations only: the \
+             bending fatigue of the ropes running over the sheave, usually what ends a lift \
+             rope's life, is not in this metric; EN 81-50's required factor above is what \
+             covers it, prescriptively, through D/d and N_equiv).\n",
             base.fatigue.sn_exponent
         );
         let rows: Vec<Vec<String>> = events

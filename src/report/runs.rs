@@ -73,6 +73,26 @@ impl Plan {
         }
     }
 
+    /// The calibration's unknowns with the travel's lower bound raised to the shortest
+    /// travel over which the motion profile reaches `run.speed` (and stops again).
+    pub fn building_unknowns(&self) -> Vec<Unknown> {
+        let r = &self.base.run;
+        let need = super::table3::travel_for_speed(r.speed, r.accel, r.jerk);
+        self.unknowns
+            .iter()
+            .map(|u| {
+                let mut u = u.clone();
+                if u.key == "hoistway.travel" {
+                    u.min = u.min.max(need);
+                    if u.max <= u.min {
+                        u.max = 2.0 * u.min;
+                    }
+                }
+                u
+            })
+            .collect()
+    }
+
     /// One line on what quick mode leaves out (the report and the terminal print it).
     pub const QUICK_TEXT: &'static str = "quick mode: runs of 6 s analysed after 1 s, 4 loads in \
         Fig. 15, n up to 10 in Table 1, a 2-unknown calibration with 9 starts, 1 m travel \
@@ -124,6 +144,8 @@ pub(super) struct Runs {
     /// Eccentric at [`LOADS`] on the calibrated geometry.
     pub ecc_cal: Vec<Metrics>,
     pub calibration: Calibration,
+    /// The same fit with the travel held where the motion profile reaches the rated speed.
+    pub calibration_building: Calibration,
     /// The trip parameters (travel scenario, half load).
     pub trip: Params,
     pub travel: TravelResult,
@@ -154,15 +176,28 @@ impl Runs {
         Scenario::Travel.apply(&mut trip);
         trip.car.load = 0.5;
         let travel_opts = plan.travel;
+        let building = plan.building_unknowns();
         let ((calibration, results), (travel, travel_half)) = rayon::join(
             || {
                 rayon::join(
                     || {
-                        calibrate_with(
-                            base,
-                            &plan.unknowns,
-                            &super::paper::ADAMS,
-                            &plan.calibration,
+                        rayon::join(
+                            || {
+                                calibrate_with(
+                                    base,
+                                    &plan.unknowns,
+                                    &super::paper::ADAMS,
+                                    &plan.calibration,
+                                )
+                            },
+                            || {
+                                calibrate_with(
+                                    base,
+                                    &building,
+                                    &super::paper::ADAMS,
+                                    &plan.calibration,
+                                )
+                            },
                         )
                     },
                     || {
@@ -189,7 +224,7 @@ impl Runs {
                 )
             },
         );
-        let calibration = calibration?;
+        let (calibration, calibration_building) = (calibration.0?, calibration.1?);
         let mut results = results?;
         let travel = travel?;
         let travel_half = travel_half?;
@@ -215,6 +250,7 @@ impl Runs {
             comb,
             ecc_cal,
             calibration,
+            calibration_building,
             trip,
             travel,
             travel_half,

@@ -4,12 +4,12 @@
 use std::fmt::Write as _;
 
 use super::paper;
-use super::runs::{section, Runs};
+use super::runs::{section, Plan, Runs};
 use super::writer::{f4, ratio, table, Report};
 use crate::metrics::Metrics;
 use crate::model::dofs::RopeSection;
 
-pub(super) fn write(r: &mut Report, runs: &Runs) {
+pub(super) fn write(r: &mut Report, plan: &Plan, runs: &Runs) {
     let (ecc, brk, rail) = (&runs.ecc, &runs.brk, &runs.rail);
     let _ = writeln!(
         r.md,
@@ -68,12 +68,23 @@ pub(super) fn write(r: &mut Report, runs: &Runs) {
         brk[0].metrics.acc_peak,
         rail[1].metrics.acc_peak,
     ];
-    r.check(
+    // The eccentric peak at the runout that gives the paper's Fig. 9 P-P (linear in e).
+    let e_paper = paper::ECC_PP[0] / ecc[0].metrics.acc_pp;
+    let ecc_at_paper = peaks[0] * e_paper;
+    r.check_noted(
         "Table 4",
         "peak acceleration ordering: rail > braking > eccentric",
         "0.854 > 0.528 > 0.0446 m/s^2".into(),
         format!("{:.3} > {:.3} > {:.3} m/s^2", peaks[2], peaks[1], peaks[0]),
         peaks[2] > peaks[1] && peaks[1] > peaks[0],
+        &format!(
+            "the 3 mm imposed runout puts the eccentric level {:.0}x above the paper's; at \
+             the {:.2} mm that gives its Fig. 9 P-P the eccentric peak is {ecc_at_paper:.3} \
+             m/s^2 and the ordering holds; the paper's 0.0446 m/s^2 \"peak\" is its Fig. 9 \
+             P-P (46.6 mm/s^2), not half of it",
+            paper::ECC_PP[0].recip() * ecc[0].metrics.acc_pp,
+            1e3 * plan.base.excitation.eccentric.eccentricity * e_paper
+        ),
     );
     let (db, dr) = (
         brk[0].metrics.vib_duration_s.unwrap_or(f64::NAN),
@@ -88,12 +99,18 @@ pub(super) fn write(r: &mut Report, runs: &Runs) {
     );
     let _ = writeln!(
         r.md,
-        "\nThe eccentric peak is {:.0}x the paper's for the reason given under Fig. 9. The \
+        "\nThe eccentric peak is {:.1}x the paper's, against {:.1}x on Fig. 9's P-P: the \
+         paper's Table 4 peak (0.0446 m/s^2) is within 5 % of its own Fig. 9 P-P (46.6 mm/s^2), \
+         while the peak of a steady harmonic is half its P-P (elevib: {:.3} and {:.3} m/s^2), \
+         so the paper's table and figure disagree by a factor of two between themselves. The \
          rail-joint duration is how long the car rings after a joint: from the end of the \
          first pulse until the cabin acceleration stays below 10 % of its peak after it, \
          within one joint interval ({dr:.2} s here, of the order of the paper's 0.3 s; \
          during the pulse the joint force's feedthrough dominates and would give the \
          pulse length).\n",
-        ecc[0].metrics.acc_peak / paper::TABLE4[0].1
+        ecc[0].metrics.acc_peak / paper::TABLE4[0].1,
+        ecc[0].metrics.acc_pp / paper::ECC_PP[0],
+        ecc[0].metrics.acc_peak,
+        ecc[0].metrics.acc_pp,
     );
 }

@@ -51,7 +51,7 @@ pub struct Check {
     pub verdict: Verdict,
     /// `verdict == Verdict::Holds` (kept for readers of the older JSON).
     pub holds: bool,
-    /// Why it was not judged (empty otherwise).
+    /// Why it was not judged, or what qualifies the verdict (empty otherwise).
     pub note: String,
 }
 
@@ -92,6 +92,25 @@ impl Report {
             Verdict::Fails
         };
         self.push(study, claim, paper, elevib, verdict, String::new());
+    }
+
+    /// [`Report::check`] with a note that qualifies the verdict (shown beside it and in
+    /// the summary).
+    pub fn check_noted(
+        &mut self,
+        study: &str,
+        claim: &str,
+        paper: String,
+        elevib: String,
+        holds: bool,
+        note: &str,
+    ) {
+        let verdict = if holds {
+            Verdict::Holds
+        } else {
+            Verdict::Fails
+        };
+        self.push(study, claim, paper, elevib, verdict, note.to_string());
     }
 
     /// Records a claim that only the full run can decide: in quick mode it is shown with
