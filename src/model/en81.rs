@@ -7,8 +7,7 @@
 
 use serde::Serialize;
 
-use super::dofs::RopeSection;
-use super::geometry::rope_length_at;
+use super::geometry::sheave_side_masses;
 use crate::params::{Params, GRAVITY};
 
 /// EN 81-20 5.5.2.1: smallest ratio of sheave pitch diameter to rope diameter.
@@ -221,31 +220,16 @@ impl RopeCode {
 /// Largest static stress of the hoist ropes with the rated load in the car and the car at
 /// the lowest landing (z = 0): the weight hanging from the sheave on either side / (N A), Pa.
 pub fn code_static_stress(p: &Params) -> f64 {
-    let mass = |s: RopeSection| {
-        let rope = if s.is_hoist() {
-            &p.hoist_rope
-        } else {
-            &p.comp_rope
-        };
-        rope.count as f64 * rope.density * rope_length_at(p, s, 0.0)
-    };
-    let half_tension = p.tension_sheave.mass / 2.0;
-    let car = p.car.frame_mass
-        + p.car.cabin_mass
-        + p.car.rated_load
-        + mass(RopeSection::CompCar)
-        + half_tension
-        + mass(RopeSection::HoistCar);
-    let cwt = p.counterweight.mass
-        + mass(RopeSection::CompCwt)
-        + half_tension
-        + mass(RopeSection::HoistCwt);
+    let mut rated = *p;
+    rated.car.load = 1.0;
+    let (car, cwt) = sheave_side_masses(&rated, 0.0);
     GRAVITY * car.max(cwt) / (p.hoist_rope.count as f64 * p.hoist_rope.area)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::dofs::RopeSection;
     use crate::model::Model;
 
     #[test]

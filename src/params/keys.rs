@@ -567,7 +567,7 @@ static REGISTRY: &[ParamSpec] = &[
         "Pa",
         POS,
         NOMAX,
-        "E, hoist rope modulus on the metallic area (paper: 1.176e11; high for a fibre-core lift rope, and with the paper's area EA = 1.4e6 N per rope is about half a real 12 mm rope's)",
+        "E, hoist rope modulus (paper: 1.176e11, on the metallic area; high for a fibre-core lift rope, and with the paper's area EA = 1.4e6 N per rope is about half a real 12 mm rope's)",
         hoist_rope.modulus
     ),
     real!(
