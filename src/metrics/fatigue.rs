@@ -12,6 +12,8 @@
 
 use serde::Serialize;
 
+use super::envelope::widen;
+use crate::integrate::observer::Rows;
 use crate::model::dofs::RopeSection;
 use crate::params::{Fatigue, MeanCorrection, Params, Residue};
 
@@ -489,14 +491,6 @@ fn turn<const L: usize>(last: &mut [f64; L], dir: &mut [f64; L], s: &[f64; L], d
     }
 }
 
-/// Widens the extremes (`hi`, `lo`) by the sample `v`; a NaN sample leaves them as they
-/// are, as `f64::max` / `f64::min` do (a select each, which vectorises).
-#[inline(always)]
-pub(crate) fn widen(hi: &mut f64, lo: &mut f64, v: f64) {
-    *hi = if v > *hi { v } else { *hi };
-    *lo = if v < *lo { v } else { *lo };
-}
-
 /// The streaming rainflow counter of every segment of a run (reused across variants).
 #[derive(Debug, Default)]
 pub struct Counter {
@@ -658,7 +652,7 @@ impl Counter {
     /// latest totals and directions in registers. (Cycles being recorded keep the sample
     /// by sample order, in which the record lists them.)
     #[inline(always)]
-    pub fn observe_rows(&mut self, rows: crate::integrate::Rows<'_>, from: usize, offset: usize) {
+    pub fn observe_rows(&mut self, rows: Rows<'_>, from: usize, offset: usize) {
         if self.spec.is_none() {
             return;
         }
@@ -680,7 +674,7 @@ impl Counter {
     #[inline(always)]
     pub fn observe_rows_with_extremes(
         &mut self,
-        rows: crate::integrate::Rows<'_>,
+        rows: Rows<'_>,
         from: usize,
         offset: usize,
         max: &mut [f64],
@@ -696,7 +690,7 @@ impl Counter {
     }
 
     /// Whether the rows can take the pass by groups of four segments.
-    fn fast_rows(&self, rows: crate::integrate::Rows<'_>, offset: usize) -> bool {
+    fn fast_rows(&self, rows: Rows<'_>, offset: usize) -> bool {
         let n = self.last.len();
         !self.recording && n.is_multiple_of(4) && offset + n <= rows.outputs()
     }
@@ -706,7 +700,7 @@ impl Counter {
     #[inline(always)]
     fn rows_fast<const EXTREMES: bool>(
         &mut self,
-        rows: crate::integrate::Rows<'_>,
+        rows: Rows<'_>,
         from: usize,
         offset: usize,
         max: &mut [f64],
