@@ -721,7 +721,7 @@ fn streamed_fatigue_equals_offline_rainflow_of_the_recorded_stress() {
         let mut p = with_scenario(&Params::paper(), Some(Scenario::Combined));
         p.sim.duration = 6.0;
         p.sim.settle = 1.0;
-        p.fatigue.residue = residue;
+        p.fatigue.residue = Some(residue);
         let prep = Prepared::new(&p).unwrap();
         let (m, counted) = prep.run_counted();
         let rows = all_outputs(&prep);
@@ -776,7 +776,7 @@ fn steady_eccentric_damage_matches_the_frequency_domain_stress_amplitude() {
     let period = 2.0 * std::f64::consts::PI / omega;
     p.sim.settle = 150.0;
     p.sim.duration = 150.0 + 32.0 * period;
-    p.fatigue.residue = Residue::Repeat;
+    p.fatigue.residue = Some(Residue::Repeat);
     p.fatigue.mean_correction = MeanCorrection::Goodman;
     let prep = Prepared::new(&p).unwrap();
     let m = prep.run();

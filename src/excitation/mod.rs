@@ -7,8 +7,9 @@
 use nalgebra::DVector;
 
 use crate::model::dofs::Dof;
+use crate::model::geometry::sheave_side_masses;
 use crate::model::Model;
-use crate::params::{Params, PulseShape};
+use crate::params::{BrakeReading, Params, PulseShape, GRAVITY};
 
 /// Number of scalar input channels (fixed, so the packed layout is fixed).
 pub const INPUTS: usize = 4;
@@ -99,6 +100,10 @@ impl Scenario {
         if key.starts_with("excitation.rail.") {
             return rail;
         }
+        // The ride report is read from a trip's record only.
+        if key.starts_with("ride.") {
+            return travel;
+        }
         match key {
             "run.speed" => ecc || rail || travel,
             "run.direction" => brk || travel,
@@ -177,7 +182,7 @@ impl Excitation {
             phase: x.eccentric.phase,
             phase_t0: p.sim.settle,
             braking: x.braking.enabled,
-            torque_max: x.braking.torque_max,
+            torque_max: braking_peak_torque(p),
             brake_start: p.sim.settle + x.braking.start,
             rise: x.braking.rise,
             hold_end: x.braking.hold_end,
@@ -329,6 +334,30 @@ impl Excitation {
     }
 }
 
+/// Static out-of-balance torque at the traction sheave with the car at
+/// `hoistway.position` and the payload `car.load`, N m: (W_car - W_cwt) g r1, positive
+/// when the car side is the heavier. The motor holds it in the model's equilibrium.
+pub fn out_of_balance_torque(p: &Params) -> f64 {
+    let (car, cwt) = sheave_side_masses(p, p.hoistway.position);
+    (car - cwt) * GRAVITY * p.sheave.radius
+}
+
+/// Peak of the torque on the braking channel, N m: M_max, and under the machine-brake
+/// reading also the out-of-balance torque the motor no longer holds, with the sign that
+/// makes it act with the brake (against the travel) when positive:
+/// M_max + dir (W_car - W_cwt) g r1. The motor's torque is taken to go as the brake's
+/// comes (over the rise t1) and the brake to hold the car after the event, so the
+/// imbalance has the brake's time shape and the event stays one input of one shape.
+pub fn braking_peak_torque(p: &Params) -> f64 {
+    let b = &p.excitation.braking;
+    match b.reading {
+        BrakeReading::Added => b.torque_max,
+        BrakeReading::MachineBrake => {
+            b.torque_max + p.run.direction.sign() * out_of_balance_torque(p)
+        }
+    }
+}
+
 /// One jump of the inputs: at time `t` they step by `du` on top of their continuous part.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Jump {
@@ -467,6 +496,61 @@ pub fn input_vectors(model: &Model) -> [DVector<f64>; INPUTS] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The machine-brake reading by hand: at z = 50 m the empty car's side is 800.4 kg
+    /// lighter, (5450.288 - 6250.688) x 9.80665 x 0.3 = -2354.77 N m, so an upward trip's
+    /// brake torque of 1600 N m nets -754.77 N m (the empty car speeds up); at full load
+    /// 1600 + 2352.42 = 3952.42 N m; downward the signs of the imbalance flip.
+    #[test]
+    fn machine_brake_reading_adds_the_out_of_balance_torque() {
+        let mut p = Params::paper();
+        assert_eq!(p.excitation.braking.reading, BrakeReading::Added);
+        assert_eq!(braking_peak_torque(&p), 1600.0);
+        p.excitation.braking.reading = BrakeReading::MachineBrake;
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-3;
+        assert!(close(out_of_balance_torque(&p), -2354.773));
+        assert!(close(braking_peak_torque(&p), -754.773));
+        assert!(close(Excitation::new(&p).torque_max, -754.773));
+        p.car.load = 1.0;
+        assert!(close(braking_peak_torque(&p), 3952.420));
+        p.run.direction = crate::params::Direction::Down;
+        assert!(close(braking_peak_torque(&p), 1600.0 - 2352.420));
+    }
+
+    /// The response is linear in the torque and the reading changes only its peak, so a
+    /// machine-brake run is the added run scaled by M_eff / M_max, sample by sample; with
+    /// no brake torque at all the full car accelerates downward (car side heavier).
+    #[test]
+    fn machine_brake_run_is_the_added_run_scaled() {
+        let mut p = Params::paper();
+        p.sim.duration = 3.0;
+        p.sim.settle = 0.5;
+        Scenario::Braking.apply(&mut p);
+        p.car.load = 1.0;
+        let run = |p: &Params| {
+            let prep = crate::simulate::Prepared::new(p).unwrap();
+            prep.run_recorded(1)
+        };
+        let (added, rows_a) = run(&p);
+        let mut q = p;
+        q.excitation.braking.reading = BrakeReading::MachineBrake;
+        let (machine, rows_m) = run(&q);
+        let scale = braking_peak_torque(&q) / 1600.0;
+        assert!((scale - 3952.420 / 1600.0).abs() < 1e-6, "{scale}");
+        assert!((machine.acc_peak / added.acc_peak / scale - 1.0).abs() < 1e-9);
+        for (a, m) in rows_a.iter().zip(&rows_m) {
+            assert!((m.cabin_acc - scale * a.cabin_acc).abs() <= 1e-9 * (1.0 + a.cabin_acc.abs()));
+        }
+        q.excitation.braking.torque_max = 0.0;
+        let (_, rows) = run(&q);
+        // Mid hold (t = 0.5 + 1.0 s): the rigid-body deceleration dominates.
+        let mid = rows
+            .iter()
+            .find(|r| r.t >= 1.5)
+            .map(|r| r.cabin_acc)
+            .unwrap();
+        assert!(mid < -0.3, "{mid}");
+    }
 
     /// Every registry key is classified, and a key a scenario ignores really leaves its
     /// metrics unchanged (checked by running the scenario with the key moved).

@@ -112,7 +112,7 @@ impl FatigueSpec {
     pub fn new(p: &Params, steady: bool) -> FatigueSpec {
         FatigueSpec {
             curve: SnCurve::from_params(&p.fatigue),
-            residue: p.fatigue.residue,
+            residue: p.fatigue.residue_for(steady),
             strength: RopeSection::ALL.map(|s| {
                 if s.is_hoist() {
                     p.hoist_rope.breaking_strength

@@ -2,7 +2,7 @@ use super::*;
 
 fn spec(residue: Residue) -> FatigueSpec {
     let mut p = Params::paper();
-    p.fatigue.residue = residue;
+    p.fatigue.residue = Some(residue);
     FatigueSpec::new(&p, false)
 }
 
@@ -353,4 +353,50 @@ fn static_offset_moves_the_mean_not_the_range() {
             assert!((r.cycle.range - 20e6).abs() < 1.0);
         }
     }
+}
+
+/// A steady run defaults to the repeating residue: on a periodic stress history of n whole
+/// periods (two reversal pairs per period, starting anywhere in the period) it counts a
+/// whole number of cycles per period, the same in every window length, where the
+/// half-cycle rule leaves a fraction (the residue's half cycles) that biases a damage rate
+/// by about one cycle per window.
+#[test]
+fn steady_runs_default_to_the_repeat_residue_whole_cycles_per_period() {
+    let p = Params::paper();
+    assert_eq!(p.fatigue.residue, None);
+    assert_eq!(FatigueSpec::new(&p, true).residue, Residue::Repeat);
+    assert_eq!(FatigueSpec::new(&p, false).residue, Residue::Half);
+    let mut q = p;
+    q.fatigue.residue = Some(Residue::Half);
+    assert_eq!(FatigueSpec::new(&q, true).residue, Residue::Half);
+
+    let per = 96;
+    // 300 MPa + 20 cos(th + 1.1) + 12 cos(3 th + 0.4) MPa: per period one large cycle and
+    // two small ones, whole Pa so every period holds the same samples.
+    let history = |periods: usize| -> Vec<f64> {
+        (0..=periods * per)
+            .map(|i| {
+                let th = 2.0 * std::f64::consts::PI * (i % per) as f64 / per as f64;
+                (300e6 + 20e6 * (th + 1.1).cos() + 12e6 * (3.0 * th + 0.4).cos()).round()
+            })
+            .collect()
+    };
+    let per_period = |periods: usize, sp: FatigueSpec| {
+        let (cycles, _) = stream(&history(periods), sp);
+        cycles.iter().map(|c| c.count).sum::<f64>() / periods as f64
+    };
+    let steady = FatigueSpec::new(&p, true);
+    let one = per_period(1, steady);
+    assert_eq!(one.fract(), 0.0, "{one} cycles in one period");
+    assert!(one >= 2.0, "{one}");
+    for periods in [7, 20, 31] {
+        let got = per_period(periods, steady);
+        assert_eq!(got, one, "{periods} periods: {got} cycles per period");
+    }
+    // The half-cycle rule on the same windows: not a whole number per period, and the
+    // excess shrinks as 1 / window.
+    let half = FatigueSpec::new(&p, false);
+    let (h7, h31) = (per_period(7, half), per_period(31, half));
+    assert!(h7.fract() != 0.0 && h31.fract() != 0.0, "{h7} {h31}");
+    assert!((h31 - one).abs() < (h7 - one).abs(), "{h7} {h31} vs {one}");
 }

@@ -9,6 +9,7 @@ use serde::Serialize;
 
 use super::signal::{HalfCyclePp, WkFilter, PP_HYSTERESIS, WK_MIN_SAMPLE_RATE};
 use crate::error::{Error, ParamError};
+use crate::params::{A95Rank, Lowpass, Ride};
 
 /// -3 dB corner of the low-pass applied before acceleration, deceleration and jerk are
 /// read, Hz (ISO 18738-1).
@@ -36,21 +37,26 @@ const BOUNDARY_RATE_HZ: f64 = 100.0;
 /// The ride report of one trip (SI units; times from the start of the record).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RideReport {
-    /// Largest acceleration in the direction of travel, m/s^2.
+    /// Largest acceleration in the direction of travel, m/s^2 (after the zero-phase
+    /// 10 Hz low-pass by default; an instrument's is causal, `ride.lowpass = causal`).
     pub acc_max: f64,
     /// Largest deceleration (acceleration against the direction of travel), m/s^2.
     pub dec_max: f64,
-    /// Largest |jerk|, m/s^3.
+    /// Largest |jerk|, m/s^3: the low-passed acceleration's difference across a centred
+    /// [`JERK_WINDOW_S`], so a constant-jerk phase shorter than that reads its mean over
+    /// the window (a 0.4 s phase reads 80 % of its jerk).
     pub jerk_max: f64,
     /// Start and end of motion (the feet of the first and last acceleration edges), s.
     pub trip_start_s: Option<f64>,
     pub trip_end_s: Option<f64>,
-    /// Boundaries of the constant-speed region, s; `None` when the trip never runs at
-    /// constant speed.
+    /// Boundaries of the constant-speed region, s (the feet of the profile's edges found
+    /// through a running median; a tool that takes 95 % of the top speed starts earlier
+    /// and ends later); `None` when the trip never runs at constant speed.
     pub cruise_start_s: Option<f64>,
     pub cruise_end_s: Option<f64>,
     /// Wk-weighted z vibration in the constant-speed region: largest peak-to-peak and
-    /// A95, m/s^2.
+    /// A95 (nearest rank, the ceil(0.95 n)-th smallest of n half-cycle values; one rank
+    /// higher with `ride.a95_rank = next`), m/s^2.
     pub cruise_wk_max_pp: Option<f64>,
     pub cruise_wk_a95_pp: Option<f64>,
     /// The same from the start to the end of motion (the whole record when no motion
@@ -114,6 +120,17 @@ pub fn lowpass(x: &[f64], dt: f64) -> Vec<f64> {
     let mut back = biquad_pass(&c, forward.iter().rev().copied(), last);
     back.reverse();
     back
+}
+
+/// The 10 Hz low-pass as an instrument runs it: one forward pass of the 2nd-order
+/// Butterworth with its corner at [`LOWPASS_HZ`] (-3 dB there, -12 dB/octave above),
+/// from the steady state of the first sample. Causal, so it lags: sqrt(2) / (2 pi 10 Hz)
+/// = 22.5 ms at low frequency.
+pub fn lowpass_causal(x: &[f64], dt: f64) -> Vec<f64> {
+    match x.first() {
+        Some(&first) => biquad_pass(&butterworth2(LOWPASS_HZ, dt), x.iter().copied(), first),
+        None => Vec::new(),
+    }
 }
 
 /// Jerk from the low-passed acceleration: the centred difference across
@@ -212,15 +229,19 @@ fn plateau(y: &[f64]) -> (usize, f64) {
     (ip, level)
 }
 
-/// Max P-P and A95 of the samples of `wk` in [t0, t1], by the shared half-cycle rule.
-fn peak_to_peak(wk: &[f64], t0: f64, t1: f64, dt: f64) -> (f64, f64) {
+/// Max P-P and A95 of the samples of `wk` in [t0, t1], by the shared half-cycle rule,
+/// the A95 at `rank`.
+fn peak_to_peak(wk: &[f64], t0: f64, t1: f64, dt: f64, rank: A95Rank) -> (f64, f64) {
     let i0 = (t0 / dt).ceil().max(0.0) as usize;
     let i1 = ((t1 / dt).floor().max(0.0) as usize).min(wk.len().saturating_sub(1));
     let mut pp = HalfCyclePp::with_band(PP_HYSTERESIS);
     for &x in wk.get(i0..=i1).unwrap_or(&[]) {
         pp.push(x);
     }
-    let s = pp.finish();
+    let s = pp.finish_ranked(match rank {
+        A95Rank::Nearest => 0,
+        A95Rank::Next => 1,
+    });
     (s.max_pp, s.a95_pp)
 }
 
@@ -243,11 +264,22 @@ pub fn wk_filter(dt: f64) -> Result<WkFilter, Error> {
 /// The ride report of a trip recorded as `acc_z` (car z acceleration, profile plus
 /// vibration, physically up, m/s^2) sampled every `dt` s from rest (at or before the start
 /// of motion) to after the stop; `direction` is +1 for an upward trip, -1 for a downward
-/// one. Times in the report count from the first sample.
+/// one. Times in the report count from the first sample. elevib's default choices
+/// (zero-phase low-pass, nearest-rank A95); [`ride_report_with`] takes the others.
 pub fn ride_report(
     acc_z: &[f64],
     dt: f64,
     direction: f64,
+) -> Result<(RideReport, RideSignals), Error> {
+    ride_report_with(acc_z, dt, direction, &Ride::default())
+}
+
+/// [`ride_report`] with the choices `opts` (`ride.*`): the low-pass and the A95 rank.
+pub fn ride_report_with(
+    acc_z: &[f64],
+    dt: f64,
+    direction: f64,
+    opts: &Ride,
 ) -> Result<(RideReport, RideSignals), Error> {
     let mut wk_filter = wk_filter(dt)?;
     if acc_z.len() < 2 || acc_z.iter().any(|a| !a.is_finite()) {
@@ -262,7 +294,10 @@ pub fn ride_report(
             "ride report: direction = {direction} must be +1 (up) or -1 (down)"
         )));
     }
-    let acc = lowpass(acc_z, dt);
+    let acc = match opts.lowpass {
+        Lowpass::ZeroPhase => lowpass(acc_z, dt),
+        Lowpass::Causal => lowpass_causal(acc_z, dt),
+    };
     let jerk = jerk(&acc, dt);
     let wk: Vec<f64> = acc_z.iter().map(|&a| wk_filter.step(a)).collect();
 
@@ -297,7 +332,7 @@ pub fn ride_report(
     };
     let (cruise_pp, cruise_a95) = match cruise {
         Some((a, b)) => {
-            let (m, q) = peak_to_peak(&wk, a, b, dt);
+            let (m, q) = peak_to_peak(&wk, a, b, dt, opts.a95_rank);
             (Some(m), Some(q))
         }
         None => (None, None),
@@ -308,6 +343,7 @@ pub fn ride_report(
         trip_start.unwrap_or(0.0),
         trip_end.unwrap_or(record_end),
         dt,
+        opts.a95_rank,
     );
     let report = RideReport {
         acc_max,
@@ -366,6 +402,89 @@ mod tests {
         assert!((t - 2.0).abs() < 1e-12);
         let j = jerk(&y, dt);
         assert!((j[500] + 1.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn causal_lowpass_is_minus_3_db_at_10_hz_and_lags_by_its_group_delay() {
+        let dt = 1e-3;
+        let gain = |f: f64| {
+            let x: Vec<f64> = (0..20_000)
+                .map(|i| (2.0 * PI * f * i as f64 * dt).sin())
+                .collect();
+            let y = lowpass_causal(&x, dt);
+            y[10_000..].iter().fold(0.0_f64, |m, v| m.max(v.abs()))
+        };
+        assert!((gain(10.0) - 0.5f64.sqrt()).abs() < 2e-3, "{}", gain(10.0));
+        assert!((gain(1.0) - 1.0).abs() < 1e-3);
+        // Butterworth: 1 / sqrt(1 + (f / 10)^4) at 40 Hz = 0.0624.
+        assert!((gain(40.0) / (1.0 / 257f64.sqrt()) - 1.0).abs() < 0.05);
+        // A ramp comes out late by the DC group delay sqrt(2) / (2 pi fc) = 22.508 ms
+        // (the bilinear design's own: 22.503 ms at 1 kHz); the zero-phase pair does not lag.
+        let ramp: Vec<f64> = (0..4000).map(|i| i as f64 * dt).collect();
+        let lag = ramp[3000] - lowpass_causal(&ramp, dt)[3000];
+        assert!(
+            (lag - 2f64.sqrt() / (2.0 * PI * LOWPASS_HZ)).abs() < 1e-5,
+            "{lag}"
+        );
+        assert!((ramp[2000] - lowpass(&ramp, dt)[2000]).abs() < 1e-9);
+        let c = lowpass_causal(&[2.5; 100], dt);
+        assert!(c.iter().all(|v| (v - 2.5).abs() < 1e-12));
+    }
+
+    /// The ride options on a trip: the causal filter moves the boundaries by its delay and
+    /// barely changes the levels; the other A95 rank reads the same or higher.
+    #[test]
+    fn ride_options_on_a_profile_trip() {
+        let dt = 1e-3;
+        let pr = crate::travel::Profile::new(60.0, 6.0, 1.0, 1.5).unwrap();
+        let n = ((pr.duration + 2.0) / dt) as usize;
+        let acc: Vec<f64> = (0..n)
+            .map(|i| {
+                let t = i as f64 * dt;
+                let tp = t - 1.0;
+                let a = if (0.0..=pr.duration).contains(&tp) {
+                    pr.at(tp).2
+                } else {
+                    0.0
+                };
+                a + 0.05 * (2.0 * PI * 3.18 * t).sin() + 0.02 * (2.0 * PI * 7.3 * t).sin()
+            })
+            .collect();
+        let (d, _) = ride_report(&acc, dt, 1.0).unwrap();
+        let causal = Ride {
+            lowpass: Lowpass::Causal,
+            ..Ride::default()
+        };
+        let (c, _) = ride_report_with(&acc, dt, 1.0, &causal).unwrap();
+        let delay = 2f64.sqrt() / (2.0 * PI * LOWPASS_HZ);
+        // Each boundary comes later by about the delay (the vibration moves each fit by a
+        // few ms: 23 / 25 / 16 / 23 ms here), on average by the delay.
+        let mut mean = 0.0;
+        for (a, b) in [
+            (d.trip_start_s, c.trip_start_s),
+            (d.cruise_start_s, c.cruise_start_s),
+            (d.cruise_end_s, c.cruise_end_s),
+            (d.trip_end_s, c.trip_end_s),
+        ] {
+            let shift = b.unwrap() - a.unwrap();
+            assert!((shift - delay).abs() < 8e-3, "{shift} vs {delay}");
+            mean += 0.25 * shift;
+        }
+        assert!((mean - delay).abs() < 2e-3, "{mean} vs {delay}");
+        assert!((c.acc_max / d.acc_max - 1.0).abs() < 0.02, "{c:?} {d:?}");
+        assert!((c.jerk_max / d.jerk_max - 1.0).abs() < 0.05, "{c:?} {d:?}");
+        // The Wk path does not use the low-pass.
+        assert_eq!(c.trip_wk_max_pp, d.trip_wk_max_pp);
+        let next = Ride {
+            a95_rank: A95Rank::Next,
+            ..Ride::default()
+        };
+        let (x, _) = ride_report_with(&acc, dt, 1.0, &next).unwrap();
+        assert!(x.trip_wk_a95_pp >= d.trip_wk_a95_pp);
+        assert!(x.cruise_wk_a95_pp.unwrap() >= d.cruise_wk_a95_pp.unwrap());
+        assert!(x.trip_wk_a95_pp <= x.trip_wk_max_pp);
+        assert_eq!(x.trip_wk_max_pp, d.trip_wk_max_pp);
+        assert_eq!(x.cruise_start_s, d.cruise_start_s);
     }
 
     #[test]

@@ -2,7 +2,9 @@
 //! key with its unit, doc, valid range and accessors. Configs, `--set`, sweep axes and CSV
 //! columns all go through this table, so a key is spelled in exactly one place.
 
-use super::{Direction, Initial, MeanCorrection, Params, PulseShape, Residue};
+use super::{
+    A95Rank, BrakeReading, Direction, Initial, Lowpass, MeanCorrection, Params, PulseShape, Residue,
+};
 use crate::error::ParamError;
 
 /// A bound of a numeric range.
@@ -809,6 +811,25 @@ static REGISTRY: &[ParamSpec] = &[
         "M_max, peak braking torque (assumed: 1600)",
         excitation.braking.torque_max
     ),
+    ParamSpec {
+        key: "excitation.braking.reading",
+        unit: "",
+        doc: "what M_b acts on top of: added (default: the motor keeps holding the static out-of-balance torque, M_b alone drives the event) or machine_brake (the motor's torque is taken off as the brake's builds: the gravity imbalance (W_car - W_cwt) g r1, +-(Q/2) g r1 = 2354 N m empty or full in the paper preset, acts beside M_b with its time shape)",
+        access: Access::Choice {
+            options: &["added", "machine_brake"],
+            get: |p: &Params| match p.excitation.braking.reading {
+                BrakeReading::Added => 0,
+                BrakeReading::MachineBrake => 1,
+            },
+            set: |p: &mut Params, i: usize| {
+                p.excitation.braking.reading = if i == 0 {
+                    BrakeReading::Added
+                } else {
+                    BrakeReading::MachineBrake
+                }
+            },
+        },
+    },
     real!(
         "excitation.braking.rise",
         "s",
@@ -1026,18 +1047,57 @@ static REGISTRY: &[ParamSpec] = &[
     ParamSpec {
         key: "fatigue.residue",
         unit: "",
-        doc: "rainflow residue: half (ASTM E1049-85 half cycles; default) or repeat (the window repeats: closed into full cycles)",
+        doc: "rainflow residue: auto (default: repeat for a steady run, the eccentricity alone, whose window is one stretch of a periodic history; half otherwise), half (ASTM E1049-85 half cycles) or repeat (the window repeats: closed into full cycles)",
         access: Access::Choice {
-            options: &["half", "repeat"],
+            options: &["auto", "half", "repeat"],
             get: |p: &Params| match p.fatigue.residue {
-                Residue::Half => 0,
-                Residue::Repeat => 1,
+                None => 0,
+                Some(Residue::Half) => 1,
+                Some(Residue::Repeat) => 2,
             },
             set: |p: &mut Params, i: usize| {
-                p.fatigue.residue = if i == 0 {
-                    Residue::Half
+                p.fatigue.residue = match i {
+                    0 => None,
+                    1 => Some(Residue::Half),
+                    _ => Some(Residue::Repeat),
+                }
+            },
+        },
+    },
+    ParamSpec {
+        key: "ride.lowpass",
+        unit: "",
+        doc: "the ride report's 10 Hz low-pass: zero_phase (default: 2nd-order Butterworth forwards and backwards, no delay) or causal (one forward pass, -3 dB at 10 Hz, as an instrument filters: about 22.5 ms late)",
+        access: Access::Choice {
+            options: &["zero_phase", "causal"],
+            get: |p: &Params| match p.ride.lowpass {
+                Lowpass::ZeroPhase => 0,
+                Lowpass::Causal => 1,
+            },
+            set: |p: &mut Params, i: usize| {
+                p.ride.lowpass = if i == 0 {
+                    Lowpass::ZeroPhase
                 } else {
-                    Residue::Repeat
+                    Lowpass::Causal
+                }
+            },
+        },
+    },
+    ParamSpec {
+        key: "ride.a95_rank",
+        unit: "",
+        doc: "the ride report's A95: nearest (default: the ceil(0.95 n)-th smallest half-cycle P-P) or next (one rank higher, the other common convention; reads the same or higher)",
+        access: Access::Choice {
+            options: &["nearest", "next"],
+            get: |p: &Params| match p.ride.a95_rank {
+                A95Rank::Nearest => 0,
+                A95Rank::Next => 1,
+            },
+            set: |p: &mut Params, i: usize| {
+                p.ride.a95_rank = if i == 0 {
+                    A95Rank::Nearest
+                } else {
+                    A95Rank::Next
                 }
             },
         },

@@ -59,7 +59,8 @@ pub enum MeanCorrection {
     Goodman,
 }
 
-/// What the rainflow residue becomes (fatigue.residue).
+/// What the rainflow residue becomes (fatigue.residue; `None` in [`Fatigue::residue`]
+/// chooses by the run, [`Fatigue::residue_for`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Residue {
@@ -68,6 +69,37 @@ pub enum Residue {
     /// The window is taken to repeat: the residue is closed into full cycles (ASTM
     /// E1049-85 5.4.5, the history started at its largest peak or valley).
     Repeat,
+}
+
+/// The ride report's 10 Hz low-pass (ride.lowpass).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Lowpass {
+    /// Run forwards and backwards: no delay, the pair -3 dB at 10 Hz (elevib's default).
+    #[default]
+    ZeroPhase,
+    /// One forward pass, -3 dB at 10 Hz, as an instrument filters: delayed by about
+    /// 22.5 ms at low frequency.
+    Causal,
+}
+
+/// Which rank of the sorted half-cycle P-P values is the ride report's A95 (ride.a95_rank).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum A95Rank {
+    /// Nearest rank: the ceil(0.95 n)-th smallest (elevib's default).
+    #[default]
+    Nearest,
+    /// One rank higher (ceil(0.95 n) read as a 0-based index), at most the largest.
+    Next,
+}
+
+/// Choices of the ISO 18738-1 ride report where an instrument may differ from elevib's
+/// defaults (docs/model.md section 9).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Ride {
+    pub lowpass: Lowpass,
+    pub a95_rank: A95Rank,
 }
 
 /// Traction machine on its isolation rubbers [m1, k1, c1, k2, c2].
@@ -182,7 +214,20 @@ pub struct Fatigue {
     /// Equivalent ranges at or below it do no damage, Pa; `None` = no endurance limit.
     pub endurance_limit: Option<f64>,
     pub mean_correction: MeanCorrection,
-    pub residue: Residue,
+    /// `None` (auto): [`Residue::Repeat`] for a steady periodic run, whose window is one
+    /// stretch of a history that repeats, else [`Residue::Half`].
+    pub residue: Option<Residue>,
+}
+
+impl Fatigue {
+    /// The residue rule a run uses: the one set, else repeat for a `steady` run.
+    pub fn residue_for(&self, steady: bool) -> Residue {
+        self.residue.unwrap_or(if steady {
+            Residue::Repeat
+        } else {
+            Residue::Half
+        })
+    }
 }
 
 /// Hoistway geometry (docs/model.md section 3) and rope discretisation.
@@ -231,12 +276,26 @@ pub struct Eccentric {
     pub phase: f64,
 }
 
+/// What the braking torque acts on top of (excitation.braking.reading).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BrakeReading {
+    /// M_b is added to the motor's torque, which keeps holding the static out-of-balance
+    /// torque: the model's equilibrium stays, M_b alone drives the event.
+    Added,
+    /// A machine brake: the motor's torque is taken off as the brake's builds up, so the
+    /// gravity imbalance (W_car - W_cwt) g r1 acts beside M_b with the same time shape.
+    MachineBrake,
+}
+
 /// Reverse braking torque: rise / hold / exponential decay.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Braking {
     pub enabled: bool,
     /// M_max, N m.
     pub torque_max: f64,
+    /// What M_b acts on top of ([`BrakeReading`]; `added` by default).
+    pub reading: BrakeReading,
     /// t1, s: end of the linear rise.
     pub rise: f64,
     /// t2, s: end of the hold.
@@ -305,6 +364,7 @@ pub struct Params {
     pub excitation: Excitation,
     pub sim: Sim,
     pub fatigue: Fatigue,
+    pub ride: Ride,
 }
 
 /// Standard gravity, m/s^2.
@@ -397,6 +457,7 @@ impl Params {
                 braking: Braking {
                     enabled: false,
                     torque_max: 1600.0,
+                    reading: BrakeReading::Added,
                     rise: 0.2,
                     hold_end: 2.0,
                     end: 4.0,
@@ -426,8 +487,9 @@ impl Params {
                 reference_cycles: 3.4e6,
                 endurance_limit: None,
                 mean_correction: MeanCorrection::None,
-                residue: Residue::Half,
+                residue: None,
             },
+            ride: Ride::default(),
         }
     }
 

@@ -11,7 +11,7 @@ use crate::metrics::Metrics;
 use crate::modal::{self, Solver};
 use crate::model::dofs::RopeSection;
 use crate::model::Model;
-use crate::params::Params;
+use crate::params::{BrakeReading, Params};
 use crate::simulate::{with_scenario, HistoryRow, Prepared};
 use crate::travel::{simulate_travel_with, TravelOptions, TravelResult};
 
@@ -106,6 +106,8 @@ struct Case {
     load: f64,
     speed: f64,
     record: bool,
+    /// The braking torque read as a machine brake's (`excitation.braking.reading`).
+    machine_brake: bool,
 }
 
 pub(super) struct CaseResult {
@@ -117,6 +119,9 @@ fn run_case(base: &Params, c: &Case) -> Result<CaseResult, Error> {
     let mut p = with_scenario(base, Some(c.scenario));
     p.car.load = c.load;
     p.run.speed = c.speed;
+    if c.machine_brake {
+        p.excitation.braking.reading = BrakeReading::MachineBrake;
+    }
     let prep = Prepared::new(&p)?;
     if c.record {
         // About 2000 rows per run are plenty for a plot.
@@ -135,8 +140,10 @@ fn run_case(base: &Params, c: &Case) -> Result<CaseResult, Error> {
 pub(super) struct Runs {
     /// Eccentric at [`LOADS`], recorded.
     pub ecc: Vec<CaseResult>,
-    /// Braking at [`LOADS`], recorded.
+    /// Braking at [`LOADS`], recorded (the torque added to the motor's).
     pub brk: Vec<CaseResult>,
+    /// The same with the torque read as a machine brake's (motor torque off), recorded.
+    pub brk_machine: Vec<CaseResult>,
     /// Rail joints at 2 m/s no load, 6 m/s no load, 6 m/s full load, recorded.
     pub rail: Vec<CaseResult>,
     /// All excitations combined at each of `Plan::fig15_loads`.
@@ -162,10 +169,15 @@ impl Runs {
             load,
             speed,
             record,
+            machine_brake: false,
         };
         let mut cases: Vec<Case> = Vec::new();
         cases.extend(LOADS.map(|l| case(Scenario::Eccentric, l, speed, true)));
         cases.extend(LOADS.map(|l| case(Scenario::Braking, l, speed, true)));
+        cases.extend(LOADS.map(|l| Case {
+            machine_brake: true,
+            ..case(Scenario::Braking, l, speed, true)
+        }));
         for (v, load) in [(2.0, 0.0), (6.0, 0.0), (6.0, 1.0)] {
             cases.push(case(Scenario::Rail, load, v, true));
         }
@@ -228,8 +240,9 @@ impl Runs {
         let mut results = results?;
         let travel = travel?;
         let travel_half = travel_half?;
-        let comb = results.split_off(9);
-        let rail = results.split_off(6);
+        let comb = results.split_off(12);
+        let rail = results.split_off(9);
+        let brk_machine = results.split_off(6);
         let brk = results.split_off(3);
         let ecc = results;
         // The eccentric loads again on the calibrated geometry.
@@ -246,6 +259,7 @@ impl Runs {
         Ok(Runs {
             ecc,
             brk,
+            brk_machine,
             rail,
             comb,
             ecc_cal,

@@ -272,7 +272,7 @@ pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelRe
             });
         }
     })?;
-    let (report, signals) = ride::ride_report(&acc_z, h, p.run.direction.sign())?;
+    let (report, signals) = ride::ride_report_with(&acc_z, h, p.run.direction.sign(), &p.ride)?;
     for row in &mut history {
         let i = (row.t / h).round() as usize;
         row.acc_lp10 = signals.acc[i];

@@ -148,6 +148,13 @@ impl HalfCyclePp {
     /// With no values, `max_pp` and `a95_pp` are 0.0 and `count` is 0. The stored
     /// values are reordered in place (selection, O(n)), which is harmless.
     pub fn finish(&mut self) -> PpSummary {
+        self.finish_ranked(0)
+    }
+
+    /// [`HalfCyclePp::finish`] with the A95 taken `above` ranks higher than the nearest
+    /// rank (the ceil(0.95 n) + above -th smallest, at most the largest): `above = 1` is
+    /// the convention that reads the ceil(0.95 n)-th value as a 0-based index.
+    pub fn finish_ranked(&mut self, above: usize) -> PpSummary {
         let open = self.open_pair();
         if let Some(v) = open {
             self.values.push(v);
@@ -158,7 +165,7 @@ impl HalfCyclePp {
         } else {
             let max_pp = self.values.iter().copied().fold(0.0, f64::max);
             // Integer ceil(0.95 n) avoids float rounding at exact multiples of 20.
-            let rank = (95 * n).div_ceil(100).clamp(1, n);
+            let rank = ((95 * n).div_ceil(100) + above).clamp(1, n);
             let (_, a95, _) = self.values.select_nth_unstable_by(rank - 1, f64::total_cmp);
             PpSummary {
                 max_pp,
@@ -349,6 +356,22 @@ mod tests {
             .collect();
         let s = summarise(&half_cycles(&peaks));
         assert_eq!((s.count, s.max_pp, s.a95_pp), (20, 39.0, 37.0));
+    }
+
+    #[test]
+    fn pp_percentile_one_rank_higher() {
+        // 41 values 1..=81 odd: nearest rank 39 -> 77, one higher 40 -> 79; 20 values
+        // 1, 3, ..., 39: rank 19 -> 37, one higher 20 -> 39 (the largest); a single value
+        // stays itself.
+        let mut pp = HalfCyclePp::new();
+        pp.values = (0..41).map(|i| (2 * i + 1) as f64).collect();
+        assert_eq!(pp.finish_ranked(1).a95_pp, 79.0);
+        assert_eq!(pp.finish().a95_pp, 77.0);
+        pp.values = (0..20).map(|i| (2 * i + 1) as f64).collect();
+        assert_eq!(pp.finish_ranked(1).a95_pp, 39.0);
+        assert_eq!(pp.finish_ranked(5).a95_pp, 39.0);
+        pp.values = vec![4.0];
+        assert_eq!(pp.finish_ranked(1).a95_pp, 4.0);
     }
 
     #[test]
