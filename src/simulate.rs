@@ -69,6 +69,15 @@ impl Prepared {
     /// What the metrics accumulator needs about this variant.
     pub fn window(&self) -> WindowSpec {
         let e = &self.reduced.excitation;
+        // Steady: the eccentricity alone (a periodic response with nothing on top).
+        let steady = e.eccentric && !e.braking && !e.rail;
+        let g = &self.grid;
+        // The window's samples span whole periods (to within half a step): its history
+        // repeats exactly, so the rainflow residue may be closed as repeating.
+        let span = g.steps.saturating_sub(g.window_start) as f64 * g.dt;
+        let period = std::f64::consts::TAU / e.omega;
+        let periods = (span / period).round();
+        let repeats = steady && periods >= 1.0 && (span - periods * period).abs() <= 0.5 * g.dt;
         WindowSpec {
             dt: self.grid.dt,
             steps: self.grid.steps,
@@ -79,8 +88,7 @@ impl Prepared {
             // The car rings freely from the end of the first pulse to the next joint.
             rail_period: (!e.braking && e.rail).then_some(e.period - e.pulse),
             breaking_strength: self.reduced.breaking_strength,
-            // Steady: the eccentricity alone (a periodic response with nothing on top).
-            fatigue: FatigueSpec::new(&self.params, e.eccentric && !e.braking && !e.rail),
+            fatigue: FatigueSpec::for_window(&self.params, steady, repeats),
             rope_code: RopeCode::new(&self.params),
         }
     }

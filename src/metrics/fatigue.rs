@@ -109,10 +109,19 @@ pub struct FatigueSpec {
 }
 
 impl FatigueSpec {
+    /// A window that is not known to repeat (`fatigue.residue = auto` gives half cycles).
     pub fn new(p: &Params, steady: bool) -> FatigueSpec {
+        FatigueSpec::for_window(p, steady, false)
+    }
+
+    /// `repeats`: the window samples a whole number of periods of a steady run, so the
+    /// history it holds repeats exactly and `fatigue.residue = auto` closes the residue as
+    /// a repeating history (exact: whole cycles per period); otherwise auto counts half
+    /// cycles, since joining the ends of a window of n + 1/2 periods would add a seam.
+    pub fn for_window(p: &Params, steady: bool, repeats: bool) -> FatigueSpec {
         FatigueSpec {
             curve: SnCurve::from_params(&p.fatigue),
-            residue: p.fatigue.residue_for(steady),
+            residue: p.fatigue.residue_for(repeats),
             strength: RopeSection::ALL.map(|s| {
                 if s.is_hoist() {
                     p.hoist_rope.breaking_strength

@@ -355,20 +355,27 @@ fn static_offset_moves_the_mean_not_the_range() {
     }
 }
 
-/// A steady run defaults to the repeating residue: on a periodic stress history of n whole
-/// periods (two reversal pairs per period, starting anywhere in the period) it counts a
-/// whole number of cycles per period, the same in every window length, where the
-/// half-cycle rule leaves a fraction (the residue's half cycles) that biases a damage rate
-/// by about one cycle per window.
+/// A steady window of whole periods defaults to the repeating residue: on a periodic
+/// stress history of n whole periods (two reversal pairs per period, starting anywhere in
+/// the period) it counts a whole number of cycles per period, the same in every window
+/// length, where the half-cycle rule leaves a fraction (the residue's half cycles) that
+/// biases a damage rate by up to about half a cycle per window.
 #[test]
 fn steady_runs_default_to_the_repeat_residue_whole_cycles_per_period() {
     let p = Params::paper();
     assert_eq!(p.fatigue.residue, None);
-    assert_eq!(FatigueSpec::new(&p, true).residue, Residue::Repeat);
+    assert_eq!(
+        FatigueSpec::for_window(&p, true, true).residue,
+        Residue::Repeat
+    );
+    assert_eq!(FatigueSpec::new(&p, true).residue, Residue::Half);
     assert_eq!(FatigueSpec::new(&p, false).residue, Residue::Half);
     let mut q = p;
     q.fatigue.residue = Some(Residue::Half);
-    assert_eq!(FatigueSpec::new(&q, true).residue, Residue::Half);
+    assert_eq!(
+        FatigueSpec::for_window(&q, true, true).residue,
+        Residue::Half
+    );
 
     let per = 96;
     // 300 MPa + 20 cos(th + 1.1) + 12 cos(3 th + 0.4) MPa: per period one large cycle and
@@ -385,7 +392,7 @@ fn steady_runs_default_to_the_repeat_residue_whole_cycles_per_period() {
         let (cycles, _) = stream(&history(periods), sp);
         cycles.iter().map(|c| c.count).sum::<f64>() / periods as f64
     };
-    let steady = FatigueSpec::new(&p, true);
+    let steady = FatigueSpec::for_window(&p, true, true);
     let one = per_period(1, steady);
     assert_eq!(one.fract(), 0.0, "{one} cycles in one period");
     assert!(one >= 2.0, "{one}");
@@ -399,4 +406,30 @@ fn steady_runs_default_to_the_repeat_residue_whole_cycles_per_period() {
     let (h7, h31) = (per_period(7, half), per_period(31, half));
     assert!(h7.fract() != 0.0 && h31.fract() != 0.0, "{h7} {h31}");
     assert!((h31 - one).abs() < (h7 - one).abs(), "{h7} {h31} vs {one}");
+}
+
+/// The default on a real steady run: a window of 25 whole eccentric periods closes the
+/// residue as repeating and counts exactly 25 cycles in each section's worst segment; the
+/// default 8 s window (25.46 periods) is no whole number of periods, so its residue
+/// stays half cycles (closing it as repeating would join two ends of different phase).
+#[test]
+fn a_steady_run_of_whole_periods_counts_whole_cycles() {
+    use crate::excitation::Scenario;
+    use crate::simulate::{with_scenario, Prepared};
+    let mut p = with_scenario(&Params::paper(), Some(Scenario::Eccentric));
+    let period = std::f64::consts::TAU * p.sheave.radius / p.run.speed;
+    let run = |p: &Params| {
+        let prep = Prepared::new(p).unwrap();
+        (prep.window().fatigue.residue, prep.run().fatigue.unwrap())
+    };
+    let (residue, f) = run(&p);
+    assert_eq!(residue, Residue::Half);
+    assert!(f.fatigue_sections.iter().any(|s| s.cycles.fract() != 0.0));
+    p.sim.duration = p.sim.settle + 25.0 * period;
+    let (residue, f) = run(&p);
+    assert_eq!(residue, Residue::Repeat);
+    for s in &f.fatigue_sections {
+        assert_eq!(s.cycles, 25.0, "{s:?}");
+    }
+    assert!(f.fatigue_damage_rate.is_some());
 }

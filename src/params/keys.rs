@@ -1047,7 +1047,7 @@ static REGISTRY: &[ParamSpec] = &[
     ParamSpec {
         key: "fatigue.residue",
         unit: "",
-        doc: "rainflow residue: auto (default: repeat for a steady run, the eccentricity alone, whose window is one stretch of a periodic history; half otherwise), half (ASTM E1049-85 half cycles) or repeat (the window repeats: closed into full cycles)",
+        doc: "rainflow residue: auto (default: repeat for a steady run, the eccentricity alone, whose window spans whole eccentric periods, so its history repeats exactly; half otherwise), half (ASTM E1049-85 half cycles) or repeat (the window repeats: closed into full cycles)",
         access: Access::Choice {
             options: &["auto", "half", "repeat"],
             get: |p: &Params| match p.fatigue.residue {

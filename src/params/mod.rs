@@ -214,15 +214,15 @@ pub struct Fatigue {
     /// Equivalent ranges at or below it do no damage, Pa; `None` = no endurance limit.
     pub endurance_limit: Option<f64>,
     pub mean_correction: MeanCorrection,
-    /// `None` (auto): [`Residue::Repeat`] for a steady periodic run, whose window is one
-    /// stretch of a history that repeats, else [`Residue::Half`].
+    /// `None` (auto): [`Residue::Repeat`] where the window holds whole periods of a steady
+    /// run (the history it samples repeats exactly), else [`Residue::Half`].
     pub residue: Option<Residue>,
 }
 
 impl Fatigue {
-    /// The residue rule a run uses: the one set, else repeat for a `steady` run.
-    pub fn residue_for(&self, steady: bool) -> Residue {
-        self.residue.unwrap_or(if steady {
+    /// The residue rule a run uses: the one set, else repeat where the window `repeats`.
+    pub fn residue_for(&self, repeats: bool) -> Residue {
+        self.residue.unwrap_or(if repeats {
             Residue::Repeat
         } else {
             Residue::Half

@@ -119,13 +119,21 @@ pub(super) fn write(r: &mut Report, plan: &Plan, runs: &Runs) -> Result<(), Erro
                 "peak, no / full load, added (m/s^2)".into(),
                 format!("{} (Table 4)", paper::TABLE4[1].1),
                 format!("{:.3} / {:.3}", bpk[0], bpk[2]),
-                ratio(bpk[0], paper::TABLE4[1].1),
+                format!(
+                    "{} / {}",
+                    ratio(bpk[0], paper::TABLE4[1].1),
+                    ratio(bpk[2], paper::TABLE4[1].1)
+                ),
             ],
             vec![
                 "peak, no / full load, machine brake (m/s^2)".into(),
                 format!("{} (Table 4)", paper::TABLE4[1].1),
                 format!("{:.3} / {:.3}", mpk[0], mpk[2]),
-                ratio(mpk[2], paper::TABLE4[1].1),
+                format!(
+                    "{} / {}",
+                    ratio(mpk[0], paper::TABLE4[1].1),
+                    ratio(mpk[2], paper::TABLE4[1].1)
+                ),
             ],
         ],
     ));
@@ -140,7 +148,7 @@ pub(super) fn write(r: &mut Report, plan: &Plan, runs: &Runs) -> Result<(), Erro
     let m_for = machine_brake_torque_for_rise(paper::BRAKING_RISE, [dt[0], dt[2]], k);
     let m_for_text = match m_for {
         Some(m) => format!(
-            "a brake torque of {m:.0} N m would give +15 % in this reading, with a peak of \
+            "a brake torque of {m:.0} N m would give +15 % in this reading, with peaks of \
              {:.2} / {:.2} m/s^2 at no / full load, {:.0}x Table 4's {} m/s^2",
             (m + dt[0]) * k[0],
             (m + dt[2]) * k[1],
@@ -149,16 +157,17 @@ pub(super) fn write(r: &mut Report, plan: &Plan, runs: &Runs) -> Result<(), Erro
         ),
         None => "no brake torque gives +15 % in this reading".into(),
     };
+    // "About +15 %": the machine-brake reading gets the sign by construction (the
+    // imbalance grows with the load), so only a rise of the paper's size would support it.
+    let size = rise_m / paper::BRAKING_RISE;
     r.check_noted(
         "Fig. 12",
-        "... with the torque read as a machine brake's (motor torque off)",
+        "... with the torque read as a machine brake's (motor torque off): a rise of the \
+         paper's size (within 2x)",
         "+15 %".into(),
         pct(rise_m),
-        rise_m > 0.0,
-        &format!(
-            "the sign only: {:.0}x the paper's rise, and {m_for_text}",
-            rise_m / paper::BRAKING_RISE
-        ),
+        (0.5..=2.0).contains(&size),
+        &format!("the sign holds, at {size:.0}x the paper's rise; {m_for_text}"),
     );
     let _ = writeln!(
         r.md,
