@@ -2,7 +2,9 @@
 //! key with its unit, doc, valid range and accessors. Configs, `--set`, sweep axes and CSV
 //! columns all go through this table, so a key is spelled in exactly one place.
 
-use super::{Direction, Initial, MeanCorrection, Params, PulseShape, Residue};
+use super::{
+    A95Rank, BrakeReading, Direction, Initial, Lowpass, MeanCorrection, Params, PulseShape, Residue,
+};
 use crate::error::ParamError;
 
 /// A bound of a numeric range.
@@ -399,7 +401,7 @@ static REGISTRY: &[ParamSpec] = &[
         "kg",
         POS,
         NOMAX,
-        "m2, traction sheave assembly (paper's racking girder: 198.45)",
+        "m2, traction sheave, the mass on the upper rubber (paper's \"racking girder\": 198.45, read as the sheave; swapped with machine.mass, f1-f4 agree to 3 decimals and f5 moves 0.07 %)",
         sheave.mass
     ),
     real!(
@@ -567,7 +569,7 @@ static REGISTRY: &[ParamSpec] = &[
         "Pa",
         POS,
         NOMAX,
-        "E, hoist rope modulus (paper: 1.176e11)",
+        "E, hoist rope modulus (paper: 1.176e11, on the metallic area; high for a fibre-core lift rope, and with the paper's area EA = 1.4e6 N per rope is about half a real 12 mm rope's)",
         hoist_rope.modulus
     ),
     real!(
@@ -578,6 +580,16 @@ static REGISTRY: &[ParamSpec] = &[
         "nominal strength of the hoist rope wire (paper: grade 1770, 1770e6)",
         hoist_rope.breaking_strength
     ),
+    ParamSpec {
+        key: "hoist_rope.min_breaking_force",
+        unit: "N",
+        doc: "F_min, certified minimum breaking force of one hoist rope, the breaking force of EN 81-20's safety factor; used when set (none: the nominal wire strength x metallic area, an upper bound without the spinning loss; the paper gives none; a catalogue 12 mm eight-strand fibre-core lift rope: about 84e3)",
+        access: Access::OptReal {
+            word: "none",
+            get: |p: &Params| p.hoist_rope.min_breaking_force,
+            set: |p: &mut Params, v: Option<f64>| p.hoist_rope.min_breaking_force = v,
+        },
+    },
     real!(
         "hoist_rope.damping_beta",
         "s",
@@ -799,6 +811,25 @@ static REGISTRY: &[ParamSpec] = &[
         "M_max, peak braking torque (assumed: 1600)",
         excitation.braking.torque_max
     ),
+    ParamSpec {
+        key: "excitation.braking.reading",
+        unit: "",
+        doc: "what M_b acts on top of: added (default: the motor keeps holding the static out-of-balance torque, M_b alone drives the event) or machine_brake (the motor's torque is taken off as the brake's builds: the gravity imbalance (W_car - W_cwt) g r1, +-(Q/2) g r1 = 2354 N m empty or full in the paper preset, acts beside M_b with its time shape)",
+        access: Access::Choice {
+            options: &["added", "machine_brake"],
+            get: |p: &Params| match p.excitation.braking.reading {
+                BrakeReading::Added => 0,
+                BrakeReading::MachineBrake => 1,
+            },
+            set: |p: &mut Params, i: usize| {
+                p.excitation.braking.reading = if i == 0 {
+                    BrakeReading::Added
+                } else {
+                    BrakeReading::MachineBrake
+                }
+            },
+        },
+    },
     real!(
         "excitation.braking.rise",
         "s",
@@ -965,7 +996,7 @@ static REGISTRY: &[ParamSpec] = &[
         "",
         POS,
         NOMAX,
-        "m, Basquin exponent of N(S) = N_ref (S_ref / S)^m (DNV-OS-E301 six / multi-strand wire rope: 4.0)",
+        "m, Basquin exponent of N(S) = N_ref (S_ref / S)^m (DNV-OS-E301 six / multi-strand wire rope: 4.0; a tension-tension curve of mooring ropes: bending over the sheave, what usually ends a lift rope's life, is not in this metric, EN 81-50's required factor covers it prescriptively)",
         fatigue.sn_exponent
     ),
     real!(
@@ -981,7 +1012,7 @@ static REGISTRY: &[ParamSpec] = &[
         "",
         POS,
         NOMAX,
-        "N_ref, cycles to failure at S_ref (DNV-OS-E301 six / multi-strand wire rope: 3.4e6 at 100 MPa)",
+        "N_ref, cycles to failure at S_ref (DNV-OS-E301 six / multi-strand wire rope, a mooring-rope tension-tension curve: 3.4e6 at 100 MPa)",
         fatigue.reference_cycles
     ),
     ParamSpec {
@@ -1016,18 +1047,57 @@ static REGISTRY: &[ParamSpec] = &[
     ParamSpec {
         key: "fatigue.residue",
         unit: "",
-        doc: "rainflow residue: half (ASTM E1049-85 half cycles; default) or repeat (the window repeats: closed into full cycles)",
+        doc: "rainflow residue: auto (default: repeat for a steady run, the eccentricity alone, whose window spans whole eccentric periods, so its history repeats exactly; half otherwise), half (ASTM E1049-85 half cycles) or repeat (the window repeats: closed into full cycles)",
         access: Access::Choice {
-            options: &["half", "repeat"],
+            options: &["auto", "half", "repeat"],
             get: |p: &Params| match p.fatigue.residue {
-                Residue::Half => 0,
-                Residue::Repeat => 1,
+                None => 0,
+                Some(Residue::Half) => 1,
+                Some(Residue::Repeat) => 2,
             },
             set: |p: &mut Params, i: usize| {
-                p.fatigue.residue = if i == 0 {
-                    Residue::Half
+                p.fatigue.residue = match i {
+                    0 => None,
+                    1 => Some(Residue::Half),
+                    _ => Some(Residue::Repeat),
+                }
+            },
+        },
+    },
+    ParamSpec {
+        key: "ride.lowpass",
+        unit: "",
+        doc: "the ride report's 10 Hz low-pass: zero_phase (default: 2nd-order Butterworth forwards and backwards, no delay) or causal (one forward pass, -3 dB at 10 Hz, as an instrument filters: about 22.5 ms late)",
+        access: Access::Choice {
+            options: &["zero_phase", "causal"],
+            get: |p: &Params| match p.ride.lowpass {
+                Lowpass::ZeroPhase => 0,
+                Lowpass::Causal => 1,
+            },
+            set: |p: &mut Params, i: usize| {
+                p.ride.lowpass = if i == 0 {
+                    Lowpass::ZeroPhase
                 } else {
-                    Residue::Repeat
+                    Lowpass::Causal
+                }
+            },
+        },
+    },
+    ParamSpec {
+        key: "ride.a95_rank",
+        unit: "",
+        doc: "the ride report's A95: nearest (default: the ceil(0.95 n)-th smallest half-cycle P-P) or next (one rank higher, the other common convention; reads the same or higher)",
+        access: Access::Choice {
+            options: &["nearest", "next"],
+            get: |p: &Params| match p.ride.a95_rank {
+                A95Rank::Nearest => 0,
+                A95Rank::Next => 1,
+            },
+            set: |p: &mut Params, i: usize| {
+                p.ride.a95_rank = if i == 0 {
+                    A95Rank::Nearest
+                } else {
+                    A95Rank::Next
                 }
             },
         },

@@ -11,7 +11,7 @@ use crate::metrics::Metrics;
 use crate::modal::{self, Solver};
 use crate::model::dofs::RopeSection;
 use crate::model::Model;
-use crate::params::Params;
+use crate::params::{BrakeReading, Params};
 use crate::simulate::{with_scenario, HistoryRow, Prepared};
 use crate::travel::{simulate_travel_with, TravelOptions, TravelResult};
 
@@ -73,6 +73,26 @@ impl Plan {
         }
     }
 
+    /// The calibration's unknowns with the travel's lower bound raised to the shortest
+    /// travel over which the motion profile reaches `run.speed` (and stops again).
+    pub fn building_unknowns(&self) -> Vec<Unknown> {
+        let r = &self.base.run;
+        let need = super::table3::travel_for_speed(r.speed, r.accel, r.jerk);
+        self.unknowns
+            .iter()
+            .map(|u| {
+                let mut u = u.clone();
+                if u.key == "hoistway.travel" {
+                    u.min = u.min.max(need);
+                    if u.max <= u.min {
+                        u.max = 2.0 * u.min;
+                    }
+                }
+                u
+            })
+            .collect()
+    }
+
     /// One line on what quick mode leaves out (the report and the terminal print it).
     pub const QUICK_TEXT: &'static str = "quick mode: runs of 6 s analysed after 1 s, 4 loads in \
         Fig. 15, n up to 10 in Table 1, a 2-unknown calibration with 9 starts, 1 m travel \
@@ -86,6 +106,8 @@ struct Case {
     load: f64,
     speed: f64,
     record: bool,
+    /// The braking torque read as a machine brake's (`excitation.braking.reading`).
+    machine_brake: bool,
 }
 
 pub(super) struct CaseResult {
@@ -97,6 +119,9 @@ fn run_case(base: &Params, c: &Case) -> Result<CaseResult, Error> {
     let mut p = with_scenario(base, Some(c.scenario));
     p.car.load = c.load;
     p.run.speed = c.speed;
+    if c.machine_brake {
+        p.excitation.braking.reading = BrakeReading::MachineBrake;
+    }
     let prep = Prepared::new(&p)?;
     if c.record {
         // About 2000 rows per run are plenty for a plot.
@@ -115,8 +140,10 @@ fn run_case(base: &Params, c: &Case) -> Result<CaseResult, Error> {
 pub(super) struct Runs {
     /// Eccentric at [`LOADS`], recorded.
     pub ecc: Vec<CaseResult>,
-    /// Braking at [`LOADS`], recorded.
+    /// Braking at [`LOADS`], recorded (the torque added to the motor's).
     pub brk: Vec<CaseResult>,
+    /// The same with the torque read as a machine brake's (motor torque off), recorded.
+    pub brk_machine: Vec<CaseResult>,
     /// Rail joints at 2 m/s no load, 6 m/s no load, 6 m/s full load, recorded.
     pub rail: Vec<CaseResult>,
     /// All excitations combined at each of `Plan::fig15_loads`.
@@ -124,6 +151,8 @@ pub(super) struct Runs {
     /// Eccentric at [`LOADS`] on the calibrated geometry.
     pub ecc_cal: Vec<Metrics>,
     pub calibration: Calibration,
+    /// The same fit with the travel held where the motion profile reaches the rated speed.
+    pub calibration_building: Calibration,
     /// The trip parameters (travel scenario, half load).
     pub trip: Params,
     pub travel: TravelResult,
@@ -140,10 +169,15 @@ impl Runs {
             load,
             speed,
             record,
+            machine_brake: false,
         };
         let mut cases: Vec<Case> = Vec::new();
         cases.extend(LOADS.map(|l| case(Scenario::Eccentric, l, speed, true)));
         cases.extend(LOADS.map(|l| case(Scenario::Braking, l, speed, true)));
+        cases.extend(LOADS.map(|l| Case {
+            machine_brake: true,
+            ..case(Scenario::Braking, l, speed, true)
+        }));
         for (v, load) in [(2.0, 0.0), (6.0, 0.0), (6.0, 1.0)] {
             cases.push(case(Scenario::Rail, load, v, true));
         }
@@ -154,15 +188,28 @@ impl Runs {
         Scenario::Travel.apply(&mut trip);
         trip.car.load = 0.5;
         let travel_opts = plan.travel;
+        let building = plan.building_unknowns();
         let ((calibration, results), (travel, travel_half)) = rayon::join(
             || {
                 rayon::join(
                     || {
-                        calibrate_with(
-                            base,
-                            &plan.unknowns,
-                            &super::paper::ADAMS,
-                            &plan.calibration,
+                        rayon::join(
+                            || {
+                                calibrate_with(
+                                    base,
+                                    &plan.unknowns,
+                                    &super::paper::ADAMS,
+                                    &plan.calibration,
+                                )
+                            },
+                            || {
+                                calibrate_with(
+                                    base,
+                                    &building,
+                                    &super::paper::ADAMS,
+                                    &plan.calibration,
+                                )
+                            },
                         )
                     },
                     || {
@@ -189,12 +236,13 @@ impl Runs {
                 )
             },
         );
-        let calibration = calibration?;
+        let (calibration, calibration_building) = (calibration.0?, calibration.1?);
         let mut results = results?;
         let travel = travel?;
         let travel_half = travel_half?;
-        let comb = results.split_off(9);
-        let rail = results.split_off(6);
+        let comb = results.split_off(12);
+        let rail = results.split_off(9);
+        let brk_machine = results.split_off(6);
         let brk = results.split_off(3);
         let ecc = results;
         // The eccentric loads again on the calibrated geometry.
@@ -211,10 +259,12 @@ impl Runs {
         Ok(Runs {
             ecc,
             brk,
+            brk_machine,
             rail,
             comb,
             ecc_cal,
             calibration,
+            calibration_building,
             trip,
             travel,
             travel_half,
