@@ -110,6 +110,8 @@ fn quick_report_writes_tables_plots_and_physical_facts() {
         let name = p.file_name().unwrap().to_string_lossy();
         assert!(md.contains(&*name));
         assert!(text.len() < 400_000, "{} is too big", p.display());
+        // Every text inside the drawing, no "-0.0" tick (Fig. 9's zero line), x ticks apart.
+        assert_readable(p);
     }
 
     // Physical facts.
@@ -704,4 +706,396 @@ steps = 60
         }
     }
     assert_eq!(rows, 6000);
+}
+
+/// One element of an SVG: its tag name, attributes and text content.
+struct SvgEl {
+    tag: String,
+    attrs: Vec<(String, String)>,
+    text: String,
+}
+
+impl SvgEl {
+    fn attr(&self, name: &str) -> Option<&str> {
+        self.attrs
+            .iter()
+            .find(|(k, _)| k == name)
+            .map(|(_, v)| v.as_str())
+    }
+
+    fn num(&self, name: &str) -> f64 {
+        self.attr(name)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(f64::NAN)
+    }
+}
+
+/// The elements of an SVG as plotters writes it (one tag per element, text between tags),
+/// read without elevib's code.
+fn svg_elements(svg: &str) -> Vec<SvgEl> {
+    let mut out = Vec::new();
+    for chunk in svg.split('<').skip(1) {
+        if chunk.starts_with('/') || chunk.starts_with('?') || chunk.starts_with('!') {
+            continue;
+        }
+        let (tag_part, text) = chunk.split_once('>').unwrap_or((chunk, ""));
+        let tag_part = tag_part.trim_end_matches('/');
+        let tag = tag_part.split_whitespace().next().unwrap_or("").to_string();
+        let mut attrs = Vec::new();
+        let mut rest = &tag_part[tag.len()..];
+        while let Some(eq) = rest.find("=\"") {
+            let name = rest[..eq].trim().to_string();
+            let after = &rest[eq + 2..];
+            let end = after.find('"').unwrap_or(after.len());
+            attrs.push((name, after[..end].to_string()));
+            rest = &after[(end + 1).min(after.len())..];
+        }
+        out.push(SvgEl {
+            tag,
+            attrs,
+            text: text.trim().to_string(),
+        });
+    }
+    out
+}
+
+/// The SVG's width and height.
+fn svg_size(els: &[SvgEl]) -> (f64, f64) {
+    let root = els.iter().find(|e| e.tag == "svg").unwrap();
+    (root.num("width"), root.num("height"))
+}
+
+/// The horizontal extent of a text element: its anchor and an estimated width of 0.65 em
+/// per character (DejaVu Sans digits are 0.64 em; most letters narrower).
+fn text_extent(t: &SvgEl) -> (f64, f64) {
+    let w = t.text.chars().count() as f64 * 0.65 * t.num("font-size");
+    let x = t.num("x");
+    match t.attr("text-anchor") {
+        Some("middle") => (x - w / 2.0, x + w / 2.0),
+        Some("end") => (x - w, x),
+        _ => (x, x + w),
+    }
+}
+
+/// The x tick labels: horizontal texts hanging below a line (`dy="0.76em"`), centred, in
+/// the lower part of the plot.
+fn x_ticks(els: &[SvgEl]) -> Vec<&SvgEl> {
+    let (_, h) = svg_size(els);
+    els.iter()
+        .filter(|e| {
+            e.tag == "text"
+                && e.attr("text-anchor") == Some("middle")
+                && e.attr("dy") == Some("0.76em")
+                && e.attr("transform").is_none()
+                && e.num("y") > h * 0.7
+        })
+        .collect()
+}
+
+/// The y tick labels: right-aligned texts left of the plot.
+fn y_ticks(els: &[SvgEl]) -> Vec<&SvgEl> {
+    els.iter()
+        .filter(|e| e.tag == "text" && e.attr("text-anchor") == Some("end"))
+        .collect()
+}
+
+/// Asserts what every chart must hold: every text inside the drawing, no tick "-0.0"
+/// (nor "-0"), the x tick labels apart from each other.
+fn assert_readable(path: &std::path::Path) {
+    let svg = std::fs::read_to_string(path).unwrap();
+    let els = svg_elements(&svg);
+    let (w, h) = svg_size(&els);
+    for t in els.iter().filter(|e| e.tag == "text") {
+        let is_negative_zero =
+            t.text.starts_with('-') && t.text[1..].chars().all(|c| c == '0' || c == '.');
+        assert!(!is_negative_zero, "{}: tick {:?}", path.display(), t.text);
+        if t.attr("transform").is_some() {
+            // The rotated y label: its centre and half its length along the height.
+            let half = t.text.chars().count() as f64 * 0.65 * t.num("font-size") / 2.0;
+            let y = t.num("y");
+            assert!(
+                y - half >= 0.0 && y + half <= h,
+                "{}: y label {:?} runs out of the drawing",
+                path.display(),
+                t.text
+            );
+            continue;
+        }
+        let (a, b) = text_extent(t);
+        assert!(
+            a >= 0.0 && b <= w && t.num("y") >= 0.0 && t.num("y") <= h,
+            "{}: text {:?} at ({a:.0}..{b:.0}, {}) outside {w} x {h}",
+            path.display(),
+            t.text,
+            t.num("y")
+        );
+    }
+    let mut xs: Vec<(f64, f64, &str)> = x_ticks(&els)
+        .iter()
+        .map(|t| {
+            let (a, b) = text_extent(t);
+            (a, b, t.text.as_str())
+        })
+        .collect();
+    xs.sort_by(|p, q| p.0.total_cmp(&q.0));
+    for pair in xs.windows(2) {
+        assert!(
+            pair[0].1 < pair[1].0,
+            "{}: x ticks {:?} and {:?} overlap",
+            path.display(),
+            pair[0].2,
+            pair[1].2
+        );
+    }
+}
+
+/// A synthetic grid sweep: 11 loads x 4 rope moduli (1.0e11..1.35e11 Pa) x 3 speeds, one
+/// scenario, with a fatigue damage over 1e-15..1e-6 and a stress known in closed form.
+fn write_grid_csv(dir: &std::path::Path) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    use std::io::Write as _;
+    let loads: Vec<f64> = (0..11).map(|i| i as f64 / 10.0).collect();
+    let moduli = vec![1.0e11, 1.1e11, 1.2e11, 1.35e11];
+    let speeds = vec![2.0, 4.0, 6.0];
+    let mut f = std::fs::File::create(dir.join("variants.csv")).unwrap();
+    writeln!(
+        f,
+        "id,car.load,hoist_rope.modulus,run.speed,scenario,acc_wk_max_pp,stress_max_mpa,fatigue_damage,error,check"
+    )
+    .unwrap();
+    let mut id = 0;
+    for (il, &l) in loads.iter().enumerate() {
+        for (im, &m) in moduli.iter().enumerate() {
+            for (is, &v) in speeds.iter().enumerate() {
+                let stress = 300 + 10 * il + 2 * im + is;
+                // Spread over nine decades, most of them far below the largest.
+                let damage =
+                    10f64.powf(-15.0 + 9.0 * ((il * 12 + im * 3 + is) as f64 / 131.0).powi(3));
+                let wk = 0.1 + 0.05 * v + 0.01 * l;
+                writeln!(f, "{id},{l},{m},{v},eccentric,{wk},{stress},{damage},,0").unwrap();
+                id += 1;
+            }
+        }
+    }
+    (loads, moduli, speeds)
+}
+
+#[test]
+fn sweep_plots_are_readable_log_where_needed_and_coloured_apart() {
+    let dir = tempfile::tempdir().unwrap();
+    let (loads, moduli, speeds) = write_grid_csv(dir.path());
+    let plots = elevib::view::plot_sweep_detailed(dir.path()).unwrap();
+    assert!(!plots.plots.is_empty());
+    for p in plots
+        .plots
+        .iter()
+        .map(|p| &p.path)
+        .chain(plots.maps.iter().map(|m| &m.path))
+    {
+        assert_readable(p);
+    }
+    let read = |name: &str| {
+        let svg = std::fs::read_to_string(dir.path().join("plots").join(name)).unwrap();
+        svg_elements(&svg)
+    };
+
+    // The damage, 1e-15..1e-6: a log axis, its ticks decades, distinct, not "0.0".
+    let els = read("fatigue_damage_vs_car_load.svg");
+    let ticks: Vec<&str> = y_ticks(&els).iter().map(|t| t.text.as_str()).collect();
+    assert!(ticks.len() >= 4, "{ticks:?}");
+    let mut distinct = ticks.clone();
+    distinct.sort();
+    distinct.dedup();
+    assert_eq!(distinct.len(), ticks.len(), "{ticks:?}");
+    assert!(ticks.iter().all(|t| t.starts_with("1e-")), "{ticks:?}");
+    assert!(
+        ticks.contains(&"1e-12") || ticks.contains(&"1e-13"),
+        "{ticks:?}"
+    );
+    // A short axis label with its unit; the long meaning goes to the description.
+    let y_label = els
+        .iter()
+        .find(|e| e.tag == "text" && e.attr("transform").is_some())
+        .unwrap();
+    assert!(y_label.text.chars().count() <= 40, "{:?}", y_label.text);
+    assert!(y_label.text.ends_with("(-)"), "{:?}", y_label.text);
+    assert!(els
+        .iter()
+        .any(|e| e.tag == "desc" && e.text.contains("Miner damage")));
+
+    // The rope modulus, 1e11 Pa: ticks in GPa, apart, and no long digit strings.
+    let els = read("stress_max_mpa_vs_hoist_rope_modulus.svg");
+    let xt: Vec<&str> = x_ticks(&els).iter().map(|t| t.text.as_str()).collect();
+    assert!(xt.len() >= 3, "{xt:?}");
+    assert!(xt.iter().all(|t| t.len() <= 7), "{xt:?}");
+    assert!(
+        els.iter()
+            .any(|e| e.tag == "text" && e.text.contains("(GPa)")),
+        "the modulus axis is in GPa"
+    );
+
+    // Coloured by the 11 loads: more levels than the palette's 8, so a colour bar and a
+    // colour per load (the loads are the bar's steps here).
+    let els = read("stress_max_mpa_vs_run_speed.svg");
+    let (w, _) = svg_size(&els);
+    let plot_w = 900.0;
+    let mut fills: Vec<&str> = els
+        .iter()
+        .filter(|e| e.tag == "circle" && e.num("cx") < plot_w)
+        .filter_map(|e| e.attr("fill"))
+        .collect();
+    fills.sort();
+    fills.dedup();
+    let bar_steps = els
+        .iter()
+        .filter(|e| e.tag == "rect" && e.num("x") > plot_w && e.num("width") < w)
+        .count();
+    assert!(
+        fills.len() >= loads.len() || bar_steps >= 20,
+        "{} colours for {} loads, {bar_steps} colour bar steps",
+        fills.len(),
+        loads.len()
+    );
+    assert!(fills.len() > 8, "{fills:?}");
+    assert!(bar_steps >= 20, "a colour bar: {bar_steps}");
+
+    // The heat map of the first two grid axes: a cell per (load, modulus), each the
+    // largest stress over the speeds: 300 + 10 il + 2 im + 2.
+    let map = plots
+        .maps
+        .iter()
+        .find(|m| m.metric == "stress_max_mpa")
+        .expect("a stress map");
+    assert_eq!(
+        (map.x_key.as_str(), map.y_key.as_str()),
+        ("car.load", "hoist_rope.modulus")
+    );
+    assert_eq!((map.x_levels, map.y_levels), (loads.len(), moduli.len()));
+    let svg = std::fs::read_to_string(&map.path).unwrap();
+    let els = svg_elements(&svg);
+    let (w, _) = svg_size(&els);
+    let cells: Vec<&SvgEl> = els
+        .iter()
+        .filter(|e| e.tag == "rect" && e.num("x") < plot_w && e.num("width") < w)
+        .collect();
+    assert_eq!(cells.len(), loads.len() * moduli.len());
+    let texts: Vec<&str> = els
+        .iter()
+        .filter(|e| e.tag == "text")
+        .map(|e| e.text.as_str())
+        .collect();
+    for il in 0..loads.len() {
+        for im in 0..moduli.len() {
+            let want = (300 + 10 * il + 2 * im + speeds.len() - 1).to_string();
+            assert!(texts.contains(&want.as_str()), "cell {il},{im}: {want}");
+        }
+    }
+    // Fatigue over nine decades: its map's colour bar is log.
+    let damage_map = plots
+        .maps
+        .iter()
+        .find(|m| m.metric == "fatigue_damage")
+        .unwrap();
+    let svg = std::fs::read_to_string(&damage_map.path).unwrap();
+    assert!(svg.contains("1e-"), "log colour bar ticks");
+}
+
+#[test]
+fn color_by_picks_the_key_and_refuses_one_that_is_not_swept() {
+    let dir = tempfile::tempdir().unwrap();
+    write_grid_csv(dir.path());
+    let options = elevib::view::PlotOptions {
+        colour_by: Some("hoist_rope.modulus".into()),
+    };
+    let plots = elevib::view::plot_sweep_with(dir.path(), &options).unwrap();
+    let p = plots
+        .plots
+        .iter()
+        .find(|p| p.metric == "acc_wk_max_pp" && p.key == "car.load")
+        .unwrap();
+    let svg = std::fs::read_to_string(&p.path).unwrap();
+    let els = svg_elements(&svg);
+    // Four moduli: four legend entries in GPa, four colours.
+    let legend: Vec<&str> = els
+        .iter()
+        .filter(|e| e.tag == "text" && e.text.contains("GPa"))
+        .map(|e| e.text.as_str())
+        .collect();
+    assert_eq!(legend.len(), 4, "{legend:?}");
+    assert!(
+        legend.iter().any(|t| t.ends_with("= 135 GPa")),
+        "{legend:?}"
+    );
+    // The modulus' own plot is coloured by the default key instead.
+    assert!(plots.plots.iter().any(|p| p.key == "hoist_rope.modulus"));
+
+    let bad = elevib::view::PlotOptions {
+        colour_by: Some("car.lod".into()),
+    };
+    let e = elevib::view::plot_sweep_with(dir.path(), &bad).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    let msg = e.to_string();
+    assert!(
+        msg.contains("car.lod") && msg.contains("car.load, hoist_rope.modulus, run.speed"),
+        "{msg}"
+    );
+
+    // The command takes the flag.
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_elevib"))
+        .args(["plot", dir.path().to_str().unwrap(), "--color-by", "nope"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not a swept key"));
+}
+
+#[test]
+fn results_page_reads_ride_first_and_says_what_check_means() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = run_sweep(dir.path());
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    parse_page(&html);
+    // The ride metrics are listed and plotted.
+    for m in ["acc_wk_max_pp", "acc_wk_a95_pp"] {
+        assert!(html.contains(&format!("<code>{m}</code>")), "{m} listed");
+        assert!(
+            html.contains(&format!("plots/{m}_vs_car_load_rail.svg")),
+            "{m} plotted"
+        );
+        assert!(out
+            .join(format!("plots/{m}_vs_car_load_rail.svg"))
+            .is_file());
+    }
+    // Envelope table in reading order, the bookkeeping apart after it.
+    let envelopes = &html[html.find("id=\"envelopes\"").unwrap()..];
+    let at = |s: &str| envelopes.find(&format!("<code>{s}</code>")).unwrap();
+    assert!(at("acc_wk_max_pp") < at("acc_pp"));
+    assert!(at("acc_pp") < at("stress_max_mpa"));
+    assert!(at("stress_max_mpa") < at("safety_factor_min"));
+    assert!(at("safety_factor_min") < at("fatigue_damage"));
+    let book = envelopes.find("Bookkeeping").unwrap();
+    assert!(at("fatigue_life_hours") < book && book < at("dt") && at("dt") < at("steps"));
+    // Every meaning in columns.json's words, check's included, and no other wording.
+    let columns: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("columns.json")).unwrap()).unwrap();
+    let list = columns["columns"].as_array().unwrap();
+    for c in list {
+        let name = c["name"].as_str().unwrap();
+        if name.starts_with("ride_") {
+            continue;
+        }
+        let meaning = elevib::view::escape(c["meaning"].as_str().unwrap());
+        assert!(html.contains(&meaning), "{name}: {meaning}");
+    }
+    assert!(html.contains("16 hex digits of SHA-256"), "check's meaning");
+    assert!(!html.contains("which excitations the variant runs"));
+    // Not a trip: no ride_* column listed, nor named in the "Not drawn" note.
+    assert!(
+        !html.contains("ride_"),
+        "a ride_* column on a page without a trip"
+    );
+    // Two grid axes for the eccentric scenario: its maps are on the page.
+    assert!(html.contains(
+        "plots/map_stress_max_mpa_car_load_excitation_eccentric_eccentricity_eccentric.svg"
+    ));
+    assert!(!html.contains("map_stress_max_mpa_car_load_excitation_eccentric_eccentricity_rail"));
 }

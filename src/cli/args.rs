@@ -277,6 +277,10 @@ pub struct CalibrateArgs {
 pub struct PlotArgs {
     /// A sweep results folder, e.g. results/paper-sweep.
     pub dir: PathBuf,
+    /// The swept key whose value colours the points (a colour per value up to 8 values,
+    /// else a colour bar); default: the first other swept key the scenario reads.
+    #[arg(long = "color-by", value_name = "KEY")]
+    pub color_by: Option<String>,
 }
 
 #[derive(Args)]

@@ -15,22 +15,35 @@
 //! A plot that shows a sample says so in its legend ("5000 of 1000000 variants shown"), and
 //! always draws the envelope, which bounds every row, shown or not.
 //!
-//! Files, each importing only those before it: `columns` (what each column means),
-//! `envelope`, `sample`, `scan` (the streamed pass), `plots` (the SVGs, through
-//! [`crate::chart`]), `html` (text and numbers in HTML), `page` (`index.html`).
+//! - for the heat maps, per pair of keys with few values (grid axes), each metric's
+//!   largest value in every pair of levels ([`MAX_MAP_LEVELS`] per key at most).
+//!
+//! Files, each importing only those before it: `order` (the reading order of metrics and
+//! their short names), `columns` (what each column means, from `columns.json`),
+//! `envelope`, `sample`, `grid` (the heat maps' cells), `scan` (the streamed pass),
+//! `plots` (one scenario's envelope plots, through [`crate::chart`]), `maps` (its heat
+//! maps), `draw` (every scenario's plots and maps), `html` (text and numbers in HTML),
+//! `page` (`index.html`).
 
 mod columns;
+mod draw;
 mod envelope;
+mod grid;
 mod html;
+mod maps;
+mod order;
 mod page;
 mod plots;
 mod sample;
 mod scan;
 
-pub use columns::{ColumnInfo, Columns};
+pub use columns::{display_unit, ColumnInfo, Columns};
 pub use envelope::{envelope, EnvelopeAcc, Polyline, ENVELOPE_BINS, MAX_ENVELOPE_POINTS};
+pub use grid::{MAX_MAP_AXES, MAX_MAP_LEVELS};
 pub use html::escape;
-pub use page::{results_page, write_page, ResultsPage};
-pub use plots::{plot_sweep, plot_sweep_detailed, SweepPlot, SweepPlots};
+pub use order::{in_reading_order, short_label, topic, Topic};
+pub use page::{results_page, results_page_with, write_page, ResultsPage};
+pub use draw::{plot_sweep, plot_sweep_detailed, plot_sweep_with};
+pub use plots::{PlotOptions, SweepMap, SweepPlot, SweepPlots};
 pub use sample::MAX_PLOT_POINTS;
 pub use scan::{ScanHeld, SweepScan, MAX_SCENARIOS, SWEEP_METRICS};

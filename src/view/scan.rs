@@ -1,26 +1,31 @@
 //! One streamed pass over a sweep's `variants.csv` that keeps what its plots need, per
-//! scenario and metric: the row count, the envelope along every swept key and the sample,
-//! in memory bounded by the number of columns and scenarios.
+//! scenario and metric: the row count, the envelope along every swept key, the sample and
+//! the heat maps' cells, and which columns hold a value in any row; in memory bounded by
+//! the number of columns and scenarios.
 
 use std::path::{Path, PathBuf};
 
 use super::envelope::EnvelopeAcc;
+use super::grid::GridAcc;
 use super::sample::{scatter, Sample};
 use crate::chart::PALETTE;
 use crate::error::Error;
 use crate::excitation::Scenario;
 use crate::metrics::Metrics;
 
-/// Metrics plotted against every swept key.
-/// (`ride_*`: trips only; a scenario without the column draws no plot of it.)
+/// Metrics plotted against every swept key, in reading order: ride (ISO 18738 Wk
+/// peak-to-peak first), rope stress, fatigue. (`ride_*`: trips only; a metric without
+/// values in a scenario draws no plot.)
 pub const SWEEP_METRICS: &[&str] = &[
-    "stress_max_mpa",
-    "acc_pp",
-    "acc_peak",
-    "fatigue_damage",
+    "acc_wk_max_pp",
+    "acc_wk_a95_pp",
+    "ride_cruise_wk_max_pp",
     "ride_acc_max",
     "ride_jerk_max",
-    "ride_cruise_wk_max_pp",
+    "acc_pp",
+    "acc_peak",
+    "stress_max_mpa",
+    "fatigue_damage",
 ];
 
 /// The most distinct `scenario` values a file may hold (a sweep has at most one per
@@ -93,6 +98,8 @@ pub(super) struct GroupAcc {
     pub(super) rows: u64,
     pub(super) axes: Vec<Distinct>,
     pub(super) metrics: Vec<MetricAcc>,
+    /// The heat maps' cells (metrics in the order of `metrics`).
+    pub(super) grid: GridAcc,
 }
 
 /// How big a [`SweepScan`]'s state is: every number here is bounded by constants and the
@@ -113,6 +120,10 @@ pub struct ScanHeld {
     pub distinct_max: usize,
     /// Whether the bins' axis ranges came from `manifest.json` (else a first pass).
     pub ranges_from_manifest: bool,
+    /// The most distinct values one key's heat-map levels hold.
+    pub map_levels_max: usize,
+    /// The most cells one heat map holds.
+    pub map_cells_max: usize,
 }
 
 /// The streamed state of one `variants.csv`: what its plots need, in memory bounded by
@@ -127,10 +138,14 @@ pub struct SweepScan {
     pub(super) groups: Vec<GroupAcc>,
     rows: u64,
     ranges_from_manifest: bool,
+    /// Every column of the header, and whether any row has a value in it.
+    header: Vec<String>,
+    filled: Vec<bool>,
 }
 
 /// The columns of a `variants.csv`, by index.
 struct Layout {
+    header: Vec<String>,
     axes: Vec<(usize, String)>,
     metrics: Vec<(usize, &'static str)>,
     id: Option<usize>,
@@ -142,6 +157,7 @@ impl Layout {
     fn of(header: &csv::StringRecord) -> Layout {
         let is_metric = |h: &str| Metrics::column(h).is_some();
         Layout {
+            header: header.iter().map(str::to_string).collect(),
             axes: header
                 .iter()
                 .enumerate()
@@ -250,8 +266,13 @@ impl SweepScan {
             groups: Vec::new(),
             rows: 0,
             ranges_from_manifest,
+            header: layout.header.clone(),
+            filled: vec![false; layout.header.len()],
         };
         let mut values = vec![0.0; layout.axes.len()];
+        let mut ys: Vec<Option<f64>> = vec![None; layout.metrics.len()];
+        // The columns without a value so far: checked on every row until one has one.
+        let mut unfilled: Vec<usize> = (0..layout.header.len()).collect();
         let mut rec = csv::StringRecord::new();
         while rdr
             .read_record(&mut rec)
@@ -259,6 +280,13 @@ impl SweepScan {
         {
             let ordinal = scan.rows;
             scan.rows += 1;
+            unfilled.retain(|&c| {
+                let empty = rec.get(c).is_none_or(|s| s.trim().is_empty());
+                if !empty {
+                    scan.filled[c] = true;
+                }
+                empty
+            });
             if !layout.axes_of(&rec, &mut values) {
                 continue;
             }
@@ -275,8 +303,9 @@ impl SweepScan {
             for (d, &v) in g.axes.iter_mut().zip(&values) {
                 d.add(v);
             }
-            for (m, (c, _)) in g.metrics.iter_mut().zip(&layout.metrics) {
-                let Some(y) = Layout::num(&rec, *c) else {
+            for ((m, (c, _)), slot) in g.metrics.iter_mut().zip(&layout.metrics).zip(&mut ys) {
+                *slot = Layout::num(&rec, *c);
+                let Some(y) = *slot else {
                     continue;
                 };
                 m.count += 1;
@@ -285,6 +314,7 @@ impl SweepScan {
                 }
                 m.sample.offer(key, id, y, &values);
             }
+            g.grid.add(&values, &ys);
         }
         scan.groups.sort_by(|a, b| a.scenario.cmp(&b.scenario));
         Ok(scan)
@@ -317,6 +347,7 @@ impl SweepScan {
                             sample: Sample::default(),
                         })
                         .collect(),
+                    grid: GridAcc::new(self.axes.len(), self.metrics.len()),
                 });
                 self.groups.len() - 1
             }
@@ -345,7 +376,32 @@ impl SweepScan {
                 .max()
                 .unwrap_or(0),
             ranges_from_manifest: self.ranges_from_manifest,
+            map_levels_max: self
+                .groups
+                .iter()
+                .flat_map(|g| g.grid.levels.iter())
+                .map(|l| l.len())
+                .max()
+                .unwrap_or(0),
+            map_cells_max: self
+                .groups
+                .iter()
+                .map(|g| g.grid.cells_max())
+                .max()
+                .unwrap_or(0),
         }
+    }
+
+    /// The metric columns (as [`crate::metrics::Metrics::column`] knows them) without a
+    /// value in any row of the file, in file order: a trip's `ride_*` columns off a trip,
+    /// a steady run's columns in a sweep of events.
+    pub fn empty_metric_columns(&self) -> Vec<String> {
+        self.header
+            .iter()
+            .zip(&self.filled)
+            .filter(|(h, filled)| !**filled && Metrics::column(h).is_some())
+            .map(|(h, _)| h.clone())
+            .collect()
     }
 
     /// The envelope of `metric` against swept key `key` over the successful rows of

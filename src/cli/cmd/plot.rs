@@ -5,7 +5,7 @@ use anyhow::Result;
 use crate::cli::args::PlotArgs;
 
 pub fn run(a: PlotArgs) -> Result<()> {
-    let PlotArgs { dir } = a;
+    let PlotArgs { dir, color_by } = a;
     if !dir.join("variants.csv").is_file() {
         return Err(elevib::Error::Usage(format!(
             "{} holds no variants.csv: give a sweep results folder",
@@ -13,12 +13,18 @@ pub fn run(a: PlotArgs) -> Result<()> {
         ))
         .into());
     }
-    let plots = elevib::report::plot::plot_sweep_detailed(&dir)?;
+    let options = elevib::view::PlotOptions {
+        colour_by: color_by,
+    };
+    let plots = elevib::view::plot_sweep_with(&dir, &options)?;
     // A saltelli / morris folder also gets its tornado / bar charts.
     let tornado = elevib::sensitivity::dir::plot_dir(&dir)?;
-    let index = elevib::report::page::write_page(&dir, &plots)?;
+    let index = elevib::view::write_page(&dir, &plots)?;
     for p in &plots.plots {
         outln!("{}", p.path.display());
+    }
+    for m in &plots.maps {
+        outln!("{}", m.path.display());
     }
     for f in &tornado {
         outln!("{}", f.display());
@@ -26,7 +32,7 @@ pub fn run(a: PlotArgs) -> Result<()> {
     outln!("{}", index.display());
     errln!(
         "wrote {} plots and the results page {}",
-        plots.plots.len() + tornado.len(),
+        plots.plots.len() + plots.maps.len() + tornado.len(),
         index.display()
     );
     for why in &plots.skipped {
