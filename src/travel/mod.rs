@@ -29,20 +29,23 @@
 //! rest, the eccentric force of the resting sheave as a static load), so the first
 //! samples carry no start-up step (docs/model.md section 9).
 //!
-//! The steps are separate modules: [`profile`] (the nominal motion), `bands` (the frozen
-//! bands, their exact propagators, the trip's inputs and the step loop) and [`ride`] (the
-//! ISO 18738-1 ride report of the recorded trip); this module runs them and folds the
-//! samples into [`Metrics`].
+//! The steps are separate modules: [`profile`] (the nominal motion) and `bands` (the frozen
+//! bands, their exact propagators, the trip's inputs and the step loop); the ISO 18738-1
+//! ride report of the recorded trip is signal processing that knows nothing of the model,
+//! so it lives in [`ride`] under `metrics`. This module runs them and folds the samples
+//! into [`Metrics`].
 
 mod bands;
 pub mod profile;
-pub mod ride;
 
 use serde::Serialize;
 
 use crate::error::{Error, ParamError, SimError};
 use crate::metrics::fatigue::FatigueSpec;
-use crate::metrics::{Accumulator, Metrics, SectionStress, WindowSpec};
+use crate::metrics::ride;
+pub use crate::metrics::ride::RideReport;
+use crate::metrics::signal::amplitude_spectrum;
+use crate::metrics::{Accumulator, Metrics, WindowSpec};
 use crate::model::dofs::RopeSection;
 use crate::model::en81::RopeCode;
 use crate::params::{Direction, Params};
@@ -50,7 +53,6 @@ use crate::reduced::layout::{OUT_CABIN, OUT_STRESS};
 use crate::reduced::MAX_STEPS;
 use bands::Trip;
 pub use profile::Profile;
-pub use ride::RideReport;
 
 /// Knobs of a trip simulation that are not model parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -213,7 +215,6 @@ pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelRe
     let trip = Trip::new(p, &profile, opts.dz, h, steps, opts.profile_inertia)?;
 
     let n = p.hoistway.segments as usize;
-    let ns = trip.bands[0].stresses();
     let window_start = ((p.sim.settle / h).ceil() as u64).max(1);
     let mut acc = Accumulator::new();
     acc.reset(WindowSpec {
@@ -228,10 +229,6 @@ pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelRe
         fatigue: FatigueSpec::new(p, false),
         rope_code: RopeCode::new(p),
     });
-    let mut sec_max = [f64::NEG_INFINITY; 4];
-    let mut sec_min = [f64::INFINITY; 4];
-    let mut dyn_max = vec![f64::NEG_INFINITY; ns];
-    let mut dyn_min = vec![f64::INFINITY; ns];
     let every = opts.record_every.max(1) as u64;
     let mut history = Vec::with_capacity((steps / every) as usize + 2);
     // The record the ride report reads: profile + vibration at every sample.
@@ -245,18 +242,11 @@ pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelRe
         let cabin = s.y[OUT_CABIN];
         acc_z.push(s.profile_acc + cabin);
         // Every step, so the Wk filter state runs through the lead-in; the accumulator
-        // itself only records from the window on. Rainflow counts static + dynamic
-        // stress, and the static part follows the car.
-        acc.set_static_stress(&s.band.static_top);
+        // itself only records from the window on. The stress figures and the rainflow
+        // take static + dynamic stress, and the static part follows the car.
+        acc.follow_static_stress(&s.band.static_top, &s.band.static_bottom);
         acc.observe(s.step, s.y);
         if s.step >= window_start {
-            for (k, &d) in dstress.iter().enumerate() {
-                let si = k / n;
-                dyn_max[k] = dyn_max[k].max(d);
-                dyn_min[k] = dyn_min[k].min(d);
-                sec_max[si] = sec_max[si].max(s.band.static_top[k] + d);
-                sec_min[si] = sec_min[si].min(s.band.static_bottom[k] + d);
-            }
             win.push(cabin);
             if s.t >= t_cruise.0 && s.t <= t_cruise.1 {
                 cruise.push((s.t, cabin));
@@ -290,36 +280,8 @@ pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelRe
         row.acc_wk = signals.wk[i];
     }
 
-    let zeros = vec![0.0; ns];
-    let mut metrics = acc.finish(&zeros, &zeros);
-    let mpa = 1e-6;
-    let mut hoist_max = f64::NEG_INFINITY;
-    metrics.sections = RopeSection::ALL
-        .into_iter()
-        .enumerate()
-        .map(|(si, section)| {
-            let dpp = (si * n..(si + 1) * n)
-                .map(|k| dyn_max[k] - dyn_min[k])
-                .fold(0.0, f64::max);
-            if section.is_hoist() {
-                hoist_max = hoist_max.max(sec_max[si]);
-            }
-            SectionStress {
-                section,
-                stress_max_mpa: sec_max[si] * mpa,
-                stress_min_mpa: sec_min[si] * mpa,
-                stress_dyn_pp_mpa: dpp * mpa,
-            }
-        })
-        .collect();
-    metrics.stress_max_mpa = sec_max.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)) * mpa;
-    metrics.stress_min_mpa = sec_min.iter().fold(f64::INFINITY, |a, &b| a.min(b)) * mpa;
-    metrics.stress_dyn_pp_mpa = metrics
-        .sections
-        .iter()
-        .map(|s| s.stress_dyn_pp_mpa)
-        .fold(0.0, f64::max);
-    metrics.safety_factor_min = p.hoist_rope.breaking_strength / hoist_max;
+    // The static stress followed the car (see `follow_static_stress`): no fixed one here.
+    let mut metrics = acc.finish(&[], &[]);
     metrics.ride = Some(report);
 
     // The spectrum of the window's cabin vibration (the samples the metrics saw).
@@ -357,36 +319,6 @@ fn rms(x: &[f64]) -> f64 {
         return 0.0;
     }
     (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
-}
-
-/// Single-sided amplitude spectrum (Hann window, amplitude-corrected) up to 25 Hz, and
-/// the bin width.
-pub fn amplitude_spectrum(signal: &[f64], dt: f64) -> (Vec<(f64, f64)>, f64) {
-    use rustfft::num_complex::Complex;
-    let n = signal.len();
-    if n < 8 || dt.is_nan() || dt <= 0.0 {
-        return (Vec::new(), f64::NAN);
-    }
-    let mean = signal.iter().sum::<f64>() / n as f64;
-    let mut buf: Vec<Complex<f64>> = signal
-        .iter()
-        .enumerate()
-        .map(|(i, &x)| {
-            let w = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / n as f64).cos();
-            Complex::new((x - mean) * w, 0.0)
-        })
-        .collect();
-    rustfft::FftPlanner::new()
-        .plan_fft_forward(n)
-        .process(&mut buf);
-    let bin = 1.0 / (n as f64 * dt);
-    // Hann coherent gain 0.5; single-sided doubles.
-    let scale = 2.0 / (0.5 * n as f64);
-    let spec = (1..=n / 2)
-        .map(|k| (k as f64 * bin, buf[k].norm() * scale))
-        .take_while(|(f, _)| *f <= 25.0)
-        .collect();
-    (spec, bin)
 }
 
 /// The `--out` CSV header of a trip: the [`TravelRow`] fields, stresses per section.
