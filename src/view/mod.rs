@@ -23,7 +23,7 @@
 //! `envelope`, `sample`, `grid` (the heat maps' cells), `scan` (the streamed pass),
 //! `plots` (one scenario's envelope plots, through [`crate::chart`]), `maps` (its heat
 //! maps), `draw` (every scenario's plots and maps), `html` (text and numbers in HTML),
-//! `page` (`index.html`).
+//! `sensitivity` (the page's sensitivity section), `page` (`index.html`).
 
 mod columns;
 mod draw;
@@ -36,14 +36,15 @@ mod page;
 mod plots;
 mod sample;
 mod scan;
+mod sensitivity;
 
 pub use columns::{display_unit, ColumnInfo, Columns};
+pub use draw::{plot_sweep, plot_sweep_detailed, plot_sweep_with};
 pub use envelope::{envelope, EnvelopeAcc, Polyline, ENVELOPE_BINS, MAX_ENVELOPE_POINTS};
 pub use grid::{MAX_MAP_AXES, MAX_MAP_LEVELS};
 pub use html::escape;
 pub use order::{in_reading_order, short_label, topic, Topic};
 pub use page::{results_page, results_page_with, write_page, ResultsPage};
-pub use draw::{plot_sweep, plot_sweep_detailed, plot_sweep_with};
 pub use plots::{PlotOptions, SweepMap, SweepPlot, SweepPlots};
 pub use sample::MAX_PLOT_POINTS;
 pub use scan::{ScanHeld, SweepScan, MAX_SCENARIOS, SWEEP_METRICS};

@@ -6,8 +6,9 @@
 //! ([`super::plot_sweep_with`]) one to a row, the envelopes along each axis and what
 //! every CSV column means, in `columns.json`'s words.
 //!
-//! Each section is one function of [`Page`] in [`SECTIONS`], so a new one (limits, a
-//! sensitivity result) is a function and a line there.
+//! Each section is one function of [`Page`] in [`SECTIONS`], so a new one is a function
+//! and a line there; the sensitivity result of a Saltelli or Morris sweep is
+//! [`super::sensitivity`]'s.
 //!
 //! `summary.json` is read loosely (as JSON values), so a page is still written for a
 //! folder whose summary lacks a field; an envelope is the labelled
@@ -19,9 +20,9 @@ use std::path::{Path, PathBuf};
 use serde_json::Value;
 
 use super::columns::Columns;
+use super::draw::plot_sweep_with;
 use super::html::{escape, num, num_of, text_of, unit_cell};
 use super::order::{in_reading_order, topic, Topic};
-use super::draw::plot_sweep_with;
 use super::plots::{PlotOptions, SweepPlots};
 use super::sample::MAX_PLOT_POINTS;
 use crate::error::Error;
@@ -100,7 +101,8 @@ th{background:#f3f3f3}.facts th{width:12rem}th.topic{background:#e4e9f0}\
 figure{margin:0;border:1px solid #ddd;padding:.5rem;background:#fff}\
 figure img{max-width:100%;height:auto;display:block}figcaption{font-size:.85rem;color:#444}\
 .note{color:#555;font-size:.9rem}details{margin:.4rem 0}summary{cursor:pointer}\
-code{background:#f3f3f3;padding:0 .2rem}";
+code{background:#f3f3f3;padding:0 .2rem}\
+.sens{display:flex;flex-wrap:wrap;gap:1rem;align-items:flex-start}.sens figure{flex:1 1 600px}";
 
 /// What every section reads: the folder's JSON files, its columns and its plots.
 struct Page<'a> {
@@ -135,6 +137,11 @@ const SECTIONS: &[Section] = &[
         id: "envelopes",
         title: "Envelopes",
         write: |p, h| p.envelopes(h),
+    },
+    Section {
+        id: "sensitivity",
+        title: "Sensitivity",
+        write: |p, h| super::sensitivity::section(p.dir, &p.columns, h),
     },
     Section {
         id: "maps",
@@ -664,6 +671,11 @@ impl Page<'_> {
         .into_iter()
         .filter(|f| dir.join(f).is_file())
         .collect();
+        let report = super::sensitivity::find(dir).map(|f| format!("{}sensitivity.md", f.rel));
+        let present: Vec<&str> = present
+            .into_iter()
+            .chain(report.as_deref().filter(|m| dir.join(m).is_file()))
+            .collect();
         if present.is_empty() {
             return;
         }

@@ -75,6 +75,10 @@ pub fn run(a: SweepArgs) -> Result<()> {
         return Ok(());
     }
     print_summary(&summary, &keys_with_units, &out)?;
+    let plots = page
+        .as_ref()
+        .and_then(|p| p.as_ref().ok())
+        .map(|p| p.plots.clone());
     print_page(&out, page)?;
     if summary.failed == summary.variants {
         let first = summary.first_error.as_ref().map_or(String::new(), |f| {
@@ -93,6 +97,12 @@ pub fn run(a: SweepArgs) -> Result<()> {
         } else {
             let opts = elevib::sensitivity::dir::DirOptions::default();
             let (report, _) = elevib::sensitivity::dir::analyse_dir(&out, Some(&spec), &opts)?;
+            // The page again, now with the sensitivity result beside the plots.
+            if let Some(plots) = &plots {
+                if let Err(e) = elevib::view::write_page(&out, plots) {
+                    errln!("warning: no sensitivity on the results page: {e}");
+                }
+            }
             print_sensitivity(&report, &out)?;
         }
     }
