@@ -245,6 +245,16 @@ pub fn analyse_dir(
             error: e.clone(),
         }));
         for a in analyse(&spec.design, s, &settings)? {
+            // The default list names every metric; one that no row of this sweep has a
+            // value of (a trip's ride metrics in a sweep without a trip) is left out.
+            let ex = &a.exclusions;
+            if settings.metrics.is_empty()
+                && a.indices.is_none()
+                && ex.empty > 0
+                && ex.total() >= ex.units
+            {
+                continue;
+            }
             let col = crate::metrics::Metrics::column(&a.output);
             results.push(MetricResult {
                 scenario: sc.name().into(),
