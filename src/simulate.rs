@@ -325,13 +325,62 @@ pub fn write_cycles(path: &std::path::Path, cycles: &[CountedCycle]) -> Result<(
     crate::io::write_atomic(path, out.as_bytes())
 }
 
-/// Writes a time history as CSV (atomically).
-pub fn write_history(path: &std::path::Path, rows: &[HistoryRow]) -> Result<(), Error> {
+/// The columns of a time-history CSV: name, unit, meaning.
+pub fn history_columns() -> Vec<(String, &'static str, String)> {
     use crate::model::dofs::RopeSection;
+    let mut c = vec![
+        ("t".to_string(), "s", "time".to_string()),
+        (
+            "cabin_acc".into(),
+            "m/s^2",
+            "cabin vertical vibration acceleration".into(),
+        ),
+        (
+            "frame_acc".into(),
+            "m/s^2",
+            "car frame vertical vibration acceleration".into(),
+        ),
+    ];
+    c.extend(RopeSection::ALL.map(|s| {
+        (
+            format!("stress_{}_mpa", s.name()),
+            "MPa",
+            format!(
+                "largest total (static + dynamic) stress of the {} rope section",
+                s.name()
+            ),
+        )
+    }));
+    c.extend(
+        [
+            (
+                "u_eccentric",
+                "N",
+                "generalised force of the sheave eccentricity (k2 u + c2 u')",
+            ),
+            ("u_braking", "N m", "braking torque of the machine brake"),
+            (
+                "u_rail_cabin",
+                "N",
+                "rail-irregularity force on the cabin (k3 u_r + c3 u_r')",
+            ),
+            (
+                "u_rail_frame",
+                "N",
+                "rail-irregularity force on the car frame (k4 u_r + c4 u_r')",
+            ),
+        ]
+        .map(|(n, u, m)| (n.to_string(), u, m.to_string())),
+    );
+    c
+}
+
+/// Writes a time history as CSV (atomically), and what its columns mean and their units
+/// beside it ([`crate::io::columns::columns_path`]).
+pub fn write_history(path: &std::path::Path, rows: &[HistoryRow]) -> Result<(), Error> {
+    let columns = history_columns();
     let mut w = csv::Writer::from_writer(Vec::new());
-    let mut header = vec!["t".to_string(), "cabin_acc".into(), "frame_acc".into()];
-    header.extend(RopeSection::ALL.map(|s| format!("stress_{}_mpa", s.name())));
-    header.extend(["u_eccentric", "u_braking", "u_rail_cabin", "u_rail_frame"].map(String::from));
+    let header: Vec<&str> = columns.iter().map(|c| c.0.as_str()).collect();
     let csv_err = |e: csv::Error| {
         Error::io(
             format!("writing {}", path.display()),
@@ -349,5 +398,6 @@ pub fn write_history(path: &std::path::Path, rows: &[HistoryRow]) -> Result<(), 
     let bytes = w
         .into_inner()
         .map_err(|e| Error::io("csv buffer", std::io::Error::other(e.to_string())))?;
-    crate::io::write_atomic(path, &bytes)
+    crate::io::write_atomic(path, &bytes)?;
+    crate::io::columns::write_columns_beside(path, &columns).map(|_| ())
 }

@@ -2,9 +2,11 @@
 //! killed run left behind ([`atomic`]), fresh output folders ([`fresh`]), the exclusive
 //! lock of a results folder ([`lock`]), the crash-proof framed journal a sweep appends to
 //! ([`journal`]), the crash injection that tests their recovery ([`failpoint`]), hex
-//! hashes ([`hash`]) and Matrix Market matrices ([`mtx`]).
+//! hashes ([`hash`]), Matrix Market matrices ([`mtx`]) and the column descriptions beside a
+//! time-history CSV ([`columns`]).
 
 pub mod atomic;
+pub mod columns;
 pub mod failpoint;
 pub mod fresh;
 pub mod hash;

@@ -321,25 +321,61 @@ fn rms(x: &[f64]) -> f64 {
     (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
 }
 
-/// The `--out` CSV header of a trip: the [`TravelRow`] fields, stresses per section.
-pub fn travel_history_header() -> Vec<String> {
-    let mut h: Vec<String> = [
-        "t",
-        "z",
-        "v",
-        "profile_acc",
-        "cabin_acc",
-        "acc_lp10",
-        "jerk",
-        "acc_wk",
+/// The `--out` CSV columns of a trip: the [`TravelRow`] fields, stresses per section, each
+/// with its unit and meaning.
+pub fn travel_history_columns() -> Vec<(String, &'static str, String)> {
+    let mut c: Vec<(String, &'static str, String)> = [
+        ("t", "s", "time from the start of the record"),
+        ("z", "m", "car floor height"),
+        ("v", "m/s", "car speed"),
+        (
+            "profile_acc",
+            "m/s^2",
+            "nominal (profile) acceleration of the car, physically up",
+        ),
+        (
+            "cabin_acc",
+            "m/s^2",
+            "cabin vibration acceleration about the profile",
+        ),
+        (
+            "acc_lp10",
+            "m/s^2",
+            "cabin z acceleration (profile + vibration) after the 10 Hz low-pass",
+        ),
+        (
+            "jerk",
+            "m/s^3",
+            "jerk: derivative of acc_lp10 averaged over 0.5 s",
+        ),
+        (
+            "acc_wk",
+            "m/s^2",
+            "Wk-weighted cabin z acceleration (profile + vibration)",
+        ),
     ]
-    .map(String::from)
+    .map(|(n, u, m)| (n.to_string(), u, m.to_string()))
     .to_vec();
-    h.extend(RopeSection::ALL.map(|s| format!("stress_{}_mpa", s.name())));
-    h
+    c.extend(RopeSection::ALL.map(|s| {
+        (
+            format!("stress_{}_mpa", s.name()),
+            "MPa",
+            format!(
+                "largest total (static + dynamic) stress of the {} rope section",
+                s.name()
+            ),
+        )
+    }));
+    c
 }
 
-/// Writes a trip's time history as CSV (atomically).
+/// The `--out` CSV header of a trip: the names of [`travel_history_columns`].
+pub fn travel_history_header() -> Vec<String> {
+    travel_history_columns().into_iter().map(|c| c.0).collect()
+}
+
+/// Writes a trip's time history as CSV (atomically), and its columns' units and meanings
+/// beside it ([`crate::io::columns::columns_path`]).
 pub fn write_travel_history(path: &std::path::Path, rows: &[TravelRow]) -> Result<(), Error> {
     let mut out = travel_history_header().join(",");
     out.push('\n');
@@ -362,7 +398,8 @@ pub fn write_travel_history(path: &std::path::Path, rows: &[TravelRow]) -> Resul
         out.push_str(&cells.join(","));
         out.push('\n');
     }
-    crate::io::write_atomic(path, out.as_bytes())
+    crate::io::write_atomic(path, out.as_bytes())?;
+    crate::io::columns::write_columns_beside(path, &travel_history_columns()).map(|_| ())
 }
 
 /// Writes the time-history plot of a trip (SVG): the cabin z acceleration after the
