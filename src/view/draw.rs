@@ -108,4 +108,3 @@ impl SweepScan {
         Ok(Some(k))
     }
 }
-
