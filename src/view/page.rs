@@ -102,7 +102,7 @@ figure{margin:0;border:1px solid #ddd;padding:.5rem;background:#fff}\
 figure img{max-width:100%;height:auto;display:block}figcaption{font-size:.85rem;color:#444}\
 .note{color:#555;font-size:.9rem}details{margin:.4rem 0}summary{cursor:pointer}\
 code{background:#f3f3f3;padding:0 .2rem}\
-.sens{display:flex;flex-wrap:wrap;gap:1rem;align-items:flex-start}.sens figure{flex:1 1 600px}";
+.sens{display:flex;flex-wrap:wrap;gap:1rem;align-items:flex-start}.sens figure{flex:1 1 520px;max-width:980px}";
 
 /// What every section reads: the folder's JSON files, its columns and its plots.
 struct Page<'a> {

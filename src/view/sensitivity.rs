@@ -12,6 +12,7 @@ use serde_json::Value;
 
 use super::columns::Columns;
 use super::html::{escape, unit_cell};
+use super::order::in_reading_order;
 
 /// Where a folder's sensitivity report lies, relative to the folder: its own
 /// `sensitivity/` folder first, then the folder itself.
@@ -126,11 +127,16 @@ pub(super) fn section(dir: &Path, columns: &Columns, h: &mut String) {
         },
         m = escape(&md)
     );
-    let results: Vec<&Value> = report
+    let mut results: Vec<&Value> = report
         .get("results")
         .and_then(Value::as_array)
         .map(|r| r.iter().filter(|r| !without_values(r)).collect())
         .unwrap_or_default();
+    // Ride first, then stress and safety, then fatigue, as everywhere on the page (a
+    // stable sort: scenarios keep the report's order within a metric).
+    in_reading_order(&mut results, |r| {
+        r.get("metric").and_then(Value::as_str).unwrap_or("")
+    });
     let several = report
         .get("scenarios")
         .and_then(Value::as_array)
