@@ -112,6 +112,13 @@ fn saltelli_sweep_analyses_itself_and_is_the_same_on_one_or_two_threads() {
     assert!(a
         .join("plots/sensitivity_stress_max_mpa_braking.svg")
         .exists());
+    // The sweep's own page shows its analysis.
+    let page = read(&a.join("index.html"));
+    assert!(
+        page.contains("<h2 id=\"sensitivity\">"),
+        "no sensitivity section"
+    );
+    assert!(page.contains("plots/sensitivity_stress_max_mpa_braking.svg"));
     // --no-analysis skips it.
     let c = d.path().join("c");
     ok(&sweep(&f, &c, &["--no-analysis"]));
@@ -134,6 +141,14 @@ fn saltelli_sweep_analyses_itself_and_is_the_same_on_one_or_two_threads() {
         "{md}"
     );
     assert!(!md.contains("eccentric scenario"), "{md}");
+    // The page of the folder, written before any analysis, now shows this one.
+    let page = read(&c.join("index.html"));
+    assert!(
+        page.contains("<h2 id=\"sensitivity\">"),
+        "no sensitivity section"
+    );
+    assert!(page.contains("plots/sensitivity_safety_factor_min.svg"));
+    assert!(page.contains("href=\"sensitivity.md\""));
     // elevib plot draws the tornado too.
     std::fs::remove_dir_all(c.join("plots")).unwrap();
     let o = elevib(&["plot", c.to_str().unwrap()]);

@@ -28,6 +28,16 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
         sweep,
     };
     let (report, _) = elevib::sensitivity::dir::analyse_dir(&dir, None, &opts)?;
+    // A folder with a results page gets it again, so the page shows this result, not the
+    // last one (a failure leaves the analysis written and says so).
+    if dir.join("index.html").is_file() {
+        if let Err(e) = elevib::report::page::results_page(&dir) {
+            errln!(
+                "warning: the results page {} was not rewritten: {e}",
+                dir.join("index.html").display()
+            );
+        }
+    }
     for w in &report.design.warnings {
         errln!("warning: {w}");
     }
