@@ -148,6 +148,13 @@ fn named_outputs(cmd: &str) -> Option<Vec<PathBuf>> {
         .filter(|w| matches!(w[0], "--out" | "--export" | "--plot" | "--cycles"))
         .map(|w| PathBuf::from(w[1]))
         .collect();
+    // A time-history CSV has its columns' units and meanings beside it.
+    let sidecars: Vec<PathBuf> = outs
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "csv"))
+        .map(|p| elevib::io::columns::columns_path(p))
+        .collect();
+    outs.extend(sidecars);
     if words.get(1) == Some(&"plot") {
         outs.push(PathBuf::from(words[2]));
     }
