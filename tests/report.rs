@@ -1099,3 +1099,37 @@ fn results_page_reads_ride_first_and_says_what_check_means() {
     ));
     assert!(!html.contains("map_stress_max_mpa_car_load_excitation_eccentric_eccentricity_rail"));
 }
+
+/// Every time-history CSV has its columns' units and meanings beside it, one entry per
+/// header column in the same order, none without a unit or a meaning.
+#[test]
+fn a_time_history_csv_has_its_units_beside_it() {
+    let dir = tempfile::tempdir().unwrap();
+    for scenario in ["eccentric", "travel"] {
+        let csv = dir.path().join(format!("{scenario}.csv"));
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_elevib"))
+            .args(["simulate", "--scenario", scenario, "--out"])
+            .arg(&csv)
+            .args(["--set", "sim.duration=1.5", "--set", "sim.settle=0.5"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let side = elevib::io::columns::columns_path(&csv);
+        assert_eq!(side, dir.path().join(format!("{scenario}.columns.json")));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&side).unwrap()).unwrap();
+        let cols = v["columns"].as_array().unwrap();
+        let names: Vec<&str> = cols.iter().map(|c| c["name"].as_str().unwrap()).collect();
+        assert_eq!(names, header, "{scenario}");
+        for c in cols {
+            assert!(!c["unit"].as_str().unwrap().is_empty(), "{c}");
+            assert!(!c["meaning"].as_str().unwrap().is_empty(), "{c}");
+        }
+        let unit = |n: &str| cols.iter().find(|c| c["name"] == n).unwrap()["unit"].clone();
+        assert_eq!(unit("t"), "s");
+        assert_eq!(unit("cabin_acc"), "m/s^2");
+        assert_eq!(unit("stress_hoist_car_mpa"), "MPa");
+    }
+}
