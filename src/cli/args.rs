@@ -92,7 +92,8 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub json: bool,
     /// Write a time history CSV (t, cabin_acc, frame_acc, max stress per rope section, inputs;
-    /// a trip's columns differ, see the README).
+    /// a trip's columns differ, see the README), and FILE.columns.json beside it with each
+    /// column's unit and meaning.
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
     /// Write the counted rainflow cycles CSV (section, segment, range_mpa, mean_mpa, count,
@@ -277,6 +278,10 @@ pub struct CalibrateArgs {
 pub struct PlotArgs {
     /// A sweep results folder, e.g. results/paper-sweep.
     pub dir: PathBuf,
+    /// The swept key whose value colours the points (a colour per value up to 8 values,
+    /// else a colour bar); default: the first other swept key the scenario reads.
+    #[arg(long = "color-by", value_name = "KEY")]
+    pub color_by: Option<String>,
 }
 
 #[derive(Args)]
