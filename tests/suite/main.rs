@@ -7,6 +7,7 @@
 mod common;
 
 mod architecture;
+mod browser;
 mod cli;
 mod complex_modes;
 mod gpu;

@@ -8,8 +8,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-mod common;
-use common::{elevib, ok, write};
+use crate::common::{elevib, ok, write};
 
 /// 3 loads x 3 eccentricities x 2 scenarios = 18 short variants: two grid axes, so maps.
 const GRID: &str = r#"
