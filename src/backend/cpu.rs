@@ -4,7 +4,7 @@
 //! buffers (accumulator, integrator scratch) reused across variants. A variant that
 //! fails carries its [`VariantError`] through; the rest of the batch runs.
 
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use rayon::prelude::*;
@@ -35,7 +35,9 @@ pub fn prepare_all(params: &[Result<Params, VariantError>]) -> Vec<Result<Prepar
         .par_iter()
         .map(|p| p.as_ref().ok().map(key_text))
         .collect();
-    let mut index: HashMap<&str, usize> = HashMap::new();
+    // Ordered, not hashed: the same work on every run (a hash map's random seed moves the
+    // preparation's instruction count, which `scripts/count.sh` reports).
+    let mut index: BTreeMap<&str, usize> = BTreeMap::new();
     let mut first: Vec<usize> = Vec::new();
     for (i, k) in keys.iter().enumerate() {
         if let Some(k) = k {
