@@ -4,18 +4,19 @@
 //! shared dynamics and model blocks, the initial state, the host-computed constants), and
 //! the conversion of a variant's read-back words into [`Metrics`] (the parts the CPU's
 //! `metrics::Accumulator::finish` does at the end: the open P-P pair, A95, the stress
-//! folds, the spectrum of the decimated record, the duration, the rainflow residue).
+//! folds, the spectrum of the decimated record, the duration, the rainflow residue; then
+//! the one constructor, `Metrics::from_window`).
 
 use bytemuck::{Pod, Zeroable};
 
-use super::regions::{self, c, f, F_LEN};
-use super::shader::{MAX_OUTPUTS, MAX_SLOTS, TOPK};
+use super::regions::{self, c, f, F_LEN, TOPK};
+use super::shader::{MAX_OUTPUTS, MAX_SLOTS};
 use super::wk::WkModal;
 use crate::error::Error;
 use crate::excitation::Jumps;
 use crate::metrics::fatigue::{ChannelState, Counter};
 use crate::metrics::signal::{Decimator, Spectrum};
-use crate::metrics::{Metrics, StressFold, WindowSpec};
+use crate::metrics::{Metrics, StressFold, WindowFigures, WindowSpec};
 use crate::params::{MeanCorrection, Residue};
 use crate::reduced::complex_modes::C64;
 use crate::reduced::layout::{h, Layout, OUT_CABIN, OUT_STRESS};
@@ -413,7 +414,7 @@ pub fn metrics(p: &Prepared, w: &Words<'_>, spectrum: &mut Spectrum) -> Result<M
     );
     let (amax, amin) = (fw(cw(c::ACC_MAX)) as f64, fw(cw(c::ACC_MIN)) as f64);
     let count = cw(c::COUNT) as u64;
-    let topk: Vec<f32> = w.cold[c::TOPK..c::TOPK + TOPK]
+    let topk: Vec<f32> = w.cold[c::TOP_PP..c::TOP_PP + TOPK]
         .iter()
         .map(|&x| fw(x))
         .collect();
@@ -427,10 +428,10 @@ pub fn metrics(p: &Prepared, w: &Words<'_>, spectrum: &mut Spectrum) -> Result<M
     );
     // As on the CPU: never an unweighted value under a weighted name.
     let weighted = WkModal::new(p.grid.dt).is_some();
-    let (wk_max, wk_a95) = if weighted {
-        (pp_max, a95(pp_count, &top).ok_or(Rerun::A95)?)
+    let wk_pp = if weighted {
+        Some((pp_max, a95(pp_count, &top).ok_or(Rerun::A95)?))
     } else {
-        (f64::NAN, f64::NAN)
+        None
     };
     // The spectrum of the decimated record, as the CPU takes it.
     let n_rec = (cw(c::REC_N) as usize).min(w.record.len());
@@ -445,7 +446,7 @@ pub fn metrics(p: &Prepared, w: &Words<'_>, spectrum: &mut Spectrum) -> Result<M
     let mut depth = 0usize;
     let channels: Vec<ChannelState> = (0..stresses)
         .map(|k| {
-            let fb = c::LEN + k * F_LEN;
+            let fb = regions::COLD_LEN + k * F_LEN;
             let n = (w.cold[fb + f::DEPTH] as usize).min(regions::FATIGUE_STACK);
             depth = depth.max(w.cold[fb + f::MAX_DEPTH] as usize);
             let st = p.reduced.static_top[k];
@@ -465,25 +466,20 @@ pub fn metrics(p: &Prepared, w: &Words<'_>, spectrum: &mut Spectrum) -> Result<M
         .collect();
     counter.restore(count > 0, depth, &channels);
     let fatigue = counter.finish(count as f64 * spec.dt);
-    Ok(Metrics {
-        acc_peak: amax.abs().max(amin.abs()),
-        acc_pp: amax - amin,
-        acc_rms: (fw(cw(c::ACC_SQ)) as f64 / count.max(1) as f64).sqrt(),
-        acc_wk_max_pp: wk_max,
-        acc_wk_a95_pp: wk_a95,
+    Ok(Metrics::from_window(WindowFigures {
+        acc_max: amax,
+        acc_min: amin,
+        acc_sq: fw(cw(c::ACC_SQ)) as f64,
+        count,
+        wk_pp,
         dominant_freq_hz,
         vib_duration_s,
-        stress_max_mpa: stress.max_mpa,
-        stress_min_mpa: stress.min_mpa,
-        stress_dyn_pp_mpa: stress.dyn_pp_mpa,
-        safety_factor_min: stress.safety_factor,
+        stress,
+        fatigue,
         rope_code: spec.rope_code,
-        fatigue: Some(fatigue),
         dt: p.grid.dt,
         steps: p.grid.integrated(),
-        sections: stress.sections,
-        ride: None,
-    })
+    }))
 }
 
 /// `vibration_duration` from the GPU's streamed tracker: the same peak, last exceedance
