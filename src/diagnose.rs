@@ -38,6 +38,7 @@ fn copy_key(spec: &ParamSpec, from: &Params, to: &mut Params) {
         Access::Bool { get, set } => set(to, get(from)),
         Access::Choice { get, set, .. } => set(to, get(from)),
         Access::OptReal { get, set, .. } => set(to, get(from)),
+        Access::Cut { get, set } => set(to, get(from)),
     }
 }
 

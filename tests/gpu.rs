@@ -12,7 +12,7 @@ use elevib::backend::gpu::{bench, GpuContext, Kernel, TOLERANCES};
 use elevib::excitation::Scenario;
 use elevib::metrics::signal::WkFilter;
 use elevib::metrics::Metrics;
-use elevib::params::{Initial, PulseShape};
+use elevib::params::{Initial, ModalCut, PulseShape};
 use elevib::simulate::{with_scenario, Prepared};
 use elevib::Params;
 
@@ -485,10 +485,10 @@ fn rectangular_pulses_match_the_cpu_path() {
     let Some(mut ctx) = context() else { return };
     let mut variants = Vec::new();
     for (sc, dt, f_cut) in [
-        (Scenario::Rail, None, None),
-        (Scenario::Combined, None, None),
+        (Scenario::Rail, None, ModalCut::Off),
+        (Scenario::Combined, None, ModalCut::Off),
         // Coarser than a pulse: steps that hold both of its edges.
-        (Scenario::Rail, Some(0.01), Some(5.0)),
+        (Scenario::Rail, Some(0.01), ModalCut::Hz(5.0)),
     ] {
         let mut p = params(0.5, 6.0, 2.0, sc);
         p.excitation.rail.shape = PulseShape::Rectangular;
@@ -762,7 +762,7 @@ fn a_variant_the_gpu_cannot_finish_exactly_is_returned_for_a_cpu_rerun() {
     long.sim.settle = 1.0;
     // A coarse step keeps it short (modes above the Nyquist limit dropped by f_cut).
     long.sim.dt = Some(0.004);
-    long.sim.f_cut = Some(40.0);
+    long.sim.f_cut = ModalCut::Hz(40.0);
     let variants = [
         Prepared::new(&params(0.5, 6.0, 2.0, Scenario::Eccentric)).expect("valid"),
         Prepared::new(&long).expect("valid"),

@@ -9,7 +9,7 @@ use elevib::integrate::{self, Observer, Scratch};
 use elevib::metrics::Metrics;
 use elevib::model::dofs::Dof;
 use elevib::model::Model;
-use elevib::params::Initial;
+use elevib::params::{Initial, ModalCut};
 use elevib::reduced::complex_modes::C64;
 use elevib::reduced::layout::{OUT_CABIN, OUT_STRESS};
 use elevib::reduced::{physical_output_rows, physical_state_space, Reduced, TimeGrid};
@@ -360,9 +360,10 @@ fn f_cut_with_static_correction_keeps_stresses() {
     p.hoistway.position = 100.0;
     p.sim.duration = 4.0;
     p.sim.settle = 1.0;
+    p.sim.f_cut = ModalCut::Off;
     let full = Prepared::new(&p).unwrap();
     let mut q = p;
-    q.sim.f_cut = Some(60.0);
+    q.sim.f_cut = ModalCut::Hz(60.0);
     let cut = Prepared::new(&q).unwrap();
     assert!(
         cut.reduced.dropped > 0 && cut.grid.dt > 5.0 * full.grid.dt,
@@ -389,7 +390,7 @@ fn complex_modes_are_complete_across_the_design_space() {
     for n in [1, 2, 5, 12] {
         for z in [0.0, 0.5, 50.0, 99.5, 100.0] {
             for (load, beta) in [(0.0, 0.004), (1.0, 0.004), (0.5, 1e-5), (0.5, 0.05)] {
-                for f_cut in [None, Some(40.0)] {
+                for f_cut in [ModalCut::Off, ModalCut::Hz(40.0)] {
                     let mut p = Params::paper();
                     p.hoistway.segments = n;
                     p.hoistway.position = z;
@@ -594,7 +595,7 @@ fn braking_counts_its_first_swing_and_ignores_a_negligible_added_input() {
 #[test]
 fn wk_is_refused_above_its_step_limit_never_unweighted() {
     let mut p = with_scenario(&Params::paper(), Some(Scenario::Eccentric));
-    p.sim.f_cut = Some(5.0); // stable well beyond 0.01 s
+    p.sim.f_cut = ModalCut::Hz(5.0); // stable well beyond 0.01 s
     p.sim.dt = Some(0.012);
     let e = Prepared::new(&p).unwrap_err();
     assert_eq!(e.exit_code(), 2);

@@ -2,7 +2,7 @@
 //! key with its unit, doc, valid range and accessors. Configs, `--set`, sweep axes and CSV
 //! columns all go through this table, so a key is spelled in exactly one place.
 
-use super::{Direction, Initial, MeanCorrection, Params, PulseShape, Residue};
+use super::{Direction, Initial, MeanCorrection, ModalCut, Params, PulseShape, Residue};
 use crate::error::ParamError;
 
 /// A bound of a numeric range.
@@ -39,11 +39,16 @@ pub enum Access {
         get: fn(&Params) -> usize,
         set: fn(&mut Params, usize),
     },
-    /// A positive real or a word meaning "none" (`auto` for dt, `none` for f_cut).
+    /// A positive real or a word meaning "none" (`auto` for dt).
     OptReal {
         word: &'static str,
         get: fn(&Params) -> Option<f64>,
         set: fn(&mut Params, Option<f64>),
+    },
+    /// The modal cut-off: `auto`, `none` or a positive real.
+    Cut {
+        get: fn(&Params) -> ModalCut,
+        set: fn(&mut Params, ModalCut),
     },
 }
 
@@ -136,6 +141,7 @@ impl ParamSpec {
             Access::Bool { .. } => "true or false".into(),
             Access::Choice { options, .. } => format!("one of {}", options.join(", ")),
             Access::OptReal { word, .. } => format!("\"{word}\" or a finite number > 0"),
+            Access::Cut { .. } => "\"auto\", \"none\" or a finite number > 0".into(),
         }
     }
 
@@ -182,6 +188,11 @@ impl ParamSpec {
                 Some(x) => format!("{x}"),
                 None => word.to_string(),
             },
+            Access::Cut { get, .. } => match get(p) {
+                ModalCut::Auto => "auto".into(),
+                ModalCut::Off => "none".into(),
+                ModalCut::Hz(x) => format!("{x}"),
+            },
         }
     }
 
@@ -191,6 +202,7 @@ impl ParamSpec {
             Access::Real { get, .. } => Some(get(p)),
             Access::Int { get, .. } => Some(get(p) as f64),
             Access::OptReal { get, .. } => get(p),
+            Access::Cut { get, .. } => get(p).hz(),
             _ => None,
         }
     }
@@ -199,7 +211,7 @@ impl ParamSpec {
     pub fn is_numeric(&self) -> bool {
         matches!(
             self.access,
-            Access::Real { .. } | Access::Int { .. } | Access::OptReal { .. }
+            Access::Real { .. } | Access::Int { .. } | Access::OptReal { .. } | Access::Cut { .. }
         )
     }
 
@@ -266,6 +278,22 @@ impl ParamSpec {
                 }
                 _ => return Err(self.bad(value)),
             },
+            Access::Cut { set, .. } => match value {
+                Value::Text(s) if s == "auto" => set(p, ModalCut::Auto),
+                Value::Text(s) if s == "none" => set(p, ModalCut::Off),
+                Value::Real(_) | Value::Int(_) => {
+                    let x = match value {
+                        Value::Real(x) => *x,
+                        Value::Int(i) => *i as f64,
+                        _ => f64::NAN,
+                    };
+                    if !(x.is_finite() && x > 0.0) {
+                        return Err(self.bad(value));
+                    }
+                    set(p, ModalCut::Hz(x));
+                }
+                _ => return Err(self.bad(value)),
+            },
         }
         Ok(())
     }
@@ -287,6 +315,13 @@ impl ParamSpec {
             }
             Access::OptReal { get, .. } => {
                 if let Some(x) = get(p) {
+                    if !(x.is_finite() && x > 0.0) {
+                        return Err(self.bad(&Value::Real(x)));
+                    }
+                }
+            }
+            Access::Cut { get, .. } => {
+                if let Some(x) = get(p).hz() {
                     if !(x.is_finite() && x > 0.0) {
                         return Err(self.bad(&Value::Real(x)));
                     }
@@ -945,11 +980,10 @@ static REGISTRY: &[ParamSpec] = &[
     ParamSpec {
         key: "sim.f_cut",
         unit: "Hz",
-        doc: "modal cut-off: elastic modes above it are kept statically only (none = keep all)",
-        access: Access::OptReal {
-            word: "none",
+        doc: "modal cut-off: auto (rates above the metrics' bands kept quasi-statically), none (the untruncated model), or Hz (modes above it kept statically)",
+        access: Access::Cut {
             get: |p: &Params| p.sim.f_cut,
-            set: |p: &mut Params, v: Option<f64>| p.sim.f_cut = v,
+            set: |p: &mut Params, v: ModalCut| p.sim.f_cut = v,
         },
     },
     int!(

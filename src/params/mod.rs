@@ -267,6 +267,30 @@ pub struct Excitation {
     pub rail: Rail,
 }
 
+/// The modal cut-off (docs/model.md 5a): which modes are time-stepped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ModalCut {
+    /// Complex-mode slots faster than 2 pi `reduced::AUTO_CUT_HZ` (five times the top of
+    /// the highest band any metric reads) keep their exact quasi-static contribution
+    /// instead of being time-stepped; every elastic mode is kept.
+    Auto,
+    /// The untruncated model: every slot time-stepped.
+    Off,
+    /// Elastic modes above this frequency, Hz, keep only their static contribution, and
+    /// slots faster than 2 pi times it (1/s) their quasi-static one.
+    Hz(f64),
+}
+
+impl ModalCut {
+    /// The explicit frequency, if any.
+    pub fn hz(self) -> Option<f64> {
+        match self {
+            ModalCut::Hz(f) => Some(f),
+            ModalCut::Auto | ModalCut::Off => None,
+        }
+    }
+}
+
 /// Time integration settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sim {
@@ -278,8 +302,8 @@ pub struct Sim {
     pub initial: Initial,
     /// Fixed RK4 step, s; `None` = auto.
     pub dt: Option<f64>,
-    /// Modal cut-off, Hz: elastic modes above it are kept only statically; `None` = keep all.
-    pub f_cut: Option<f64>,
+    /// Modal cut-off: what is kept quasi-statically instead of time-stepped.
+    pub f_cut: ModalCut,
     /// Write every k-th step to a time-history file.
     pub output_every: u32,
 }
@@ -408,7 +432,7 @@ impl Params {
                 settle: 2.0,
                 initial: Initial::Steady,
                 dt: None,
-                f_cut: None,
+                f_cut: ModalCut::Auto,
                 output_every: 1,
             },
             fatigue: Fatigue {

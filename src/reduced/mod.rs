@@ -3,7 +3,8 @@
 //! kept apart as exact feedthrough, damping projected (C_r = Phi^T C Phi, full), then
 //! diagonalised into complex modes so one RK4 step is O(modes) per state and
 //! O(modes x outputs) for the outputs. Dropped modes keep their static contribution
-//! (mode-acceleration / static correction). [`Reduced::pack`] writes the shared layout.
+//! (mode-acceleration / static correction), complex modes faster than the cut-off their
+//! quasi-static one. [`Reduced::pack`] writes the shared layout.
 
 pub mod complex_modes;
 pub mod layout;
@@ -16,6 +17,7 @@ use crate::excitation::{input_vectors, Excitation, INPUTS};
 use crate::modal::{self, Modes, Solver};
 use crate::model::dofs::RopeSection;
 use crate::model::Model;
+use crate::params::ModalCut;
 use complex_modes::{complex_modes, ComplexMode, C64};
 use layout::{h, Layout, Weight, LAYOUT_VERSION, OUT_CABIN, OUT_FRAME, OUT_STRESS};
 
@@ -42,6 +44,9 @@ pub struct Reduced {
     /// Elastic modes kept dynamically / kept statically.
     pub retained: usize,
     pub dropped: usize,
+    /// Complex-mode slots faster than 2 pi `sim.f_cut` (1/s), replaced by their exact
+    /// quasi-static contribution in the feedthrough and not time-stepped.
+    pub quasi_static: usize,
     /// Largest RK4-stable step over the retained eigenvalues, s.
     pub max_stable_dt: f64,
 }
@@ -159,7 +164,7 @@ pub struct ModalDamping {
 
 impl ModalDamping {
     pub fn new(model: &Model, modes: &Modes) -> ModalDamping {
-        let f_cut = model.params.sim.f_cut;
+        let f_cut = model.params.sim.f_cut.hz();
         let kept: Vec<bool> = modes
             .frequencies_hz()
             .iter()
@@ -258,7 +263,14 @@ impl Reduced {
         }
 
         check_complete(&cmodes, &b, (&vre, &vim), &g)?;
-        let d = feedthrough(modes, &drop, (&forces, &g, &rigid_force), &taps, &cm);
+        let mut d = feedthrough(modes, &drop, (&forces, &g, &rigid_force), &taps, &cm);
+        let mut cmodes = cmodes;
+        let rate_cut = match p.sim.f_cut {
+            ModalCut::Auto => Some(AUTO_CUT_HZ),
+            ModalCut::Off => None,
+            ModalCut::Hz(f) => Some(f),
+        };
+        let quasi_static = residualise(rate_cut, (&mut cmodes, &mut b, &mut cz), &mut d);
         let (static_top, static_bottom) = static_stresses(model, outputs);
         let max_stable_dt = max_stable_dt(&cmodes);
         Ok(Reduced {
@@ -274,6 +286,7 @@ impl Reduced {
             rigid_mass: modes.rigid_mass,
             retained: keep.len(),
             dropped: drop.len(),
+            quasi_static,
             max_stable_dt,
         })
     }
@@ -382,6 +395,58 @@ fn feedthrough(
     }
 
     d
+}
+
+/// The highest frequency any metric reads, Hz: the top of the Wk weighting's band (the
+/// ride low-pass at 10 Hz, the spectrum's dominant frequency and the excitations' own
+/// frequencies, a few Hz, lie below it).
+pub const METRIC_BAND_HZ: f64 = 80.0;
+
+/// The cut-off of `sim.f_cut = "auto"`, Hz: five times [`METRIC_BAND_HZ`]. A slot kept
+/// quasi-statically errs by about f / f_cut of its own contribution at frequency f: 1/5 at
+/// the top of the Wk band, where Wk weighs 0.04 of its plateau, and 1/40 at the ride
+/// low-pass; its zero-frequency part is exact. It depends on the model only (a sweep shares
+/// one reduced model across scenarios). docs/model.md 5a gives the measured effect.
+pub const AUTO_CUT_HZ: f64 = 5.0 * METRIC_BAND_HZ;
+
+/// Removes the slots whose rate |lambda| exceeds 2 pi `f_cut` (the tail: slots are sorted
+/// by |lambda|) and adds their quasi-static response to the feedthrough: the slot's
+/// equation z' = lambda z + b u has z = -b u / lambda when u varies slowly against
+/// |lambda|, so it adds Re(cz (-b / lambda)) per unit of each input to each output. This
+/// is the singular-perturbation (residualisation) limit of the slot, exact at zero
+/// frequency, with a relative error of about f / (|lambda| / 2 pi) at input frequency f.
+/// Returns the number of slots removed.
+fn residualise(
+    f_cut: Option<f64>,
+    (cmodes, b, cz): (
+        &mut Vec<ComplexMode>,
+        &mut Vec<[C64; INPUTS]>,
+        &mut Vec<Vec<C64>>,
+    ),
+    d: &mut [Vec<f64>; INPUTS],
+) -> usize {
+    let Some(f_cut) = f_cut else {
+        return 0;
+    };
+    let rate_cut = 2.0 * std::f64::consts::PI * f_cut;
+    let first = cmodes
+        .iter()
+        .position(|m| m.lambda.norm() > rate_cut)
+        .unwrap_or(cmodes.len());
+    for j in first..cmodes.len() {
+        let lambda = cmodes[j].lambda;
+        for (i, di) in d.iter_mut().enumerate() {
+            let z = -b[j][i] / lambda;
+            for (dk, c) in di.iter_mut().zip(&cz[j]) {
+                *dk += (c * z).re;
+            }
+        }
+    }
+    let removed = cmodes.len() - first;
+    cmodes.truncate(first);
+    b.truncate(first);
+    cz.truncate(first);
+    removed
 }
 
 /// The static stress of each segment at its upper and lower end, Pa, in output order.
