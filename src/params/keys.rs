@@ -980,7 +980,7 @@ static REGISTRY: &[ParamSpec] = &[
     ParamSpec {
         key: "sim.f_cut",
         unit: "Hz",
-        doc: "modal cut-off: auto (rates above the metrics' bands kept quasi-statically), none (the untruncated model), or Hz (modes above it kept statically)",
+        doc: "modal cut-off: auto (complex modes faster than 5x the Wk band kept quasi-statically), none (the untruncated model), or Hz (modes above it kept statically)",
         access: Access::Cut {
             get: |p: &Params| p.sim.f_cut,
             set: |p: &mut Params, v: ModalCut| p.sim.f_cut = v,

@@ -276,8 +276,8 @@ pub enum ModalCut {
     Auto,
     /// The untruncated model: every slot time-stepped.
     Off,
-    /// Elastic modes above this frequency, Hz, keep only their static contribution, and
-    /// slots faster than 2 pi times it (1/s) their quasi-static one.
+    /// Elastic modes above this frequency, Hz, keep only their static contribution (static
+    /// correction); every slot of the retained modes is time-stepped.
     Hz(f64),
 }
 

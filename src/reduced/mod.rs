@@ -44,7 +44,7 @@ pub struct Reduced {
     /// Elastic modes kept dynamically / kept statically.
     pub retained: usize,
     pub dropped: usize,
-    /// Complex-mode slots faster than 2 pi `sim.f_cut` (1/s), replaced by their exact
+    /// Complex-mode slots faster than the automatic cut-off, replaced by their exact
     /// quasi-static contribution in the feedthrough and not time-stepped.
     pub quasi_static: usize,
     /// Largest RK4-stable step over the retained eigenvalues, s.
@@ -265,10 +265,12 @@ impl Reduced {
         check_complete(&cmodes, &b, (&vre, &vim), &g)?;
         let mut d = feedthrough(modes, &drop, (&forces, &g, &rigid_force), &taps, &cm);
         let mut cmodes = cmodes;
+        // An explicit cut-off keeps only its static correction of the undamped modes: a
+        // slot cut close to the band (60 Hz, say) would cut the fast half of overdamped
+        // pairs whose transients the step still samples.
         let rate_cut = match p.sim.f_cut {
             ModalCut::Auto => Some(AUTO_CUT_HZ),
-            ModalCut::Off => None,
-            ModalCut::Hz(f) => Some(f),
+            ModalCut::Off | ModalCut::Hz(_) => None,
         };
         let quasi_static = residualise(rate_cut, (&mut cmodes, &mut b, &mut cz), &mut d);
         let (static_top, static_bottom) = static_stresses(model, outputs);
