@@ -121,4 +121,8 @@ cat >"$json" <<EOF
 "elapsed_s":$(elapsed)}
 EOF
 echo "[gpu-check $(elapsed)s] wrote $json" >&2
+# Each measured figure beside the prediction of docs/gpu-model.md for its kernel.
+if command -v python3 >/dev/null; then
+    python3 scripts/gpu_model.py --measured "$json" | tee "$out/gpu-model.txt" >&2 || true
+fi
 $build_ok && [ "$tests_status" != failed ]
