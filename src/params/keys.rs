@@ -3,7 +3,8 @@
 //! columns all go through this table, so a key is spelled in exactly one place.
 
 use super::{
-    A95Rank, BrakeReading, Direction, Initial, Lowpass, MeanCorrection, Params, PulseShape, Residue,
+    A95Rank, BrakeReading, Direction, Initial, Lowpass, MeanCorrection, ModalCut, Params, PulseShape,
+    Residue,
 };
 use crate::error::ParamError;
 
@@ -41,11 +42,16 @@ pub enum Access {
         get: fn(&Params) -> usize,
         set: fn(&mut Params, usize),
     },
-    /// A positive real or a word meaning "none" (`auto` for dt, `none` for f_cut).
+    /// A positive real or a word meaning "none" (`auto` for dt).
     OptReal {
         word: &'static str,
         get: fn(&Params) -> Option<f64>,
         set: fn(&mut Params, Option<f64>),
+    },
+    /// The modal cut-off: `auto`, `none` or a positive real.
+    Cut {
+        get: fn(&Params) -> ModalCut,
+        set: fn(&mut Params, ModalCut),
     },
 }
 
@@ -138,6 +144,7 @@ impl ParamSpec {
             Access::Bool { .. } => "true or false".into(),
             Access::Choice { options, .. } => format!("one of {}", options.join(", ")),
             Access::OptReal { word, .. } => format!("\"{word}\" or a finite number > 0"),
+            Access::Cut { .. } => "\"auto\", \"none\" or a finite number > 0".into(),
         }
     }
 
@@ -184,6 +191,11 @@ impl ParamSpec {
                 Some(x) => format!("{x}"),
                 None => word.to_string(),
             },
+            Access::Cut { get, .. } => match get(p) {
+                ModalCut::Auto => "auto".into(),
+                ModalCut::Off => "none".into(),
+                ModalCut::Hz(x) => format!("{x}"),
+            },
         }
     }
 
@@ -193,6 +205,7 @@ impl ParamSpec {
             Access::Real { get, .. } => Some(get(p)),
             Access::Int { get, .. } => Some(get(p) as f64),
             Access::OptReal { get, .. } => get(p),
+            Access::Cut { get, .. } => get(p).hz(),
             _ => None,
         }
     }
@@ -201,7 +214,7 @@ impl ParamSpec {
     pub fn is_numeric(&self) -> bool {
         matches!(
             self.access,
-            Access::Real { .. } | Access::Int { .. } | Access::OptReal { .. }
+            Access::Real { .. } | Access::Int { .. } | Access::OptReal { .. } | Access::Cut { .. }
         )
     }
 
@@ -268,6 +281,22 @@ impl ParamSpec {
                 }
                 _ => return Err(self.bad(value)),
             },
+            Access::Cut { set, .. } => match value {
+                Value::Text(s) if s == "auto" => set(p, ModalCut::Auto),
+                Value::Text(s) if s == "none" => set(p, ModalCut::Off),
+                Value::Real(_) | Value::Int(_) => {
+                    let x = match value {
+                        Value::Real(x) => *x,
+                        Value::Int(i) => *i as f64,
+                        _ => f64::NAN,
+                    };
+                    if !(x.is_finite() && x > 0.0) {
+                        return Err(self.bad(value));
+                    }
+                    set(p, ModalCut::Hz(x));
+                }
+                _ => return Err(self.bad(value)),
+            },
         }
         Ok(())
     }
@@ -289,6 +318,13 @@ impl ParamSpec {
             }
             Access::OptReal { get, .. } => {
                 if let Some(x) = get(p) {
+                    if !(x.is_finite() && x > 0.0) {
+                        return Err(self.bad(&Value::Real(x)));
+                    }
+                }
+            }
+            Access::Cut { get, .. } => {
+                if let Some(x) = get(p).hz() {
                     if !(x.is_finite() && x > 0.0) {
                         return Err(self.bad(&Value::Real(x)));
                     }
@@ -976,11 +1012,10 @@ static REGISTRY: &[ParamSpec] = &[
     ParamSpec {
         key: "sim.f_cut",
         unit: "Hz",
-        doc: "modal cut-off: elastic modes above it are kept statically only (none = keep all)",
-        access: Access::OptReal {
-            word: "none",
+        doc: "modal cut-off: auto (complex modes faster than 5x the Wk band kept quasi-statically), none (the untruncated model), or Hz (modes above it kept statically)",
+        access: Access::Cut {
             get: |p: &Params| p.sim.f_cut,
-            set: |p: &mut Params, v: Option<f64>| p.sim.f_cut = v,
+            set: |p: &mut Params, v: ModalCut| p.sim.f_cut = v,
         },
     },
     int!(

@@ -19,3 +19,4 @@ mod response;
 mod sensitivity;
 mod sweep;
 mod travel;
+mod truncation;
