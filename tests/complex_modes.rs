@@ -10,6 +10,7 @@ use elevib::excitation::{input_vectors, INPUTS};
 use elevib::modal::{self, Solver};
 use elevib::model::dofs::Dof;
 use elevib::model::Model;
+use elevib::params::ModalCut;
 use elevib::reduced::complex_modes::C64;
 use elevib::reduced::layout::OUT_STRESS;
 use elevib::reduced::{physical_output_rows, physical_state_space, Reduced};
@@ -33,6 +34,8 @@ fn cases() -> Vec<(String, Params)> {
             p.hoist_rope.damping_beta = beta;
             p.comp_rope.damping_beta = beta;
             p.car.load = 0.3;
+            // The complete modal model: every slot, none kept quasi-statically.
+            p.sim.f_cut = ModalCut::Off;
             out.push((format!("n {n}, {what}"), p));
         }
     }
