@@ -60,6 +60,84 @@ pub(super) fn write(r: &mut Report, plan: &Plan, runs: &Runs) -> Result<(), Erro
             braking_peak_torque(&p)
         })
         .collect();
+    tables(r, m_max, [&bpk, &mpk], &bdur, &dt, &m_eff);
+    let rise = bpk[2] / bpk[0] - 1.0;
+    let rise_m = mpk[2] / mpk[0] - 1.0;
+    r.check(
+        "Fig. 12",
+        "the braking peak is higher at full load than at no load (about +15 %)",
+        "+15 %".into(),
+        pct(rise),
+        rise > 0.0,
+    );
+    let k = [bpk[0] / m_max, bpk[2] / m_max];
+    let m_for = machine_brake_torque_for_rise(paper::BRAKING_RISE, [dt[0], dt[2]], k);
+    let m_for_text = match m_for {
+        Some(m) => format!(
+            "a brake torque of {m:.0} N m would give +15 % in this reading, with peaks of \
+             {:.2} / {:.2} m/s^2 at no / full load, {:.0}x Table 4's {} m/s^2",
+            (m + dt[0]) * k[0],
+            (m + dt[2]) * k[1],
+            (m + dt[2]) * k[1] / paper::TABLE4[1].1,
+            paper::TABLE4[1].1
+        ),
+        None => "no brake torque gives +15 % in this reading".into(),
+    };
+    // "About +15 %": the machine-brake reading gets the sign by construction (the
+    // imbalance grows with the load), so only a rise of the paper's size would support it.
+    let size = rise_m / paper::BRAKING_RISE;
+    r.check_noted(
+        "Fig. 12",
+        "... with the torque read as a machine brake's (motor torque off): a rise of the \
+         paper's size (within 2x)",
+        "+15 %".into(),
+        pct(rise_m),
+        (0.5..=2.0).contains(&size),
+        &format!("the sign holds, at {size:.0}x the paper's rise; {m_for_text}"),
+    );
+    let _ = writeln!(
+        r.md,
+        "\nAdded: with a given torque the rigid-body deceleration is M_b / (r1 m_eq) and \
+         m_eq grows with the payload, so a torque-driven linear model gives a *lower* peak \
+         at full load ({}).\n\n\
+         Machine brake: the static out-of-balance torque is +-(Q/2) g r1 (the counterweight \
+         balances half the rated load): {:.0} N m empty and {:.0} N m full, larger than the \
+         assumed M_max = {m_max} N m. The imbalance then dominates and flips the load trend \
+         ({}), but far past the paper's: the empty car's net torque is {:.0} N m, the brake \
+         cannot even hold it (a machine brake must hold the out-of-balance torque), and \
+         {m_for_text}.\n\n\
+         Which reading the paper's numbers support: its peak level (Table 4, {} m/s^2 at \
+         M_max = {m_max} N m) is the added reading's ({:.3} - {:.3} m/s^2), not the \
+         machine brake's ({:.3} - {:.3}); its +15 % is neither's: the added reading has \
+         the wrong sign, and the machine brake the right sign at {:.0}x the size, or the \
+         size only at a torque whose peak is far above Table 4. The +15 % needs a torque \
+         that grows with the load more gently (e.g. a brake sized to a fixed deceleration) \
+         or the nonlinear effects the paper invokes, none of which its equations contain.\n",
+        pct(rise),
+        dt[0].abs(),
+        dt[2].abs(),
+        pct(rise_m),
+        m_eff[0],
+        paper::TABLE4[1].1,
+        bpk[2].min(bpk[0]),
+        bpk[2].max(bpk[0]),
+        mpk[0].min(mpk[2]),
+        mpk[0].max(mpk[2]),
+        rise_m / paper::BRAKING_RISE,
+    );
+    chart(r, runs, base.sim.settle)
+}
+
+/// The two readings' peaks at the three loads, and the paper's figures beside them.
+fn tables(
+    r: &mut Report,
+    m_max: f64,
+    peaks: [&[f64]; 2],
+    bdur: &[f64],
+    dt: &[f64; 3],
+    m_eff: &[f64],
+) {
+    let [bpk, mpk] = peaks;
     let _ = writeln!(
         r.md,
         "## Fig. 12: reverse braking torque (M_max = {m_max} N m) at three loads\n\n\
@@ -137,69 +215,10 @@ pub(super) fn write(r: &mut Report, plan: &Plan, runs: &Runs) -> Result<(), Erro
             ],
         ],
     ));
-    r.check(
-        "Fig. 12",
-        "the braking peak is higher at full load than at no load (about +15 %)",
-        "+15 %".into(),
-        pct(rise),
-        rise > 0.0,
-    );
-    let k = [bpk[0] / m_max, bpk[2] / m_max];
-    let m_for = machine_brake_torque_for_rise(paper::BRAKING_RISE, [dt[0], dt[2]], k);
-    let m_for_text = match m_for {
-        Some(m) => format!(
-            "a brake torque of {m:.0} N m would give +15 % in this reading, with peaks of \
-             {:.2} / {:.2} m/s^2 at no / full load, {:.0}x Table 4's {} m/s^2",
-            (m + dt[0]) * k[0],
-            (m + dt[2]) * k[1],
-            (m + dt[2]) * k[1] / paper::TABLE4[1].1,
-            paper::TABLE4[1].1
-        ),
-        None => "no brake torque gives +15 % in this reading".into(),
-    };
-    // "About +15 %": the machine-brake reading gets the sign by construction (the
-    // imbalance grows with the load), so only a rise of the paper's size would support it.
-    let size = rise_m / paper::BRAKING_RISE;
-    r.check_noted(
-        "Fig. 12",
-        "... with the torque read as a machine brake's (motor torque off): a rise of the \
-         paper's size (within 2x)",
-        "+15 %".into(),
-        pct(rise_m),
-        (0.5..=2.0).contains(&size),
-        &format!("the sign holds, at {size:.0}x the paper's rise; {m_for_text}"),
-    );
-    let _ = writeln!(
-        r.md,
-        "\nAdded: with a given torque the rigid-body deceleration is M_b / (r1 m_eq) and \
-         m_eq grows with the payload, so a torque-driven linear model gives a *lower* peak \
-         at full load ({}).\n\n\
-         Machine brake: the static out-of-balance torque is +-(Q/2) g r1 (the counterweight \
-         balances half the rated load): {:.0} N m empty and {:.0} N m full, larger than the \
-         assumed M_max = {m_max} N m. The imbalance then dominates and flips the load trend \
-         ({}), but far past the paper's: the empty car's net torque is {:.0} N m, the brake \
-         cannot even hold it (a machine brake must hold the out-of-balance torque), and \
-         {m_for_text}.\n\n\
-         Which reading the paper's numbers support: its peak level (Table 4, {} m/s^2 at \
-         M_max = {m_max} N m) is the added reading's ({:.3} - {:.3} m/s^2), not the \
-         machine brake's ({:.3} - {:.3}); its +15 % is neither's: the added reading has \
-         the wrong sign, and the machine brake the right sign at {:.0}x the size, or the \
-         size only at a torque whose peak is far above Table 4. The +15 % needs a torque \
-         that grows with the load more gently (e.g. a brake sized to a fixed deceleration) \
-         or the nonlinear effects the paper invokes, none of which its equations contain.\n",
-        pct(rise),
-        dt[0].abs(),
-        dt[2].abs(),
-        pct(rise_m),
-        m_eff[0],
-        paper::TABLE4[1].1,
-        bpk[2].min(bpk[0]),
-        bpk[2].max(bpk[0]),
-        mpk[0].min(mpk[2]),
-        mpk[0].max(mpk[2]),
-        rise_m / paper::BRAKING_RISE,
-    );
-    let settle = base.sim.settle;
+}
+
+/// Both readings' cabin acceleration at the three loads.
+fn chart(r: &mut Report, runs: &Runs, settle: f64) -> Result<(), Error> {
     let mut series: Vec<_> = (0..3)
         .map(|i| history_series(LOAD_NAMES[i], &runs.brk[i].rows, settle, |r| r.cabin_acc))
         .collect();

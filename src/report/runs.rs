@@ -77,7 +77,7 @@ impl Plan {
     /// travel over which the motion profile reaches `run.speed` (and stops again).
     pub fn building_unknowns(&self) -> Vec<Unknown> {
         let r = &self.base.run;
-        let need = super::table3::travel_for_speed(r.speed, r.accel, r.jerk);
+        let need = travel_for_speed(r.speed, r.accel, r.jerk);
         self.unknowns
             .iter()
             .map(|u| {
@@ -269,6 +269,29 @@ impl Runs {
             travel,
             travel_half,
         })
+    }
+}
+
+/// Shortest travel over which the jerk-limited profile of [`crate::travel::Profile`]
+/// reaches speed `v` and stops again, m: v (v/a + a/j) when the acceleration limit is
+/// reached (v >= a^2/j), else 2 v sqrt(v/j) (each half is point-symmetric about v/2).
+pub(super) fn travel_for_speed(v: f64, a: f64, j: f64) -> f64 {
+    if v * j >= a * a {
+        v * (v / a + a / j)
+    } else {
+        2.0 * v * (v / j).sqrt()
+    }
+}
+
+/// Highest speed that profile reaches over `travel` (the inverse of
+/// [`travel_for_speed`]), m/s: the positive root of v^2 + (a^2/j) v - a H = 0 when the
+/// acceleration limit is reached (H >= 2 a^3 / j^2), else (H sqrt(j) / 2)^(2/3).
+pub(super) fn top_speed(travel: f64, a: f64, j: f64) -> f64 {
+    let b = a * a / j;
+    if travel >= travel_for_speed(b, a, j) {
+        0.5 * (-b + (b * b + 4.0 * a * travel).sqrt())
+    } else {
+        (0.5 * travel * j.sqrt()).powf(2.0 / 3.0)
     }
 }
 
