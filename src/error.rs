@@ -117,6 +117,11 @@ pub enum Error {
     /// A caller stopped a sweep through its reporter (the folder can be resumed).
     #[error("{0}")]
     Stopped(String),
+    /// Input a module of its own refused with its typed error (a sensitivity estimator,
+    /// a sampler, a limit), which says what to do instead; those modules convert into
+    /// it, so this file imports none of them.
+    #[error("{0}")]
+    Input(Box<dyn std::error::Error + Send + Sync + 'static>),
 }
 
 impl Error {
@@ -125,7 +130,7 @@ impl Error {
         match self {
             Error::Io { .. } | Error::Gpu(_) | Error::Stopped(_) => 1,
             Error::Param(_) | Error::Sim(_) | Error::Usage(_) => 2,
-            Error::Model(_) => 2,
+            Error::Model(_) | Error::Input(_) => 2,
         }
     }
 

@@ -15,6 +15,7 @@ pub mod error;
 pub mod excitation;
 pub mod integrate;
 pub mod io;
+pub mod limits;
 pub mod metrics;
 pub mod modal;
 pub mod model;

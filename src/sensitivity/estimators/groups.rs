@@ -1,7 +1,8 @@
-//! Groups of factors, as SALib's `groups`: the Sobol and Morris designs move a whole
-//! group where they would move one factor, and the indices are per group. Here: the
-//! grouped Saltelli rows, grouped Sobol indices from their outputs, and grouped Morris
-//! statistics from any grouped trajectories.
+//! Groups of factors, as SALib's `groups` (the partition itself is
+//! [`crate::sweep::design::Groups`]): the Sobol and Morris designs move a whole group
+//! where they would move one factor, and the indices are per group. Here: the grouped
+//! Saltelli rows from A and B, grouped Sobol indices from their outputs, and grouped
+//! Morris statistics from any grouped trajectories.
 //!
 //! Sobol: per base point `A`, `AB_g` for each group `g` (`A` with group `g`'s columns
 //! from `B`), then `BA_g` with second order, then `B` (SALib's `saltelli.sample` with
@@ -15,61 +16,7 @@ use super::{
     check_output, estimates, Bootstrap, Estimate, EstimatorError, IndexTable, Inputs, Term,
 };
 use crate::sensitivity::{bootstrap_terms, weighted_means};
-
-/// A partition of the factors into named groups (group order: first appearance).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Groups {
-    pub names: Vec<String>,
-    /// `of_factor[i]`: the group of factor `i`.
-    pub of_factor: Vec<usize>,
-}
-
-impl Groups {
-    /// Groups from one group name per factor (SALib's `problem["groups"]`).
-    pub fn new(per_factor: &[&str]) -> Result<Groups, EstimatorError> {
-        let mut names: Vec<String> = Vec::new();
-        let mut of_factor = Vec::with_capacity(per_factor.len());
-        for (i, &g) in per_factor.iter().enumerate() {
-            if g.trim().is_empty() {
-                return Err(EstimatorError::Parameter {
-                    method: "groups",
-                    key: "group",
-                    value: format!("\"\" for factor {i}"),
-                    valid: "name a group for every factor".into(),
-                });
-            }
-            let idx = names.iter().position(|n| n == g).unwrap_or_else(|| {
-                names.push(g.to_string());
-                names.len() - 1
-            });
-            of_factor.push(idx);
-        }
-        if names.len() < 2 {
-            return Err(EstimatorError::Parameter {
-                method: "groups",
-                key: "groups",
-                value: names.len().to_string(),
-                valid: "use at least 2 groups (one group has all the variance)".into(),
-            });
-        }
-        Ok(Groups { names, of_factor })
-    }
-
-    pub fn count(&self) -> usize {
-        self.names.len()
-    }
-
-    pub fn factors(&self) -> usize {
-        self.of_factor.len()
-    }
-
-    /// The factors of group `g`, ascending.
-    pub fn members(&self, g: usize) -> Vec<usize> {
-        (0..self.factors())
-            .filter(|&i| self.of_factor[i] == g)
-            .collect()
-    }
-}
+pub use crate::sweep::design::Groups;
 
 /// Rows per base point of a grouped Saltelli design.
 pub fn saltelli_rows_per_point(groups: &Groups, second_order: bool) -> usize {

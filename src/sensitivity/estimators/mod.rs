@@ -85,6 +85,12 @@ pub enum EstimatorError {
     },
 }
 
+impl From<EstimatorError> for crate::error::Error {
+    fn from(e: EstimatorError) -> Self {
+        crate::error::Error::Input(Box::new(e))
+    }
+}
+
 /// Resampling settings shared by every estimator here.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bootstrap {

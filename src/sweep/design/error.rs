@@ -134,4 +134,15 @@ pub enum DesignError {
         "axis `{key}`: a Morris design needs bounded factors (its levels include both ends), but this {dist} is unbounded; give `min` and `max` to truncate it"
     )]
     MorrisUnbounded { key: String, dist: &'static str },
+    #[error(
+        "axis `{key}`: a fractional factorial puts every factor at its two ends, but this {dist} is unbounded; give `min` and `max` to truncate it"
+    )]
+    FfUnbounded { key: String, dist: &'static str },
+    #[error(
+        "axis `{key}`: `group` applies to method = \"saltelli\" (grouped Sobol indices) or \"morris\" (grouped screening), not {method}; remove it or change the method"
+    )]
+    GroupsNotSupported { key: String, method: &'static str },
+    /// A sampler parameter (eFAST, finite differences, fractional factorial, groups).
+    #[error(transparent)]
+    Sampler(#[from] super::sampler_error::SamplerError),
 }

@@ -14,17 +14,17 @@
 //! points given (by default the Owen-scrambled Sobol points of a `sobol` design with the
 //! same seed, where SALib skips 1024 unscrambled ones).
 
+use super::method::MAX_SOBOL_COUNT;
 use super::sampler_error::SamplerError;
-use super::{Axis, Design, Method, Spacing};
+use super::sobol::{scrambled_point, scrambled_tables};
 
 /// Rows per base point for `factors` factors.
 pub fn rows_per_point(factors: usize) -> usize {
     factors + 1
 }
 
-/// The finite-difference rows around `base` (row-major `N x factors`, unit
-/// coordinates) with step `h` in `(0, 0.5]`.
-pub fn finite_diff_rows(base: &[f64], factors: usize, h: f64) -> Result<Vec<f64>, SamplerError> {
+/// Checks a step `h` in `(0, 0.5]` of the unit range (so `x + h` or `x - h` stays in it).
+pub fn check_step(h: f64) -> Result<(), SamplerError> {
     if !(h > 0.0 && h <= 0.5) {
         return Err(SamplerError::parameter(
             "finite_diff",
@@ -33,6 +33,24 @@ pub fn finite_diff_rows(base: &[f64], factors: usize, h: f64) -> Result<Vec<f64>
             "use a step in (0, 0.5] of the unit range, e.g. 0.01",
         ));
     }
+    Ok(())
+}
+
+/// The unit coordinate factor `i` of a base point at `x` moves to: `x + h`, or `x - h`
+/// where that would leave `[0, 1]`.
+pub fn stepped(x: f64, h: f64) -> f64 {
+    let up = x + h;
+    if up <= 1.0 {
+        up
+    } else {
+        x - h
+    }
+}
+
+/// The finite-difference rows around `base` (row-major `N x factors`, unit
+/// coordinates) with step `h` in `(0, 0.5]`.
+pub fn finite_diff_rows(base: &[f64], factors: usize, h: f64) -> Result<Vec<f64>, SamplerError> {
+    check_step(h)?;
     if factors == 0 || !base.len().is_multiple_of(factors) {
         return Err(SamplerError::parameter(
             "finite_diff",
@@ -56,8 +74,7 @@ pub fn finite_diff_rows(base: &[f64], factors: usize, h: f64) -> Result<Vec<f64>
         for i in 0..factors {
             let start = out.len();
             out.extend_from_slice(x);
-            let up = x[i] + h;
-            out[start + i] = if up <= 1.0 { up } else { x[i] - h };
+            out[start + i] = stepped(x[i], h);
         }
     }
     Ok(out)
@@ -71,16 +88,26 @@ pub fn finite_diff_sobol(
     h: f64,
     seed: u64,
 ) -> Result<Vec<f64>, SamplerError> {
-    let axes = (0..factors)
-        .map(|i| Axis::range(format!("x{i}"), 0.0, 1.0, 0, Spacing::Linear))
-        .collect();
-    let design = Design::new(axes, Method::Sobol { count: n, seed }).map_err(|e| {
-        SamplerError::parameter("finite_diff", "n", n, format!("the Sobol base points: {e}"))
+    let bad = |valid: String| SamplerError::parameter("finite_diff", "n", n, valid);
+    let index = u32::try_from(n)
+        .ok()
+        .filter(|_| (n as u64) <= MAX_SOBOL_COUNT)
+        .ok_or_else(|| {
+            bad(format!(
+                "the Sobol base points are at most {MAX_SOBOL_COUNT}"
+            ))
+        })?;
+    let (dirs, keys) = scrambled_tables(factors, seed).ok_or_else(|| {
+        SamplerError::parameter(
+            "finite_diff",
+            "factors",
+            factors,
+            "the Sobol base points have at most 32 dimensions",
+        )
     })?;
-    let mut cursor = design.cursor();
     let mut base = vec![0.0; n * factors];
-    for (j, x) in base.chunks_exact_mut(factors.max(1)).enumerate() {
-        cursor.point_into(j as u64, x);
+    for (j, x) in (0..index).zip(base.chunks_exact_mut(factors.max(1))) {
+        scrambled_point(&dirs, &keys, j, x);
     }
     finite_diff_rows(&base, factors, h)
 }

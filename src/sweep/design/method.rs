@@ -1,10 +1,11 @@
-//! How a design combines its axes into points (grid, LHS, Sobol, Saltelli, Morris) and
-//! the limits each method's size is held to.
+//! How a design combines its axes into points (grid, LHS, Sobol, Saltelli, Morris, eFAST
+//! search curves, finite differences, fractional factorial) and the limits each method's
+//! size is held to.
 
 use super::sobol::JOE_KUO;
 
 /// How the axes are combined into points.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Method {
     /// Full factorial, last axis fastest.
     Grid,
@@ -28,6 +29,22 @@ pub enum Method {
         seed: u64,
         candidates: Option<usize>,
     },
+    /// eFAST search curves (Saltelli, Tarantola & Chan 1999): `resamples` replicates of
+    /// one curve of `n` points per factor, interference factor `m`; the row order is
+    /// [`super::fast`]'s.
+    Fast {
+        n: usize,
+        m: usize,
+        resamples: usize,
+        seed: u64,
+    },
+    /// Finite differences for DGSM: `count` Owen-scrambled Sobol base points, each
+    /// followed by one point per factor moved by `step` of its unit range; the row order
+    /// is [`super::finite_diff`]'s.
+    FiniteDiff { count: usize, step: f64, seed: u64 },
+    /// Two-level fractional factorial (a Hadamard foldover of `2K` rows, `K` the power
+    /// of two at or above the factor count); the row order is [`super::ff`]'s.
+    Ff,
 }
 
 impl Method {
@@ -39,12 +56,62 @@ impl Method {
             Method::Sobol { .. } => "sobol",
             Method::Saltelli { .. } => "saltelli",
             Method::Morris { .. } => "morris",
+            Method::Fast { .. } => "fast",
+            Method::FiniteDiff { .. } => "finite_diff",
+            Method::Ff => "ff",
         }
     }
 
-    /// True for the designs made for sensitivity analysis (Saltelli, Morris).
+    /// True for the designs made for one sensitivity method (Saltelli, Morris, eFAST,
+    /// finite differences, fractional factorial): their analysis runs at the end of the
+    /// sweep. Grid, LHS and Sobol samples are analysed by the given-data methods on
+    /// request.
     pub fn is_sensitivity(&self) -> bool {
-        matches!(self, Method::Saltelli { .. } | Method::Morris { .. })
+        matches!(
+            self,
+            Method::Saltelli { .. }
+                | Method::Morris { .. }
+                | Method::Fast { .. }
+                | Method::FiniteDiff { .. }
+                | Method::Ff
+        )
+    }
+
+    /// The same design with twice the sampling units, whose first rows are exactly this
+    /// design's rows with the same ids: Saltelli and finite differences double their base
+    /// points (point `j` of the Sobol sequence does not depend on the count), eFAST its
+    /// replicates (replicate `r`'s curves depend only on `r`; doubling `n` instead would
+    /// move every point). `None` for the designs that do not extend.
+    pub fn doubled(&self) -> Option<Method> {
+        let double = |v: usize| v.checked_mul(2);
+        Some(match *self {
+            Method::Saltelli {
+                count,
+                seed,
+                second_order,
+            } => Method::Saltelli {
+                count: double(count)?,
+                seed,
+                second_order,
+            },
+            Method::Fast {
+                n,
+                m,
+                resamples,
+                seed,
+            } => Method::Fast {
+                n,
+                m,
+                resamples: double(resamples)?,
+                seed,
+            },
+            Method::FiniteDiff { count, step, seed } => Method::FiniteDiff {
+                count: double(count)?,
+                step,
+                seed,
+            },
+            _ => return None,
+        })
     }
 }
 

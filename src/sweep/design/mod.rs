@@ -1,10 +1,12 @@
 //! Design of experiments for sweeps: turns sweep axes into design points by
 //! full-factorial grid, Latin hypercube (LHS), Owen-scrambled Sobol sampling, the
-//! Saltelli (2010) cross-sampling scheme for Sobol indices and Morris (1991)
-//! one-at-a-time trajectories (optionally spread-optimised, Campolongo 2007), with
-//! uniform or normal / lognormal / triangular factors. Owns axis validation, point
-//! counts, random access to point `id` for sharding, and the structure (which row is
-//! A, B, AB_i; which factor a Morris step moves) that `crate::sensitivity` reads.
+//! Saltelli (2010) cross-sampling scheme for Sobol indices, Morris (1991)
+//! one-at-a-time trajectories (optionally spread-optimised, Campolongo 2007), eFAST
+//! search curves, finite differences for DGSM and a two-level fractional factorial, with
+//! uniform or normal / lognormal / triangular factors, optionally in groups. Owns axis
+//! validation, point counts, random access to point `id` for sharding, and the structure
+//! (which row is A, B, AB_i; which factor a Morris step moves; which curve a row is on)
+//! that `crate::sensitivity` reads.
 //!
 //! # Conventions
 //!
@@ -64,14 +66,35 @@
 //!   squared pairwise trajectory distances, each the sum of the point-to-point
 //!   Euclidean distances) are kept, found by a greedy start and pairwise exchange
 //!   (a local optimum, as in Ruano et al. 2012, not the exhaustive search).
+//! * **eFAST** (`n` points per curve, interference factor `m`, `resamples`
+//!   replicates): replicate `r`, factor `i`'s curve, point `j` is row
+//!   `(r k + i) n + j`, SALib's `fast_sampler` layout replicate by replicate; see
+//!   [`fast`] for the frequencies and phases.
+//! * **Finite differences** (`count = N` base points, `step = h`): base point `j` (the
+//!   `j`-th point of the scrambled Sobol sequence of a `sobol` design with that seed)
+//!   is row `j (k + 1)`, then one row per factor `i` with `u_i` moved to `u_i + h` (or
+//!   `u_i - h` past 1), in unit coordinates; see [`finite_diff`].
+//! * **Fractional factorial**: `2K` rows of a Sylvester-Hadamard matrix and its
+//!   negation, `K` the power of two `>= k` (the dummy columns are not swept); level
+//!   `+1` is unit coordinate 1 (a range's `max`, a list's last value, a bounded
+//!   distribution's upper bound), `-1` is 0; see [`ff`].
+//! * **Groups** ([`Groups`], Saltelli and Morris only): a grouped Saltelli base point
+//!   has `G + 2` rows (`2G + 2` with second order), `AB_g` taking every column of group
+//!   `g` from B; a grouped Morris trajectory has `G + 1` points, each step moving all
+//!   members of one group (each by `delta` in its own direction), the groups in a
+//!   random order. Ungrouped designs are the grouped ones with one factor per group.
+//! * **Extension**: [`Method::doubled`] doubles a Saltelli or finite-difference design's
+//!   base points, or an eFAST design's replicates, keeping every earlier row and its id.
 //!
 //! # Files
 //!
 //! Each file imports only files above it in this list; this one declares them and
 //! re-exports their public items. `dist` (distributions), `axis` (axes and the maps onto
 //! their values), `error` ([`DesignError`]), `random` (SplitMix64), `sobol` (direction
-//! numbers, Owen scramble), `method` ([`Method`] and the size limits), `morris`
-//! (trajectories, spread), `validate` (point counts), `points` ([`Design`], [`Cursor`]).
+//! numbers, Owen scramble), `method` ([`Method`] and the size limits), `sampler_error`,
+//! `groups` ([`Groups`]), `fast`, `ff` and `finite_diff` (the reference samplers of
+//! those designs), `morris` (trajectories, spread), `validate` (point counts), `points`
+//! ([`Design`], [`Cursor`]).
 
 mod axis;
 mod dist;
@@ -79,6 +102,7 @@ mod error;
 pub mod fast;
 pub mod ff;
 pub mod finite_diff;
+mod groups;
 mod method;
 mod morris;
 mod points;
@@ -90,6 +114,7 @@ mod validate;
 pub use axis::{Axis, AxisValues, Spacing};
 pub use dist::{normal_cdf, normal_quantile, short, Distribution};
 pub use error::DesignError;
+pub use groups::Groups;
 pub use method::{
     morris_delta, Method, MAX_LHS_CELLS, MAX_MORRIS_OPTIMISE_WORK, MAX_MORRIS_POINTS,
     MAX_SALTELLI_FACTORS, MAX_SOBOL_AXES, MAX_SOBOL_COUNT,

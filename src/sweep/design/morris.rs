@@ -1,5 +1,6 @@
 //! Morris trajectories: counter-based candidates and the spread optimisation.
 
+use super::groups::Groups;
 use super::method::morris_delta;
 use super::random::{hash, SplitMix64};
 
@@ -11,9 +12,11 @@ pub struct Trajectory {
     pub low: Vec<f64>,
     /// True when factor `i` starts low and steps up by `delta`.
     pub up: Vec<bool>,
-    /// `order[s]` is the factor that moves between points `s` and `s + 1`.
+    /// `order[s]` is the factor (the group, in a grouped design) that moves between
+    /// points `s` and `s + 1`; a trajectory has `order.len() + 1` points.
     pub order: Vec<usize>,
-    /// `rank[i]`: the step at which factor `i` moves (`order[rank[i]] == i`).
+    /// `rank[i]`: the step at which factor `i` moves (`order[rank[i]]` is `i`, or `i`'s
+    /// group).
     pub rank: Vec<usize>,
 }
 
@@ -32,10 +35,25 @@ impl Trajectory {
 }
 
 pub(super) const DOMAIN_MORRIS: u64 = 0x4D4F_5252_4953_5452; // "MORRISTR"
+const DOMAIN_MORRIS_GROUPS: u64 = 0x4D4F_5252_4953_4752; // "MORRISGR"
 
-/// Candidate trajectory `c` of a Morris design (counter-based: any candidate
-/// can be drawn alone).
-pub(super) fn morris_candidate(seed: u64, levels: usize, k: usize, c: u64) -> Trajectory {
+/// Candidate trajectory `c` of a Morris design over `k` factors, or over `groups` of
+/// them (counter-based: any candidate can be drawn alone).
+pub(super) fn candidate(
+    seed: u64,
+    levels: usize,
+    k: usize,
+    groups: Option<&Groups>,
+    c: u64,
+) -> Trajectory {
+    match groups {
+        Some(g) => morris_group_candidate(seed, levels, g, c),
+        None => morris_candidate(seed, levels, k, c),
+    }
+}
+
+/// The starting (lower) level and the direction of each of `k` factors.
+fn starts_and_directions(rng: &mut SplitMix64, levels: usize, k: usize) -> (Vec<f64>, Vec<bool>) {
     let delta = morris_delta(levels);
     // Starting levels: SALib's linspace(0, 1 - delta, floor(p / 2)); for even p
     // these are exactly the grid levels j / (p - 1).
@@ -49,14 +67,26 @@ pub(super) fn morris_candidate(seed: u64, levels: usize, k: usize, c: u64) -> Tr
             j as f64 * (1.0 - delta) / (starts - 1) as f64
         }
     };
-    let mut rng = SplitMix64(hash(&[DOMAIN_MORRIS, seed, c]));
     let low: Vec<f64> = (0..k).map(|_| start(rng.below(starts as u64))).collect();
     let up: Vec<bool> = (0..k).map(|_| rng.next_u64() >> 63 == 1).collect();
-    let mut order: Vec<usize> = (0..k).collect();
-    for i in (1..k).rev() {
+    (low, up)
+}
+
+/// A Fisher-Yates permutation of `0..n`.
+fn permutation(rng: &mut SplitMix64, n: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
         let j = rng.below(i as u64 + 1) as usize;
         order.swap(i, j);
     }
+    order
+}
+
+/// Candidate trajectory `c` of an ungrouped Morris design.
+pub(super) fn morris_candidate(seed: u64, levels: usize, k: usize, c: u64) -> Trajectory {
+    let mut rng = SplitMix64(hash(&[DOMAIN_MORRIS, seed, c]));
+    let (low, up) = starts_and_directions(&mut rng, levels, k);
+    let order = permutation(&mut rng, k);
     let mut rank = vec![0; k];
     for (s, &i) in order.iter().enumerate() {
         rank[i] = s;
@@ -69,10 +99,36 @@ pub(super) fn morris_candidate(seed: u64, levels: usize, k: usize, c: u64) -> Tr
     }
 }
 
-/// Unit points of a trajectory, `(k + 1) x k` row-major.
+/// Candidate trajectory `c` of a grouped Morris design (SALib's grouped B*): each factor
+/// its own start and direction, the groups moved in a random order, all members of a
+/// group in the same step.
+pub(super) fn morris_group_candidate(
+    seed: u64,
+    levels: usize,
+    groups: &Groups,
+    c: u64,
+) -> Trajectory {
+    let k = groups.factors();
+    let mut rng = SplitMix64(hash(&[DOMAIN_MORRIS_GROUPS, seed, c]));
+    let (low, up) = starts_and_directions(&mut rng, levels, k);
+    let order = permutation(&mut rng, groups.count());
+    let mut step_of_group = vec![0; groups.count()];
+    for (s, &g) in order.iter().enumerate() {
+        step_of_group[g] = s;
+    }
+    let rank = groups.of_factor.iter().map(|&g| step_of_group[g]).collect();
+    Trajectory {
+        low,
+        up,
+        order,
+        rank,
+    }
+}
+
+/// Unit points of a trajectory, `(steps + 1) x k` row-major.
 pub(super) fn trajectory_points(t: &Trajectory, delta: f64) -> Vec<f64> {
     let k = t.low.len();
-    (0..=k)
+    (0..=t.order.len())
         .flat_map(|s| (0..k).map(move |i| t.unit(i, s, delta)))
         .collect()
 }
@@ -110,11 +166,18 @@ pub fn morris_spread(trajectories: &[Trajectory], delta: f64) -> f64 {
 /// Indices (ascending) of the `r` of `m` candidates with the largest spread: a
 /// greedy start from the farthest pair, then single exchanges while one
 /// increases the objective (a local optimum; the exact search is combinatorial).
-pub(super) fn select_spread(seed: u64, levels: usize, k: usize, m: usize, r: usize) -> Vec<u64> {
+pub(super) fn select_spread(
+    seed: u64,
+    levels: usize,
+    k: usize,
+    groups: Option<&Groups>,
+    m: usize,
+    r: usize,
+) -> Vec<u64> {
     use rayon::prelude::*;
     let delta = morris_delta(levels);
     let pts: Vec<Vec<f64>> = (0..m as u64)
-        .map(|c| trajectory_points(&morris_candidate(seed, levels, k, c), delta))
+        .map(|c| trajectory_points(&candidate(seed, levels, k, groups, c), delta))
         .collect();
     // Squared distances, row by row in parallel (deterministic: each entry is
     // computed alone).

@@ -1,20 +1,26 @@
 //! The validated design: it precomputes what its method needs (LHS permutations, Sobol
-//! direction numbers, the chosen Morris trajectories) and hands out point `id` by random
-//! access, through a [`Cursor`] that reuses its buffers.
+//! direction numbers, the chosen Morris trajectories, eFAST frequencies and phases) and
+//! hands out point `id` by random access, through a [`Cursor`] that reuses its buffers.
 
 use super::axis::{grid_value, map_unit, Axis};
 use super::error::DesignError;
+use super::fast::FastPlan;
+use super::ff::FfPlan;
+use super::finite_diff::stepped;
+use super::groups::Groups;
 use super::method::{morris_delta, Method, MAX_SOBOL_AXES};
-use super::morris::{morris_candidate, select_spread, Trajectory};
+use super::morris::{candidate, select_spread, Trajectory};
 use super::random::{hash, lhs_permutations, unit_f64, DOMAIN_LHS_OFFSET, DOMAIN_SOBOL};
-use super::sobol::{direction_numbers, owen_scramble, sobol_u32};
-use super::validate::{grid_len, point_count, saltelli_rows};
+use super::sobol::{direction_numbers, owen_scramble, scrambled_point, sobol_u32};
+use super::validate::{grid_len, point_count_grouped, saltelli_rows};
 
 /// A validated design that hands out points by id.
 #[derive(Debug, Clone)]
 pub struct Design {
     axes: Vec<Axis>,
     method: Method,
+    /// Groups of factors (Saltelli and Morris only) that move together.
+    groups: Option<Groups>,
     len: u64,
     sampler: Sampler,
 }
@@ -41,15 +47,31 @@ enum Sampler {
         /// Candidate index of each kept trajectory, ascending.
         chosen: Vec<u64>,
     },
+    Fast {
+        plan: FastPlan,
+        /// `omegas[i]`: the frequencies of every factor in factor `i`'s block.
+        omegas: Vec<Vec<f64>>,
+        /// `phases[r * k + i]`: the phase of block `i` of replicate `r`.
+        phases: Vec<f64>,
+    },
+    /// Finite differences around Sobol base points over `k` dimensions.
+    FiniteDiff {
+        dirs: Vec<[u32; 32]>,
+        keys: Vec<u64>,
+        step: f64,
+    },
+    Ff {
+        plan: FfPlan,
+    },
 }
 
 /// Where a Saltelli point sits in its base point's block of rows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SaltelliRow {
     A,
-    /// A with column `i` from B.
+    /// A with column `i` from B (the columns of group `i` in a grouped design).
     AB(usize),
-    /// B with column `i` from A.
+    /// B with column `i` from A (the columns of group `i` in a grouped design).
     BA(usize),
     B,
 }
@@ -58,7 +80,17 @@ impl Design {
     /// Validate and precompute (LHS permutations, Sobol direction numbers,
     /// the Morris trajectory selection).
     pub fn new(axes: Vec<Axis>, method: Method) -> Result<Design, DesignError> {
-        let len = point_count(&axes, &method)?;
+        Design::with_groups(axes, method, None)
+    }
+
+    /// A design whose factors move in `groups` (Saltelli: a group's columns come from B
+    /// together; Morris: one step moves a whole group); `None` is [`Design::new`].
+    pub fn with_groups(
+        axes: Vec<Axis>,
+        method: Method,
+        groups: Option<Groups>,
+    ) -> Result<Design, DesignError> {
+        let len = point_count_grouped(&axes, &method, groups.as_ref())?;
         let sobol = |dims: usize, seed: u64| -> Result<Sampler, DesignError> {
             let mut dirs = Vec::with_capacity(dims);
             for d in 0..dims {
@@ -94,7 +126,9 @@ impl Design {
             } => {
                 let k = axes.len();
                 let chosen = match candidates {
-                    Some(m) if m > trajectories => select_spread(seed, levels, k, m, trajectories),
+                    Some(m) if m > trajectories => {
+                        select_spread(seed, levels, k, groups.as_ref(), m, trajectories)
+                    }
                     _ => (0..trajectories as u64).collect(),
                 };
                 Sampler::Morris {
@@ -103,13 +137,93 @@ impl Design {
                     chosen,
                 }
             }
+            Method::Fast {
+                n,
+                m,
+                resamples,
+                seed,
+            } => {
+                let plan = FastPlan {
+                    n,
+                    m,
+                    factors: axes.len(),
+                    resamples,
+                    seed,
+                };
+                let k = axes.len();
+                Sampler::Fast {
+                    omegas: (0..k).map(|i| plan.block_omegas(i)).collect(),
+                    phases: (0..resamples * k)
+                        .map(|b| plan.phase(b / k, b % k))
+                        .collect(),
+                    plan,
+                }
+            }
+            Method::FiniteDiff { step, seed, .. } => match sobol(axes.len(), seed)? {
+                Sampler::Sobol { dirs, keys } => Sampler::FiniteDiff { dirs, keys, step },
+                other => other,
+            },
+            Method::Ff => Sampler::Ff {
+                plan: FfPlan::new(axes.len())?,
+            },
         };
         Ok(Design {
             axes,
             method,
+            groups,
             len,
             sampler,
         })
+    }
+
+    /// The same design with twice its sampling units (see [`Method::doubled`]): its
+    /// first [`Design::len`] points are this design's, id for id. `None` for a method
+    /// that does not extend.
+    pub fn doubled(&self) -> Option<Result<Design, DesignError>> {
+        let method = self.method.doubled()?;
+        Some(Design::with_groups(
+            self.axes.clone(),
+            method,
+            self.groups.clone(),
+        ))
+    }
+
+    /// The groups of factors, if the design has them.
+    pub fn groups(&self) -> Option<&Groups> {
+        self.groups.as_ref()
+    }
+
+    /// What one Saltelli column block or Morris step moves: the factor count, or the
+    /// group count of a grouped design.
+    pub fn units_per_step(&self) -> usize {
+        self.groups.as_ref().map_or(self.axes.len(), Groups::count)
+    }
+
+    /// eFAST only: the search-curve plan.
+    pub fn fast_plan(&self) -> Option<FastPlan> {
+        match &self.sampler {
+            Sampler::Fast { plan, .. } => Some(*plan),
+            _ => None,
+        }
+    }
+
+    /// Finite differences only: base points, rows per base point (`k + 1`) and the
+    /// unit step.
+    pub fn finite_diff_shape(&self) -> Option<(u64, usize, f64)> {
+        match self.method {
+            Method::FiniteDiff { count, step, .. } => {
+                Some((count as u64, self.axes.len() + 1, step))
+            }
+            _ => None,
+        }
+    }
+
+    /// Fractional factorial only: its plan (columns padded to a power of two).
+    pub fn ff_plan(&self) -> Option<FfPlan> {
+        match &self.sampler {
+            Sampler::Ff { plan } => Some(*plan),
+            _ => None,
+        }
     }
 
     /// Number of points.
@@ -155,6 +269,14 @@ impl Design {
                 "morris: levels = {levels} is odd, so the step delta = p / (2 (p - 1)) = {:.4} does not land on the level grid and the levels are not sampled equally; use an even number (4 is usual)",
                 morris_delta(levels)
             )),
+            Method::FiniteDiff { count, .. } if !count.is_power_of_two() => w.push(format!(
+                "finite_diff: count = {count} base points is not a power of two, so the Sobol points lose their balance (net property); use {} or {}",
+                prev_power_of_two(count),
+                count.next_power_of_two()
+            )),
+            Method::Fast { resamples: 1, .. } => w.push(
+                "fast: resamples = 1 (SALib's sample) gives the indices without intervals; use 2 or more replicates, each with fresh phases, for bootstrap intervals".to_string(),
+            ),
             _ => {}
         }
         w
@@ -167,7 +289,10 @@ impl Design {
                 count,
                 second_order,
                 ..
-            } => Some((count as u64, saltelli_rows(self.axes.len(), second_order))),
+            } => Some((
+                count as u64,
+                saltelli_rows(self.units_per_step(), second_order),
+            )),
             _ => None,
         }
     }
@@ -175,7 +300,7 @@ impl Design {
     /// Saltelli only: what row `r` (0-based) of a base point's block is.
     pub fn saltelli_row(&self, r: usize) -> Option<SaltelliRow> {
         let (_, rows) = self.saltelli_shape()?;
-        let k = self.axes.len();
+        let k = self.units_per_step();
         Some(match r {
             0 => SaltelliRow::A,
             r if r <= k => SaltelliRow::AB(r - 1),
@@ -206,7 +331,13 @@ impl Design {
                 chosen,
             } => {
                 let c = *chosen.get(usize::try_from(t).ok()?)?;
-                Some(morris_candidate(*seed, *levels, self.axes.len(), c))
+                Some(candidate(
+                    *seed,
+                    *levels,
+                    self.axes.len(),
+                    self.groups.as_ref(),
+                    c,
+                ))
             }
             _ => None,
         }
@@ -230,9 +361,9 @@ impl Design {
         }
     }
 
-    /// LHS/Sobol coordinates in `[0, 1)` before mapping onto the axes.
-    #[cfg(test)]
-    pub(super) fn unit_point(&self, id: u64) -> Option<Vec<f64>> {
+    /// Unit coordinates of point `id` before mapping onto the axes (`None` for a grid,
+    /// which has none, and past the last point).
+    pub fn unit_point(&self, id: u64) -> Option<Vec<f64>> {
         let mut out = vec![0.0; self.axes.len()];
         self.cursor().unit_into(id, &mut out).then_some(out)
     }
@@ -273,11 +404,12 @@ impl Cursor<'_> {
         true
     }
 
-    /// Unit coordinates of point `id` (not Grid).
-    fn unit_into(&mut self, id: u64, out: &mut [f64]) -> bool {
+    /// Writes the unit coordinates of point `id` (in `[0, 1]`, before the axes' maps)
+    /// into `out`; false for a grid or an `id` outside the design.
+    pub fn unit_into(&mut self, id: u64, out: &mut [f64]) -> bool {
         let design = self.design;
         let n = design.len;
-        if id >= n {
+        if id >= n || out.len() != design.axes.len() {
             return false;
         }
         match &design.sampler {
@@ -324,22 +456,73 @@ impl Cursor<'_> {
                 let Some(row) = design.saltelli_row(r) else {
                     return false;
                 };
+                // Column `i` of `from` into `out`: a factor, or every member of group `i`.
+                let take = |out: &mut [f64], from: &[f64], i: usize| match &design.groups {
+                    None => out[i] = from[i],
+                    Some(g) => {
+                        for (f, slot) in out.iter_mut().enumerate() {
+                            if g.of_factor[f] == i {
+                                *slot = from[f];
+                            }
+                        }
+                    }
+                };
                 match row {
                     SaltelliRow::A => out.copy_from_slice(a),
                     SaltelliRow::B => out.copy_from_slice(b),
                     SaltelliRow::AB(i) => {
                         out.copy_from_slice(a);
-                        out[i] = b[i];
+                        take(out, b, i);
                     }
                     SaltelliRow::BA(i) => {
                         out.copy_from_slice(b);
-                        out[i] = a[i];
+                        take(out, a, i);
                     }
                 }
                 true
             }
-            Sampler::Morris { levels, .. } => {
+            Sampler::Fast {
+                plan,
+                omegas,
+                phases,
+            } => {
+                let (n, k) = (plan.n as u64, out.len());
+                let block = (id / n) as usize;
+                let (i, j) = (block % k, id % n);
+                // The expression of `FastPlan::unit_rows`, so the values are its bits.
+                let s = 2.0 * std::f64::consts::PI / plan.n as f64 * j as f64;
+                let phi = phases[block];
+                for (x, &w) in out.iter_mut().zip(&omegas[i]) {
+                    *x = 0.5 + (1.0 / std::f64::consts::PI) * (w * s + phi).sin().asin();
+                }
+                true
+            }
+            Sampler::FiniteDiff { dirs, keys, step } => {
                 let k = out.len();
+                let per = k as u64 + 1;
+                let (base, r) = (id / per, (id % per) as usize);
+                if self.cached != Some(base) {
+                    let Ok(index) = u32::try_from(base) else {
+                        return false;
+                    };
+                    self.scratch.resize(k, 0.0);
+                    scrambled_point(dirs, keys, index, &mut self.scratch);
+                    self.cached = Some(base);
+                }
+                out.copy_from_slice(&self.scratch);
+                if r > 0 {
+                    out[r - 1] = stepped(out[r - 1], *step);
+                }
+                true
+            }
+            Sampler::Ff { plan } => {
+                for (c, x) in out.iter_mut().enumerate() {
+                    *x = (plan.level(id as usize, c) + 1.0) / 2.0;
+                }
+                true
+            }
+            Sampler::Morris { levels, .. } => {
+                let k = design.units_per_step();
                 let per = k as u64 + 1;
                 let (t, s) = (id / per, (id % per) as usize);
                 if self.cached != Some(t) {

@@ -15,6 +15,12 @@ pub enum SamplerError {
     },
 }
 
+impl From<SamplerError> for crate::error::Error {
+    fn from(e: SamplerError) -> Self {
+        crate::error::Error::Input(Box::new(e))
+    }
+}
+
 impl SamplerError {
     pub(crate) fn parameter(
         method: &'static str,

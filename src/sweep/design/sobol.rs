@@ -132,3 +132,23 @@ pub(super) fn owen_scramble(x: u32, key: u64) -> u64 {
     let fill = flip(32, u64::from(x)) >> 32;
     ((u64::from(x) << 32) ^ flips) | fill
 }
+
+/// The direction numbers and scramble keys of a `dims`-dimensional Owen-scrambled Sobol
+/// sequence with `seed` (the tables of a `sobol` design over `dims` axes); `None` past
+/// the direction table.
+pub(super) fn scrambled_tables(dims: usize, seed: u64) -> Option<(Vec<[u32; 32]>, Vec<u64>)> {
+    let dirs = (0..dims)
+        .map(direction_numbers)
+        .collect::<Option<Vec<_>>>()?;
+    let keys = (0..dims as u64)
+        .map(|d| super::random::hash(&[super::random::DOMAIN_SOBOL, seed, d]))
+        .collect();
+    Some((dirs, keys))
+}
+
+/// Point `index` of the scrambled sequence of `dirs` / `keys` in unit coordinates.
+pub(super) fn scrambled_point(dirs: &[[u32; 32]], keys: &[u64], index: u32, out: &mut [f64]) {
+    for ((slot, dir), &key) in out.iter_mut().zip(dirs).zip(keys) {
+        *slot = super::random::unit_f64(owen_scramble(sobol_u32(dir, index), key));
+    }
+}

@@ -1062,3 +1062,288 @@ fn truncated_distributions_stay_inside_and_far_tails_keep_digits() {
     let vals: Vec<f64> = all_points(&m).iter().map(|p| p[0]).collect();
     assert!(vals.iter().all(|&v| v == 1.0 || v == 5.0), "{vals:?}");
 }
+
+// ---------------------------------------------------------------------------
+// eFAST, finite-difference and fractional-factorial designs, groups: each design's rows
+// rebuilt from the reference sampler of its row order.
+
+#[test]
+fn fast_design_rows_are_the_search_curves_of_its_plan_bit_for_bit() {
+    let method = Method::Fast {
+        n: 129,
+        m: 4,
+        resamples: 3,
+        seed: 5,
+    };
+    let design = Design::new(unit_axes(3), method).unwrap();
+    let plan = design.fast_plan().unwrap();
+    assert_eq!(design.len(), 129 * 3 * 3);
+    let want = plan.unit_rows().unwrap();
+    for (id, row) in all_units(&design).iter().enumerate() {
+        let w = &want[id * 3..id * 3 + 3];
+        assert!(
+            row.iter().zip(w).all(|(a, b)| a.to_bits() == b.to_bits()),
+            "row {id}: {row:?} against {w:?}"
+        );
+    }
+    // Physical values are the axes' maps of those coordinates.
+    let axes = vec![
+        lin("a", 2.0, 6.0, 0),
+        log("b", 1.0, 100.0, 0),
+        lin("c", -1.0, 0.0, 0),
+    ];
+    let mapped = Design::new(axes.clone(), method).unwrap();
+    let p = mapped.point(200).unwrap();
+    let u = &want[600..603];
+    assert_eq!(p[0], 2.0 + 4.0 * u[0]);
+    assert!((p[1] - 100f64.powf(u[1])).abs() < 1e-12 * p[1]);
+    // Doubling the replicates keeps every earlier row and id.
+    let twice = design.doubled().unwrap().unwrap();
+    assert_eq!(twice.len(), 2 * design.len());
+    assert_eq!(twice.fast_plan().unwrap().resamples, 6);
+    for id in 0..design.len() {
+        assert_eq!(twice.unit_point(id), design.unit_point(id), "row {id}");
+    }
+}
+
+#[test]
+fn finite_diff_design_rows_are_the_reference_rows() {
+    let (k, n, h, seed) = (4, 16, 0.05, 7);
+    let method = Method::FiniteDiff {
+        count: n,
+        step: h,
+        seed,
+    };
+    let design = Design::new(unit_axes(k), method).unwrap();
+    assert_eq!(design.len(), (n * (k + 1)) as u64);
+    assert_eq!(design.finite_diff_shape(), Some((16, 5, 0.05)));
+    let want = finite_diff::finite_diff_sobol(k, n, h, seed).unwrap();
+    let got: Vec<f64> = all_units(&design).concat();
+    assert_eq!(got, want);
+    // The base points are those of a sobol design with the same seed.
+    let sobol = Design::new(unit_axes(k), Method::Sobol { count: n, seed }).unwrap();
+    assert_eq!(design.unit_point(5 * 3), sobol.unit_point(3));
+    let twice = design.doubled().unwrap().unwrap();
+    for id in 0..design.len() {
+        assert_eq!(twice.unit_point(id), design.unit_point(id));
+    }
+    assert!(design.warnings().is_empty());
+    let odd = Design::new(
+        unit_axes(2),
+        Method::FiniteDiff {
+            count: 10,
+            step: h,
+            seed,
+        },
+    )
+    .unwrap();
+    assert!(
+        odd.warnings()[0].contains("not a power of two"),
+        "{:?}",
+        odd.warnings()
+    );
+}
+
+#[test]
+fn ff_design_rows_are_the_foldover_at_the_axis_ends() {
+    let axes = vec![
+        lin("a", 2.0, 6.0, 0),
+        Axis::list("b", vec![10.0, 20.0, 30.0]),
+        Axis {
+            key: "c".into(),
+            values: AxisValues::Dist(Distribution::Triangular {
+                min: 1.0,
+                mode: 2.0,
+                max: 4.0,
+            }),
+        },
+    ];
+    let design = Design::new(axes, Method::Ff).unwrap();
+    let plan = design.ff_plan().unwrap();
+    assert_eq!((plan.columns(), design.len()), (4, 8));
+    let units = plan.unit_rows();
+    for id in 0..8u64 {
+        let p = design.point(id).unwrap();
+        let u = &units[id as usize * 4..id as usize * 4 + 3];
+        let ends = [[2.0, 6.0], [10.0, 30.0], [1.0, 4.0]];
+        for c in 0..3 {
+            let want = if u[c] == 1.0 { ends[c][1] } else { ends[c][0] };
+            assert!((p[c] - want).abs() < 1e-12, "row {id} col {c}: {}", p[c]);
+        }
+    }
+    let normal = Axis {
+        key: "n".into(),
+        values: AxisValues::Dist(Distribution::Normal {
+            mean: 1.0,
+            sd: 0.1,
+            min: None,
+            max: None,
+        }),
+    };
+    let e = Design::new(vec![lin("a", 0.0, 1.0, 0), normal], Method::Ff).unwrap_err();
+    assert!(
+        e.to_string().contains("axis `n`") && e.to_string().contains("give `min` and `max`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn sampler_parameters_are_refused_with_the_key_value_and_what_is_valid() {
+    let fast = |n, m| {
+        Design::new(
+            unit_axes(2),
+            Method::Fast {
+                n,
+                m,
+                resamples: 1,
+                seed: 0,
+            },
+        )
+        .unwrap_err()
+        .to_string()
+    };
+    let e = fast(64, 4);
+    assert!(
+        e.contains("n = 64") && e.contains("more than 4 m^2 = 64"),
+        "{e}"
+    );
+    assert!(fast(100, 0).contains("m = 0"), "{}", fast(100, 0));
+    let fd = |step| {
+        Design::new(
+            unit_axes(2),
+            Method::FiniteDiff {
+                count: 8,
+                step,
+                seed: 0,
+            },
+        )
+        .unwrap_err()
+        .to_string()
+    };
+    assert!(fd(0.0).contains("step = 0") && fd(0.7).contains("(0, 0.5]"));
+    let one = Design::new(unit_axes(1), Method::Ff)
+        .unwrap_err()
+        .to_string();
+    assert!(one.contains("at least 2 axes"), "{one}");
+    let groups = Groups::new(&["a", "b"]).unwrap();
+    let e = Design::with_groups(
+        unit_axes(2),
+        Method::Lhs { count: 4, seed: 0 },
+        Some(groups),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("`group` applies to method = \"saltelli\""),
+        "{e}"
+    );
+}
+
+#[test]
+fn grouped_saltelli_rows_take_a_whole_group_from_b() {
+    use crate::sensitivity::estimators::groups::saltelli_group_rows;
+    let k = 4;
+    for second_order in [false, true] {
+        let method = Method::Saltelli {
+            count: 8,
+            seed: 11,
+            second_order,
+        };
+        let labels = [Some("g1".to_string()), None, Some("g1".to_string()), None];
+        let keys = ["x0", "x1", "x2", "x3"];
+        let groups = Groups::from_labels(&labels, &keys).unwrap().unwrap();
+        assert_eq!(groups.names, ["g1", "x1", "x3"]);
+        let grouped = Design::with_groups(unit_axes(k), method, Some(groups.clone())).unwrap();
+        let plain = Design::new(unit_axes(k), method).unwrap();
+        let (_, per) = plain.saltelli_shape().unwrap();
+        let (n, gper) = grouped.saltelli_shape().unwrap();
+        assert_eq!(gper, if second_order { 8 } else { 5 });
+        assert_eq!(grouped.len(), n * gper as u64);
+        // A and B of every base point, from the ungrouped design.
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for j in 0..n {
+            a.extend(plain.unit_point(j * per as u64).unwrap());
+            b.extend(plain.unit_point(j * per as u64 + per as u64 - 1).unwrap());
+        }
+        let want = saltelli_group_rows(&a, &b, &groups, second_order);
+        assert_eq!(all_units(&grouped).concat(), want);
+    }
+}
+
+#[test]
+fn grouped_morris_trajectories_move_one_whole_group_per_step() {
+    let labels = [
+        Some("front".to_string()),
+        Some("back".to_string()),
+        Some("front".to_string()),
+        None,
+    ];
+    let groups = Groups::from_labels(&labels, &["a", "b", "c", "d"])
+        .unwrap()
+        .unwrap();
+    for candidates in [None, Some(12)] {
+        let method = Method::Morris {
+            trajectories: 6,
+            levels: 4,
+            seed: 2,
+            candidates,
+        };
+        let design = Design::with_groups(unit_axes(4), method, Some(groups.clone())).unwrap();
+        assert_eq!(design.len(), 6 * 4);
+        let delta = morris_delta(4);
+        let units = all_units(&design);
+        for t in 0..6 {
+            let mut moved = vec![false; 3];
+            for s in 0..3 {
+                let (p, q) = (&units[t * 4 + s], &units[t * 4 + s + 1]);
+                let changed: Vec<usize> = (0..4).filter(|&i| p[i] != q[i]).collect();
+                let g = groups.of_factor[changed[0]];
+                assert_eq!(changed, groups.members(g), "trajectory {t} step {s}");
+                assert!(!std::mem::replace(&mut moved[g], true));
+                for &i in &changed {
+                    assert!(((q[i] - p[i]).abs() - delta).abs() < 1e-12);
+                }
+            }
+        }
+        // The grouped estimator accepts the rows as grouped trajectories.
+        let x: Vec<f64> = units.concat();
+        let y: Vec<f64> = units.iter().map(|u| u[0] + 2.0 * u[1]).collect();
+        let inputs = crate::sensitivity::estimators::Inputs::new("t", &x, 4).unwrap();
+        let boot = crate::sensitivity::estimators::Bootstrap {
+            resamples: 10,
+            ..Default::default()
+        };
+        crate::sensitivity::estimators::groups::morris(&inputs, &y, &groups, &boot).unwrap();
+    }
+    // Ungrouped trajectories are the ones they always were.
+    let method = Method::Morris {
+        trajectories: 3,
+        levels: 4,
+        seed: 2,
+        candidates: None,
+    };
+    let plain = Design::new(unit_axes(3), method).unwrap();
+    assert_eq!(
+        plain.morris_trajectory(1),
+        Some(morris_candidate(2, 4, 3, 1))
+    );
+}
+
+#[test]
+fn saltelli_doubling_keeps_every_earlier_row_and_id() {
+    let method = Method::Saltelli {
+        count: 16,
+        seed: 3,
+        second_order: true,
+    };
+    let d = Design::new(unit_axes(3), method).unwrap();
+    let twice = d.doubled().unwrap().unwrap();
+    assert_eq!(twice.len(), 2 * d.len());
+    for id in 0..d.len() {
+        assert_eq!(twice.point(id), d.point(id));
+    }
+    assert!(Design::new(unit_axes(2), Method::Lhs { count: 4, seed: 0 })
+        .unwrap()
+        .doubled()
+        .is_none());
+}

@@ -6,6 +6,10 @@ use std::collections::HashMap;
 use super::axis::{Axis, AxisValues, Spacing};
 use super::dist::{truncated_normal, Distribution};
 use super::error::DesignError;
+use super::fast::FastPlan;
+use super::ff::FfPlan;
+use super::finite_diff::check_step;
+use super::groups::Groups;
 use super::method::{
     Method, MAX_LHS_CELLS, MAX_MORRIS_OPTIMISE_WORK, MAX_MORRIS_POINTS, MAX_SALTELLI_FACTORS,
     MAX_SOBOL_AXES, MAX_SOBOL_COUNT,
@@ -18,6 +22,15 @@ pub fn validate(axes: &[Axis], method: &Method) -> Result<(), DesignError> {
 
 /// Number of points without generating them.
 pub fn point_count(axes: &[Axis], method: &Method) -> Result<u64, DesignError> {
+    point_count_grouped(axes, method, None)
+}
+
+/// Number of points of a design whose factors may be grouped (Saltelli, Morris only).
+pub(super) fn point_count_grouped(
+    axes: &[Axis],
+    method: &Method,
+    groups: Option<&Groups>,
+) -> Result<u64, DesignError> {
     if axes.is_empty() {
         return Err(DesignError::NoAxes);
     }
@@ -34,12 +47,30 @@ pub fn point_count(axes: &[Axis], method: &Method) -> Result<u64, DesignError> {
             });
         }
         seen.insert(&axis.key, index);
-        validate_axis(
-            axis,
-            matches!(method, Method::Grid),
-            matches!(method, Method::Morris { .. }),
-        )?;
+        validate_axis(axis, method)?;
     }
+    if let Some(g) = groups {
+        if !matches!(method, Method::Saltelli { .. } | Method::Morris { .. }) {
+            return Err(DesignError::GroupsNotSupported {
+                key: axes[0].key.clone(),
+                method: method.name(),
+            });
+        }
+        if g.factors() != axes.len() || g.count() < 2 {
+            return Err(super::sampler_error::SamplerError::parameter(
+                "groups",
+                "groups",
+                g.count(),
+                format!(
+                    "give {} axes at least 2 groups between them (one group has all the variance)",
+                    axes.len()
+                ),
+            )
+            .into());
+        }
+    }
+    // What a Saltelli base point or a Morris step moves: a factor, or a group.
+    let units = groups.map_or(axes.len(), Groups::count);
     match *method {
         Method::Grid => grid_count(axes),
         Method::Lhs { count, .. } => {
@@ -95,7 +126,7 @@ pub fn point_count(axes: &[Axis], method: &Method) -> Result<u64, DesignError> {
                 });
             }
             let count = nonzero_count(count, method)?;
-            let rows = saltelli_rows(k, second_order) as u64;
+            let rows = saltelli_rows(units, second_order) as u64;
             let max = MAX_SOBOL_COUNT.min(u64::MAX / rows);
             if count > max {
                 return Err(DesignError::CountTooLarge {
@@ -126,7 +157,7 @@ pub fn point_count(axes: &[Axis], method: &Method) -> Result<u64, DesignError> {
             if trajectories < 2 {
                 return Err(DesignError::MorrisTrajectories { trajectories });
             }
-            let per = k as u64 + 1;
+            let per = units as u64 + 1;
             let max = MAX_MORRIS_POINTS / per;
             if trajectories as u64 > max {
                 return Err(DesignError::CountTooLarge {
@@ -156,7 +187,65 @@ pub fn point_count(axes: &[Axis], method: &Method) -> Result<u64, DesignError> {
             }
             Ok(trajectories as u64 * per)
         }
+        Method::Fast {
+            n,
+            m,
+            resamples,
+            seed,
+        } => {
+            let factors = two_factors(axes, method)?;
+            let plan = FastPlan {
+                n,
+                m,
+                factors,
+                resamples,
+                seed,
+            };
+            plan.validate()?;
+            Ok(plan.rows() as u64)
+        }
+        Method::FiniteDiff { count, step, .. } => {
+            let k = two_factors(axes, method)?;
+            check_step(step)?;
+            let count = nonzero_count(count, method)?;
+            if let Some(axis) = axes.get(MAX_SOBOL_AXES) {
+                return Err(DesignError::TooManySobolAxes {
+                    key: axis.key.clone(),
+                    dimension: MAX_SOBOL_AXES + 1,
+                    max: MAX_SOBOL_AXES,
+                });
+            }
+            let per = k as u64 + 1;
+            let max = MAX_SOBOL_COUNT.min(MAX_FINITE_DIFF_POINTS / per);
+            if count > max {
+                return Err(DesignError::CountTooLarge {
+                    method: method.name(),
+                    count,
+                    axes: k,
+                    max,
+                });
+            }
+            Ok(count * per)
+        }
+        Method::Ff => {
+            let k = two_factors(axes, method)?;
+            Ok(FfPlan::new(k)?.rows() as u64)
+        }
     }
+}
+
+/// Most points of a finite-difference design.
+const MAX_FINITE_DIFF_POINTS: u64 = 1 << 40;
+
+/// The factor count of a sensitivity design, at least 2.
+fn two_factors(axes: &[Axis], method: &Method) -> Result<usize, DesignError> {
+    if axes.len() < 2 {
+        return Err(DesignError::TooFewFactors {
+            method: method.name(),
+            found: axes.len(),
+        });
+    }
+    Ok(axes.len())
 }
 
 /// Points per Saltelli base point: `k + 2`, or `2k + 2` with second order.
@@ -178,7 +267,9 @@ pub(super) fn nonzero_count(count: usize, method: &Method) -> Result<u64, Design
     Ok(count as u64)
 }
 
-pub(super) fn validate_axis(axis: &Axis, grid: bool, morris: bool) -> Result<(), DesignError> {
+pub(super) fn validate_axis(axis: &Axis, method: &Method) -> Result<(), DesignError> {
+    let grid = matches!(method, Method::Grid);
+    let morris = matches!(method, Method::Morris { .. });
     let key = || axis.key.clone();
     match &axis.values {
         AxisValues::Dist(dist) => {
@@ -191,6 +282,12 @@ pub(super) fn validate_axis(axis: &Axis, grid: bool, morris: bool) -> Result<(),
             validate_dist(&axis.key, dist)?;
             if morris && !dist.is_bounded() {
                 return Err(DesignError::MorrisUnbounded {
+                    key: key(),
+                    dist: dist.name(),
+                });
+            }
+            if matches!(method, Method::Ff) && !dist.is_bounded() {
+                return Err(DesignError::FfUnbounded {
                     key: key(),
                     dist: dist.name(),
                 });
