@@ -1,17 +1,22 @@
 //! Analysing a finished sweep folder: find its sweep file (the manifest names it), refuse
-//! what cannot be analysed (not a saltelli / morris sweep, an unfinished run, one shard),
-//! read `variants.csv`, run the estimators per scenario and metric, and write
-//! `sensitivity.json`, `sensitivity.md` and `plots/sensitivity_*.svg`.
+//! what cannot be analysed (a method on a design it cannot read, an unfinished run, one
+//! shard), read `variants.csv`, run the methods per scenario and metric, compare them,
+//! and write `sensitivity.json`, `sensitivity.md` and `plots/sensitivity_*.svg` into the
+//! output folder (the sweep folder itself after a sweep; `elevib sensitivity` chooses
+//! its own, see the CLI).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::analyse::analyse;
+use super::analyse::{analyse_request, Request};
+use super::method::AnalysisMethod;
 use super::read;
-use super::result::{DesignInfo, Factor, Failure, MetricResult, Timing};
+use super::result::{Convergence, DesignInfo, Factor, Failure, GroupInfo, MetricResult, Timing};
 use super::settings::{check_metric, Settings};
+use super::summary::{summarise, Summary, FIX_BELOW};
 use crate::error::Error;
 use crate::excitation::Scenario;
+use crate::limits::Limit;
 use crate::sweep::design::{short, AxisValues, Method, Spacing};
 use crate::sweep::spec::SweepSpec;
 
@@ -30,6 +35,22 @@ pub struct DirOptions {
     pub seed: Option<u64>,
     /// The sweep file (default: the one the manifest names).
     pub sweep: Option<PathBuf>,
+}
+
+/// What the analysis computes beside the resampling settings, and where it goes.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MethodOptions {
+    /// Methods (empty: the design's own, or the given-data ones for a sample).
+    pub methods: Vec<AnalysisMethod>,
+    /// Regional sensitivity against each of these limits.
+    pub limits: Vec<Limit>,
+    /// The threshold of "can be fixed" (default [`FIX_BELOW`]); giving it asks for the
+    /// comparison section even with one method.
+    pub fix_below: Option<f64>,
+    /// Where the report goes (default: the sweep folder).
+    pub out: Option<PathBuf>,
+    /// The stages of a sweep run until its intervals were narrow enough.
+    pub convergence: Option<Convergence>,
 }
 
 /// The manifest fields the analysis needs, read leniently (other fields may come and go).
@@ -95,19 +116,7 @@ fn check_folder(dir: &Path, spec: &SweepSpec) -> Result<(), Error> {
             )));
         }
     }
-    not_sensitivity(dir, spec)
-}
-
-fn not_sensitivity(dir: &Path, spec: &SweepSpec) -> Result<(), Error> {
-    let method = spec.design.method();
-    if method.is_sensitivity() {
-        return Ok(());
-    }
-    Err(Error::Usage(format!(
-        "{} is a {} sweep, not a saltelli or morris one: Sobol indices and Morris screening need those designs' structure (set method = \"saltelli\" or \"morris\" in [design] and run the sweep again)",
-        dir.display(),
-        method.name()
-    )))
+    Ok(())
 }
 
 fn describe_axis(values: &AxisValues) -> String {
@@ -148,6 +157,24 @@ pub fn design_info(spec: &SweepSpec) -> DesignInfo {
         seed: 0,
         factors,
         warnings: d.warnings(),
+        interference: None,
+        resamples: None,
+        step: None,
+        groups: d
+            .groups()
+            .map(|g| {
+                (0..g.count())
+                    .map(|i| GroupInfo {
+                        name: g.names[i].clone(),
+                        factors: g
+                            .members(i)
+                            .iter()
+                            .map(|&f| d.keys()[f].to_string())
+                            .collect(),
+                    })
+                    .collect()
+            })
+            .unwrap_or_default(),
     };
     match *d.method() {
         Method::Saltelli {
@@ -171,7 +198,27 @@ pub fn design_info(spec: &SweepSpec) -> DesignInfo {
             info.candidates = candidates;
             info.seed = seed;
         }
-        _ => {}
+        Method::Fast {
+            n,
+            m,
+            resamples,
+            seed,
+        } => {
+            info.units = n as u64;
+            info.interference = Some(m);
+            info.resamples = Some(resamples);
+            info.seed = seed;
+        }
+        Method::FiniteDiff { count, step, seed } => {
+            info.units = count as u64;
+            info.step = Some(step);
+            info.seed = seed;
+        }
+        Method::Lhs { count, seed } | Method::Sobol { count, seed } => {
+            info.units = count as u64;
+            info.seed = seed;
+        }
+        Method::Ff | Method::Grid => info.units = d.len(),
     }
     info
 }
@@ -206,15 +253,37 @@ pub fn analyse_dir(
     spec: Option<&SweepSpec>,
     opts: &DirOptions,
 ) -> Result<(Report, Vec<PathBuf>), Error> {
+    analyse_dir_with(dir, spec, opts, &MethodOptions::default())
+}
+
+/// [`analyse_dir`] by the methods, limits and into the folder `more` gives.
+pub fn analyse_dir_with(
+    dir: &Path,
+    spec: Option<&SweepSpec>,
+    opts: &DirOptions,
+    more: &MethodOptions,
+) -> Result<(Report, Vec<PathBuf>), Error> {
     let loaded;
     let spec = match spec {
         Some(s) => s,
         None => {
-            // A grid folder is refused before anything else is asked of it.
             loaded = load_spec(dir, opts.sweep.as_deref())?;
             &loaded
         }
     };
+    let report = analyse_folder(dir, spec, opts, more)?;
+    let out = more.out.clone().unwrap_or_else(|| dir.to_path_buf());
+    let files = write_report(&out, &report)?;
+    Ok((report, files))
+}
+
+/// The report of the sweep folder `dir` of `spec`, as `opts` asks (nothing written).
+pub fn analyse_folder(
+    dir: &Path,
+    spec: &SweepSpec,
+    opts: &DirOptions,
+    more: &MethodOptions,
+) -> Result<Report, Error> {
     check_folder(dir, spec)?;
     let settings = settings(spec, opts)?;
     if let Some(sc) = opts.scenario {
@@ -230,7 +299,28 @@ pub fn analyse_dir(
             )));
         }
     }
-    let metrics = settings.metric_names();
+    if let Some(t) = more.fix_below {
+        if !(t > 0.0 && t < 1.0) {
+            return Err(Error::Usage(format!(
+                "--fix-below {t}: use a share of the variance in (0, 1), e.g. 0.01"
+            )));
+        }
+    }
+    let mut request = Request {
+        methods: more.methods.clone(),
+        limits: more.limits.clone(),
+        keep_empty: !settings.metrics.is_empty(),
+        strict: !opts.metrics.is_empty() && !more.methods.is_empty(),
+        limit_only: Vec::new(),
+    };
+    let methods = request.methods_for(&spec.design)?;
+    let mut metrics = settings.metric_names();
+    for l in &more.limits {
+        if !metrics.contains(&l.metric) {
+            metrics.push(l.metric.clone());
+            request.limit_only.push(l.metric.clone());
+        }
+    }
     let t0 = Instant::now();
     let (samples, stats) =
         read::read_variants(&dir.join("variants.csv"), spec, &metrics, opts.scenario)?;
@@ -244,7 +334,7 @@ pub fn analyse_dir(
             id: *id,
             error: e.clone(),
         }));
-        for a in analyse(&spec.design, s, &settings)? {
+        for a in analyse_request(&spec.design, s, &settings, &request)? {
             let col = crate::metrics::Metrics::column(&a.output);
             results.push(MetricResult {
                 scenario: sc.name().into(),
@@ -255,7 +345,15 @@ pub fn analyse_dir(
             });
         }
     }
-    let report = Report {
+    refuse_if_nothing_analysed(dir, spec, &results)?;
+    let compared: Vec<AnalysisMethod> = methods
+        .iter()
+        .copied()
+        .filter(|m| *m != AnalysisMethod::Rsa)
+        .collect();
+    let summary = (compared.len() >= 2 || more.fix_below.is_some())
+        .then(|| summary_of(&results, more.fix_below.unwrap_or(FIX_BELOW)));
+    Ok(Report {
         sweep: spec.name.clone(),
         sweep_file: spec.source.display().to_string(),
         design: design_info(spec),
@@ -273,17 +371,68 @@ pub fn analyse_dir(
         missing_rows: stats.missing_rows,
         failures,
         results,
+        summary,
+        convergence: more.convergence.clone(),
         timing: Timing {
             read_s,
             analyse_s: t1.elapsed().as_secs_f64(),
         },
-    };
-    let files = write_report(dir, &report)?;
-    Ok((report, files))
+    })
 }
 
-/// Writes sensitivity.json, sensitivity.md and the SVGs; returns the paths.
+/// A sample (grid, lhs, sobol) none of whose outputs the given-data methods could
+/// analyse: exit 2, saying what would work.
+fn refuse_if_nothing_analysed(
+    dir: &Path,
+    spec: &SweepSpec,
+    results: &[MetricResult],
+) -> Result<(), Error> {
+    let sample = matches!(
+        spec.design.method(),
+        Method::Grid | Method::Lhs { .. } | Method::Sobol { .. }
+    );
+    if !sample || results.iter().any(|r| r.analysis.indices.is_some()) {
+        return Ok(());
+    }
+    let why = results
+        .iter()
+        .find_map(|r| r.analysis.note.clone())
+        .unwrap_or_else(|| "no metric has values".into());
+    Err(Error::Usage(format!(
+        "{} is a {} sweep of {} points and no metric could be analysed ({why}); sweep a larger sample for the given-data methods (method = \"lhs\", count = 1000), or run a saltelli or morris sweep for Sobol indices or Morris screening",
+        dir.display(),
+        spec.design.method().name(),
+        spec.design.len()
+    )))
+}
+
+/// The comparison of the methods per (scenario, metric).
+fn summary_of(results: &[MetricResult], fix_below: f64) -> Summary {
+    let mut outputs = Vec::new();
+    let mut seen: Vec<(&str, &str)> = Vec::new();
+    for r in results {
+        let key = (r.scenario.as_str(), r.metric.as_str());
+        if seen.contains(&key) {
+            continue;
+        }
+        seen.push(key);
+        let group: Vec<(AnalysisMethod, &super::OutputAnalysis)> = results
+            .iter()
+            .filter(|o| (o.scenario.as_str(), o.metric.as_str()) == key)
+            .filter_map(|o| Some((o.analysis.method?, &o.analysis)))
+            .collect();
+        if let Some(s) = summarise(key.0, key.1, &group, fix_below) {
+            outputs.push(s);
+        }
+    }
+    Summary { fix_below, outputs }
+}
+
+/// Writes sensitivity.json, sensitivity.md and the SVGs into `dir` (made if need be);
+/// returns the paths.
 pub fn write_report(dir: &Path, report: &Report) -> Result<Vec<PathBuf>, Error> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
     let json = serde_json::to_string_pretty(report).map_err(|e| Error::Usage(e.to_string()))?;
     let jp = dir.join("sensitivity.json");
     crate::io::write_atomic(&jp, json.as_bytes())?;

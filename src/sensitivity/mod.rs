@@ -27,23 +27,31 @@ mod bootstrap;
 pub mod dir;
 pub mod estimators;
 mod indices;
+pub mod method;
 pub mod morris;
 pub mod plot;
+mod plot_convergence;
 pub mod read;
 pub mod report;
+mod report_tables;
 pub mod result;
 mod samples;
 mod settings;
 pub mod sobol;
+pub mod summary;
+pub mod tables;
 
-pub use analyse::analyse;
+pub use analyse::{analyse, analyse_request, Request};
 pub use bootstrap::{bootstrap_terms, quantile, resample_counts, weighted_means};
 pub use indices::{
-    Estimate, Exclusions, Indices, MorrisFactor, MorrisResult, OutputAnalysis, SobolFactor,
-    SobolPair, SobolResult,
+    BinRow, Estimate, Exclusions, Indices, MorrisFactor, MorrisResult, OutputAnalysis, SobolFactor,
+    SobolPair, SobolResult, Split, TableResult, TermKind, TermRow,
 };
+pub use method::AnalysisMethod;
 pub use samples::{evaluate, Samples, FAILURES_SHOWN};
 pub use settings::{check_metric, default_metrics, Settings, MAX_BOOTSTRAP};
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_methods;

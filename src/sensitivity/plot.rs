@@ -1,7 +1,9 @@
 //! Tornado / bar SVGs of a sensitivity report (plotters, the palette and error helper of
-//! [`crate::chart`]): per (scenario, metric), one row per factor sorted by
-//! importance, Sobol S1 and ST bars (or Morris mu* and sigma) with the bootstrap interval
-//! as whiskers. Written to `DIR/plots/sensitivity_<metric>[_<scenario>].svg`.
+//! [`crate::chart`]): per (scenario, metric, method), one row per factor sorted by
+//! importance, Sobol S1 and ST bars (or Morris mu* and sigma, or one or two columns of
+//! another method's table) with the bootstrap interval as whiskers, written to
+//! `DIR/plots/` under [`plot_name`]; and per (scenario, metric) of a sweep run until its
+//! intervals were narrow, the indices and the widest interval against the design size.
 
 use std::path::{Path, PathBuf};
 
@@ -9,7 +11,8 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::indices::{Estimate, Indices};
+use super::indices::{Estimate, Indices, TableResult, TermKind};
+use super::method::AnalysisMethod;
 use super::result::{plot_name, MetricResult, Report};
 use crate::chart::{colour, draw_err};
 use crate::error::Error;
@@ -19,7 +22,7 @@ struct Bar {
     est: Estimate,
 }
 
-/// A factor's name and its two bars.
+/// A factor's name and its bars.
 type Row = (String, Vec<Bar>);
 
 /// Draws every analysed result of `report`; returns the files written.
@@ -37,19 +40,91 @@ pub fn plot_report(dir: &Path, report: &Report) -> Result<Vec<PathBuf>, Error> {
         draw(&path, r, report.confidence)?;
         files.push(path);
     }
+    if let Some(c) = &report.convergence {
+        files.extend(super::plot_convergence::plot(&out, c, several)?);
+    }
     Ok(files)
+}
+
+/// The columns a method's bars show, with their legend names.
+fn table_bars(m: AnalysisMethod) -> &'static [(&'static str, &'static str)] {
+    match m {
+        AnalysisMethod::Fast => &[("S1", "S1 (first order)"), ("ST", "ST (total)")],
+        AnalysisMethod::RbdFast => &[("S1", "S1 (first order)")],
+        AnalysisMethod::Delta => &[
+            ("delta", "delta (moment-independent)"),
+            ("S1", "S1 (first order)"),
+        ],
+        AnalysisMethod::Pawn => &[
+            ("median", "median KS over slices"),
+            ("maximum", "maximum KS over slices"),
+        ],
+        AnalysisMethod::Dgsm => &[("dgsm", "DGSM bound on ST")],
+        AnalysisMethod::Ff => &[("ME", "main effect")],
+        AnalysisMethod::Hdmr => &[("S", "S (first order)"), ("ST", "ST (sum over terms)")],
+        AnalysisMethod::Rsa => &[("KS", "KS (passing against failing rows)")],
+        AnalysisMethod::Sobol | AnalysisMethod::Morris => &[],
+    }
+}
+
+/// The bars of a method's table: its factors (groups, dummies) and the shown columns.
+fn table_rows(r: &MetricResult, t: &TableResult) -> Option<(Vec<Row>, Vec<String>, String)> {
+    let m = r.analysis.method?;
+    let cols: Vec<(usize, &str)> = table_bars(m)
+        .iter()
+        .filter_map(|&(c, label)| Some((t.columns.iter().position(|n| n == c)?, label)))
+        .collect();
+    if cols.is_empty() {
+        return None;
+    }
+    let rows = t
+        .terms
+        .iter()
+        .filter(|row| {
+            matches!(
+                row.kind,
+                TermKind::Factor | TermKind::Group | TermKind::Dummy
+            )
+        })
+        .map(|row| {
+            let bars = cols
+                .iter()
+                .map(|&(c, _)| Bar {
+                    est: row.values.get(c).copied().flatten().unwrap_or(Estimate {
+                        value: f64::NAN,
+                        ci: None,
+                    }),
+                })
+                .collect();
+            (row.name.clone(), bars)
+        })
+        .collect();
+    let x_desc = match m {
+        AnalysisMethod::Ff => format!(
+            "{} main effect{}",
+            r.metric,
+            if r.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", r.unit)
+            }
+        ),
+        AnalysisMethod::Pawn | AnalysisMethod::Rsa => "Kolmogorov-Smirnov distance".into(),
+        _ => "index".into(),
+    };
+    Some((rows, cols.iter().map(|c| c.1.to_string()).collect(), x_desc))
 }
 
 /// The bars of one result: rows (factor, bars) in drawing order, the two bars' names and
 /// the x axis' description; `None` for a result without indices.
-fn bars_of(r: &MetricResult) -> Option<(Vec<Row>, [&'static str; 2], String)> {
-    let (mut rows, names, x_desc): (Vec<Row>, [&str; 2], String) = match &r.analysis.indices {
+fn bars_of(r: &MetricResult) -> Option<(Vec<Row>, Vec<String>, String)> {
+    let (mut rows, names, x_desc): (Vec<Row>, Vec<String>, String) = match &r.analysis.indices {
         Some(Indices::Sobol(res)) => (
             res.factors
                 .iter()
                 .map(|f| (f.factor.clone(), vec![Bar { est: f.s1 }, Bar { est: f.st }]))
                 .collect(),
-            ["S1 (first order)", "ST (total)"],
+            vec!["S1 (first order)".into(), "ST (total)".into()],
             "Sobol index (share of the variance)".into(),
         ),
         Some(Indices::Morris(res)) => (
@@ -66,9 +141,9 @@ fn bars_of(r: &MetricResult) -> Option<(Vec<Row>, [&'static str; 2], String)> {
                     )
                 })
                 .collect(),
-            [
-                "mu* (mean |elementary effect|)",
-                "sigma (spread of the effects)",
+            vec![
+                "mu* (mean |elementary effect|)".into(),
+                "sigma (spread of the effects)".into(),
             ],
             format!(
                 "{} per full factor range{}",
@@ -80,11 +155,24 @@ fn bars_of(r: &MetricResult) -> Option<(Vec<Row>, [&'static str; 2], String)> {
                 }
             ),
         ),
+        Some(other) => table_rows(r, other.table()?)?,
         None => return None,
     };
-    // Ascending, so the largest (ST, or Morris mu*) is drawn at the top.
-    let lead = usize::from(matches!(r.analysis.indices, Some(Indices::Sobol(_))));
-    rows.sort_by(|a, b| a.1[lead].est.value.total_cmp(&b.1[lead].est.value));
+    // Ascending, so the largest (ST, or Morris mu*, or the table's lead) is at the top.
+    let lead = match &r.analysis.indices {
+        Some(Indices::Sobol(_)) => 1,
+        Some(Indices::Fast(_)) | Some(Indices::Hdmr(_)) => names.len() - 1,
+        _ => 0,
+    };
+    let key = |row: &Row| {
+        let v = row.1[lead].est.value;
+        if matches!(r.analysis.indices, Some(Indices::Ff(_))) {
+            v.abs()
+        } else {
+            v
+        }
+    };
+    rows.sort_by(|a, b| key(a).total_cmp(&key(b)));
     Some((rows, names, x_desc))
 }
 
@@ -116,7 +204,10 @@ type Ctx<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, 
 /// interval as a whisker, and its legend entry.
 fn draw_bars(ctx: &mut Ctx<'_, '_>, rows: &[Row], series: usize, name: &str) -> Result<(), String> {
     let c = colour(series);
-    let (top, bottom) = if series == 0 {
+    let single = rows.first().is_some_and(|r| r.1.len() == 1);
+    let (top, bottom) = if single {
+        (0.3, -0.3)
+    } else if series == 0 {
         (0.38, 0.02)
     } else {
         (-0.02, -0.38)
@@ -174,15 +265,22 @@ fn draw(path: &Path, r: &MetricResult, confidence: f64) -> Result<(), Error> {
     {
         let root = SVGBackend::with_string(&mut svg, (960, height)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
+        let what = match &r.analysis.indices {
+            Some(Indices::Sobol(_)) => "Sobol indices".to_string(),
+            Some(Indices::Morris(_)) => "Morris screening".to_string(),
+            Some(other) => {
+                let m = r.analysis.method.map_or("", |m| m.name());
+                match other.table().and_then(|t| t.split.as_ref()) {
+                    Some(sp) => format!("{m} against {}", sp.text),
+                    None => m.to_string(),
+                }
+            }
+            None => String::new(),
+        };
         let title = format!(
-            "{} ({}): {} {}",
+            "{} ({}): {what} {}",
             r.metric,
             r.scenario,
-            if matches!(r.analysis.indices, Some(Indices::Sobol(_))) {
-                "Sobol indices"
-            } else {
-                "Morris screening"
-            },
             format_args!("with {:.0} % bootstrap intervals", confidence * 100.0)
         );
         let mut ctx = ChartBuilder::on(&root)

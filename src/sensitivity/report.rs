@@ -1,9 +1,12 @@
 //! The human-readable forms of a sensitivity [`Report`]: `sensitivity.md` (deterministic:
-//! no timings) and the terminal summary the CLI prints.
+//! no timings) and the terminal summary the CLI prints. The Sobol and Morris sections are
+//! here; the other methods' tables, the comparison of methods and the convergence are in
+//! [`super::report_tables`].
 
 use std::fmt::Write;
 
 use super::indices::{Estimate, Indices, MorrisResult, SobolFactor, SobolResult};
+use super::report_tables;
 use super::result::{plot_name, MetricResult, Report};
 
 /// Four significant digits, plain for ordinary magnitudes.
@@ -23,7 +26,7 @@ pub fn sig(v: f64) -> String {
     }
 }
 
-fn idx(v: f64) -> String {
+pub(super) fn idx(v: f64) -> String {
     if v.is_finite() {
         format!("{v:.3}")
     } else {
@@ -31,11 +34,11 @@ fn idx(v: f64) -> String {
     }
 }
 
-fn ci(e: &Estimate, f: fn(f64) -> String) -> String {
+pub(super) fn ci(e: &Estimate, f: fn(f64) -> String) -> String {
     e.ci.map_or("-".into(), |[lo, hi]| format!("[{}, {}]", f(lo), f(hi)))
 }
 
-fn exclusions_text(r: &MetricResult, unit_name: &str) -> String {
+pub(super) fn exclusions_text(r: &MetricResult, unit_name: &str) -> String {
     let e = &r.analysis.exclusions;
     if e.total() == 0 {
         return format!("All {} {unit_name} used", e.units);
@@ -91,13 +94,31 @@ pub fn markdown(rep: &Report) -> String {
         }
     }
     let several = rep.scenarios.len() > 1;
-    for r in &rep.results {
+    for (i, r) in rep.results.iter().enumerate() {
+        let same = |o: &MetricResult| o.scenario == r.scenario && o.metric == r.metric;
+        let first = i == 0 || !same(&rep.results[i - 1]);
+        let alone = rep.results.iter().filter(|o| same(o)).count() == 1;
+        if first {
+            result_heading(&mut s, r);
+        }
+        if !alone {
+            report_tables::method_heading(&mut s, rep, r);
+        }
         result_section(&mut s, rep, r, several);
+    }
+    report_tables::summary_section(&mut s, rep);
+    report_tables::convergence_section(&mut s, rep);
+    let classic = rep.results.is_empty() || rep.results.iter().any(MetricResult::is_classic);
+    if !classic {
+        let _ = writeln!(s, "\n## How to read this");
+        report_tables::reading(&mut s, rep);
+        return s;
     }
     let _ = writeln!(
         s,
         "\n## How to read this\n\nS1 is the share of the metric's variance a factor causes alone; ST adds every interaction it takes part in, so ST - S1 is its interaction share and a factor with ST near 0 can be fixed anywhere in its range. A sum of S1 near 1 means an additive model. The interval says how sure the estimate is from this many variants; the N/2 column beside N shows whether it has settled (if they differ by more than the interval, run more base points). For Morris, a large mu* marks an important factor and sigma / mu* above about 0.5 a non-linear or interacting one; mu has the sign of the effect."
     );
+    report_tables::reading(&mut s, rep);
     s
 }
 
@@ -129,7 +150,7 @@ fn design_section(s: &mut String, rep: &Report) {
                 if d.second_order == Some(true) { "; S2: Saltelli (2002)" } else { "" }
             );
         }
-        _ => {
+        "morris" => {
             let _ = writeln!(
                 s,
                 "Morris design: r = {} trajectories of {} points, {} levels (step delta = {}){}, seed {}: {} variants per scenario. Elementary effects are output changes per full range of a factor (unit step / delta); mu* = mean |EE| (Campolongo et al. 2007), sigma = their standard deviation.",
@@ -142,23 +163,31 @@ fn design_section(s: &mut String, rep: &Report) {
                 d.points
             );
         }
+        _ => report_tables::design_text(s, d),
     }
-    let _ = writeln!(
-        s,
-        "\nConfidence intervals: {pct:.0} % percentile bootstrap, {} resamples of the {} (seed {}).",
-        rep.bootstrap,
-        if d.method == "saltelli" { "base points" } else { "trajectories" },
-        rep.bootstrap_seed
-    );
+    if matches!(d.method.as_str(), "saltelli" | "morris") {
+        let _ = writeln!(
+            s,
+            "\nConfidence intervals: {pct:.0} % percentile bootstrap, {} resamples of the {} (seed {}).",
+            rep.bootstrap,
+            if d.method == "saltelli" { "base points" } else { "trajectories" },
+            rep.bootstrap_seed
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "\nConfidence intervals: {pct:.0} % percentile intervals of {} seeded resamples (seed {}); each method's section says what it resamples.",
+            rep.bootstrap, rep.bootstrap_seed
+        );
+    }
+    report_tables::groups_text(s, d);
     for w in &d.warnings {
         let _ = writeln!(s, "\n**Warning:** {w}");
     }
 }
 
-/// One (scenario, metric): how many units it used, then its Sobol or Morris table.
-fn result_section(s: &mut String, rep: &Report, r: &MetricResult, several: bool) {
-    let d = &rep.design;
-    let pct = rep.confidence * 100.0;
+/// The heading of one (scenario, metric) and what the metric means.
+fn result_heading(s: &mut String, r: &MetricResult) {
     let unit = if r.unit.is_empty() {
         String::new()
     } else {
@@ -171,11 +200,13 @@ fn result_section(s: &mut String, rep: &Report, r: &MetricResult, several: bool)
         r.scenario,
         capitalised(&r.meaning)
     );
-    let unit_name = if d.method == "saltelli" {
-        "base points"
-    } else {
-        "trajectories"
-    };
+}
+
+/// One (scenario, metric, method): how many units it used, then its table.
+fn result_section(s: &mut String, rep: &Report, r: &MetricResult, several: bool) {
+    let d = &rep.design;
+    let pct = rep.confidence * 100.0;
+    let unit_name = r.method(d).unit_name();
     let _ = writeln!(s, "{}.", exclusions_text(r, unit_name));
     let Some(ind) = &r.analysis.indices else {
         let _ = writeln!(
@@ -188,6 +219,10 @@ fn result_section(s: &mut String, rep: &Report, r: &MetricResult, several: bool)
     match ind {
         Indices::Sobol(res) => sobol_tables(s, r, res, pct),
         Indices::Morris(res) => morris_table(s, r, res, pct),
+        other => {
+            let Some(t) = other.table() else { return };
+            report_tables::table_section(s, rep, r, t, pct);
+        }
     }
     let _ = writeln!(s, "\n![{}](plots/{})", r.metric, plot_name(r, several));
 }
@@ -283,7 +318,7 @@ fn morris_table(s: &mut String, r: &MetricResult, res: &MorrisResult, pct: f64) 
     }
 }
 
-fn capitalised(text: &str) -> String {
+pub(super) fn capitalised(text: &str) -> String {
     let mut c = text.chars();
     c.next()
         .map_or(String::new(), |f| f.to_uppercase().chain(c).collect())
@@ -339,13 +374,15 @@ pub fn terminal(rep: &Report) -> Vec<String> {
         } else {
             format!(" ({})", r.unit)
         };
-        let unit_name = if rep.design.method == "saltelli" {
-            "base points"
+        let method = r.method(&rep.design);
+        let unit_name = method.unit_name();
+        let by = if r.is_classic() {
+            String::new()
         } else {
-            "trajectories"
+            format!(" [{}]", method.name())
         };
         out.push(format!(
-            "{}{unit}, {}: {}",
+            "{}{unit}, {}{by}: {}",
             r.metric,
             r.scenario,
             exclusions_text(r, unit_name)
@@ -406,7 +443,13 @@ pub fn terminal(rep: &Report) -> Vec<String> {
                     ));
                 }
             }
+            Some(other) => {
+                if let Some(t) = other.table() {
+                    out.extend(report_tables::terminal_table(r, t, pct));
+                }
+            }
         }
     }
+    out.extend(report_tables::terminal_summary(rep));
     out
 }

@@ -2,13 +2,15 @@
 //! [BA_1..BA_k], B): S1 by Saltelli et al. (2010), ST by Jansen (1999), S2 by Saltelli
 //! (2002), all normalised by the variance of the A and B rows, as SALib's `sobol.analyze`.
 //! The output is standardised first (Saltelli-type estimators are biased for an
-//! uncentred output, e.g. a rope stress of 350 MPa varying by 1 MPa).
+//! uncentred output, e.g. a rope stress of 350 MPa varying by 1 MPa). A grouped design
+//! gives the same indices per group (a group's columns move together in `AB_g`).
 
 use super::bootstrap::{bootstrap_terms, weighted_means};
 use super::indices::{
     exclusion_of, Estimate, Exclusions, Indices, OutputAnalysis, SobolFactor, SobolPair,
     SobolResult,
 };
+use super::method::AnalysisMethod;
 use super::samples::Samples;
 use super::settings::Settings;
 use crate::sweep::design::Design;
@@ -97,7 +99,11 @@ pub fn analyse_output(
     name: &str,
     settings: &Settings,
 ) -> OutputAnalysis {
-    let keys: Vec<String> = design.keys().iter().map(|s| s.to_string()).collect();
+    // A grouped design's columns are its groups: the same estimators on their blocks.
+    let keys: Vec<String> = match design.groups() {
+        Some(g) => g.names.clone(),
+        None => design.keys().iter().map(|s| s.to_string()).collect(),
+    };
     let (n_base, rows) = design.saltelli_shape().unwrap_or((0, 0));
     let n_base = n_base as usize;
     let lay = Layout {
@@ -124,7 +130,7 @@ pub fn analyse_output(
         }
     }
     let used = data.len() / rows.max(1);
-    let mut out = OutputAnalysis::start(name, ex, used, n_base, "base points");
+    let mut out = OutputAnalysis::start(name, AnalysisMethod::Sobol, ex, used, n_base);
     if out.note.is_some() {
         return out;
     }

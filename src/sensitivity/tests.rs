@@ -39,14 +39,14 @@ fn morris_of(a: &OutputAnalysis) -> &MorrisResult {
 }
 
 /// Ishigami & Homma (1990): sin x1 + a sin^2 x2 + b x3^4 sin x1, on [-pi, pi]^3.
-fn ishigami(x: &[f64]) -> f64 {
+pub(super) fn ishigami(x: &[f64]) -> f64 {
     let (a, b) = (7.0, 0.1);
     x[0].sin() + a * x[1].sin().powi(2) + b * x[2].powi(4) * x[0].sin()
 }
 
 /// Analytic Ishigami indices for a = 7, b = 0.1 (Sobol' & Levitan 1999):
 /// V1 = 1/2 (1 + b pi^4 / 5)^2, V2 = a^2 / 8, V13 = b^2 pi^8 (1/18 - 1/50), V = sum.
-fn ishigami_exact() -> ([f64; 3], [f64; 3], f64) {
+pub(super) fn ishigami_exact() -> ([f64; 3], [f64; 3], f64) {
     let (a, b) = (7.0f64, 0.1f64);
     let v1 = 0.5 * (1.0 + b * PI.powi(4) / 5.0).powi(2);
     let v2 = a * a / 8.0;

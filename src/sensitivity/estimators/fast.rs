@@ -42,6 +42,19 @@ pub fn curve_orders(
 /// eFAST indices of one output over `plan`'s rows: terms are the factors, columns
 /// `S1` and `ST`.
 pub fn analyse(plan: &FastPlan, y: &[f64], boot: &Bootstrap) -> Result<IndexTable, EstimatorError> {
+    analyse_curves(plan, y, None, boot)
+}
+
+/// [`analyse`] over the curves flagged in `usable` (`usable[r * D + i]`: the curve of
+/// factor `i` in replicate `r`; `None`: all). A factor's indices are the mean over its
+/// usable replicates, so a curve with a failed row drops only that factor's replicate;
+/// the outputs of the other curves are not read.
+pub fn analyse_curves(
+    plan: &FastPlan,
+    y: &[f64],
+    usable: Option<&[bool]>,
+    boot: &Bootstrap,
+) -> Result<IndexTable, EstimatorError> {
     plan.validate().map_err(|e| EstimatorError::Layout {
         method: METHOD,
         design: "fast",
@@ -55,15 +68,33 @@ pub fn analyse(plan: &FastPlan, y: &[f64], boot: &Bootstrap) -> Result<IndexTabl
             outputs: y.len(),
         });
     }
-    check_output(METHOD, y)?;
     let (n, d, reps) = (plan.n, plan.factors, plan.resamples);
+    let used =
+        |r: usize, i: usize| usable.is_none_or(|u| u.get(r * d + i).copied().unwrap_or(false));
+    let kept: Vec<f64> = (0..reps * d)
+        .filter(|&c| used(c / d, c % d))
+        .flat_map(|c| y[c * n..(c + 1) * n].iter().copied())
+        .collect();
+    if kept.is_empty() {
+        return Err(EstimatorError::TooFewRows {
+            method: METHOD,
+            need: n,
+            got: 0,
+            hint: "every curve has a failed or empty row; fix the failures and run the sweep again"
+                .into(),
+        });
+    }
+    check_output(METHOD, &kept)?;
     let omega = plan.omega0();
     let mut planner = FftPlanner::new();
-    // per[r][2 i], per[r][2 i + 1]: S1 and ST of factor i in replicate r.
+    // per[r][2 i], per[r][2 i + 1]: S1 and ST of factor i in replicate r (NaN: unused).
     let per: Vec<Vec<f64>> = (0..reps)
         .map(|r| {
             (0..d)
                 .flat_map(|i| {
+                    if !used(r, i) {
+                        return [f64::NAN, f64::NAN];
+                    }
                     let start = (r * d + i) * n;
                     let (s1, st) = curve_orders(&y[start..start + n], plan.m, omega, &mut planner);
                     [s1, st]
@@ -73,15 +104,20 @@ pub fn analyse(plan: &FastPlan, y: &[f64], boot: &Bootstrap) -> Result<IndexTabl
         .collect();
     let mean_of = |w: Option<&[u32]>| -> Vec<f64> {
         let mut acc = vec![0.0; 2 * d];
-        let mut total = 0.0;
+        let mut total = vec![0.0; 2 * d];
         for (r, row) in per.iter().enumerate() {
             let wr = w.map_or(1.0, |w| f64::from(w[r]));
-            total += wr;
-            for (a, v) in acc.iter_mut().zip(row) {
-                *a += wr * v;
+            for ((a, t), v) in acc.iter_mut().zip(total.iter_mut()).zip(row) {
+                if !v.is_nan() {
+                    *a += wr * v;
+                    *t += wr;
+                }
             }
         }
-        acc.iter().map(|a| a / total).collect()
+        acc.iter()
+            .zip(&total)
+            .map(|(a, t)| if *t > 0.0 { a / t } else { f64::NAN })
+            .collect()
     };
     let point = mean_of(None);
     let mut notes = Vec::new();
@@ -97,13 +133,25 @@ pub fn analyse(plan: &FastPlan, y: &[f64], boot: &Bootstrap) -> Result<IndexTabl
         }
         None
     };
+    let dropped: Vec<String> = (0..d)
+        .filter_map(|i| {
+            let n_drop = (0..reps).filter(|&r| !used(r, i)).count();
+            (n_drop > 0).then(|| format!("factor {i}: {n_drop} of {reps}"))
+        })
+        .collect();
+    if !dropped.is_empty() {
+        notes.push(format!(
+            "replicates dropped for a failed or empty row on their curve: {}",
+            dropped.join(", ")
+        ));
+    }
     if point.iter().any(|v| !v.is_finite()) {
         notes.push("a curve's output is constant: its indices are undefined (NaN)".into());
     }
     let all = estimates(&point, ci.as_deref());
     Ok(IndexTable {
         method: METHOD,
-        rows: y.len(),
+        rows: kept.len(),
         columns: vec!["S1", "ST"],
         terms: (0..d).map(|factor| Term::Factor { factor }).collect(),
         values: all.chunks_exact(2).map(<[_]>::to_vec).collect(),

@@ -1293,7 +1293,7 @@ fn grouped_morris_trajectories_move_one_whole_group_per_step() {
         let delta = morris_delta(4);
         let units = all_units(&design);
         for t in 0..6 {
-            let mut moved = vec![false; 3];
+            let mut moved = [false; 3];
             for s in 0..3 {
                 let (p, q) = (&units[t * 4 + s], &units[t * 4 + s + 1]);
                 let changed: Vec<usize> = (0..4).filter(|&i| p[i] != q[i]).collect();
