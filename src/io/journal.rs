@@ -44,10 +44,7 @@ fn checksum(meta: &str, payload: &[u8]) -> String {
     h.update(meta.as_bytes());
     h.update(b"\n");
     h.update(payload);
-    h.finalize()[..16]
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
+    super::hash::hex(&h.finalize()[..16])
 }
 
 /// The bytes of one framed record.
@@ -283,7 +280,7 @@ impl JournalWriter {
     /// Creates the journal with its first record, atomically: the file appears with that
     /// whole record or not at all.
     pub fn create(path: &Path, meta: &str, payload: &[u8]) -> Result<JournalWriter, Error> {
-        super::write_atomic(path, &frame(meta, payload))?;
+        super::atomic::write_atomic(path, &frame(meta, payload))?;
         JournalWriter::append_to(path)
     }
 
