@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 mod common;
-use common::{elevib, err_with, ok, read, write};
+use common::{elevib, err_with, ok, read, stderr, write};
 
 /// 4 base points x (2 + 2) rows x 2 scenarios = 32 short variants.
 const SALTELLI: &str = r#"
@@ -128,7 +128,7 @@ fn saltelli_sweep_analyses_itself_and_is_the_same_on_one_or_two_threads() {
         "50",
     ]);
     ok(&o);
-    let md = read(&c.join("sensitivity.md"));
+    let md = read(&c.join("sensitivity/sensitivity.md"));
     assert!(
         md.contains("`safety_factor_min`") && md.contains("braking"),
         "{md}"
@@ -193,7 +193,7 @@ fn morris_sweep_resumes_and_shards_like_any_sweep() {
         assert_eq!(read(&merged.join("variants.csv")), csv);
         ok(&elevib(&["sensitivity", merged.to_str().unwrap()]));
         assert_eq!(
-            read(&merged.join("sensitivity.md")),
+            read(&merged.join("sensitivity/sensitivity.md")),
             read(&full.join("sensitivity.md")),
             "{name}: merged analysis"
         );
@@ -389,5 +389,349 @@ fn axis_messages_name_what_is_wrong() {
         "baddist.toml",
         &lhs.replace("steps = 5", "dist = \"weibull\""),
         &["weibull", "lognormal"],
+    );
+}
+
+/// 320 LHS variants of the eccentric scenario over the load, the speed and the braking
+/// torque, which the eccentric scenario does not read (a factor with no effect at all).
+const LHS: &str = r#"
+name = "given"
+scenario = "eccentric"
+[set]
+"sim.duration" = 1.0
+"sim.settle" = 0.3
+[design]
+method = "lhs"
+count = 320
+seed = 2
+[[axis]]
+key = "car.load"
+min = 0.0
+max = 1.0
+[[axis]]
+key = "run.speed"
+min = 2.0
+max = 6.0
+[[axis]]
+key = "excitation.braking.torque_max"
+min = 1000.0
+max = 2000.0
+"#;
+
+#[test]
+fn an_lhs_sweep_is_analysed_by_the_given_data_methods_into_its_own_folder() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(d.path(), "l.toml", LHS);
+    let out = d.path().join("l");
+    let o = sweep(&f, &out, &[]);
+    ok(&o);
+    // A sample is not analysed at the end of its sweep (only a sensitivity design is).
+    assert!(!out.join("sensitivity.json").exists());
+    let dir = out.to_str().unwrap();
+    let o = elevib(&["sensitivity", dir, "--metric", "stress_max_mpa"]);
+    ok(&o);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("[rbd-fast]") && text.contains("[hdmr]"),
+        "{text}"
+    );
+    assert!(
+        !out.join("sensitivity.md").exists(),
+        "the sweep folder's own report is not written"
+    );
+    let own = out.join("sensitivity");
+    let md = read(&own.join("sensitivity.md"));
+    for part in [
+        "### RBD-FAST",
+        "### delta",
+        "### PAWN",
+        "### HDMR",
+        "## Across the methods",
+    ] {
+        assert!(md.contains(part), "{part} in {md}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&read(&own.join("sensitivity.json"))).unwrap();
+    let ranking = &json["summary"]["outputs"][0]["ranking"];
+    // The payload drives the static stress; the torque is not read at all.
+    assert_eq!(ranking[0]["factor"], "car.load", "{ranking}");
+    assert_eq!(
+        ranking[2]["factor"], "excitation.braking.torque_max",
+        "{ranking}"
+    );
+    assert!(own
+        .join("plots/sensitivity_stress_max_mpa_delta.svg")
+        .exists());
+    // Regional sensitivity against a limit, into another folder.
+    let rsa = d.path().join("rsa");
+    let o = elevib(&[
+        "sensitivity",
+        dir,
+        "--method",
+        "delta",
+        "--limit",
+        "stress_max_mpa<=400",
+        "--out",
+        rsa.to_str().unwrap(),
+    ]);
+    ok(&o);
+    let json: serde_json::Value =
+        serde_json::from_str(&read(&rsa.join("sensitivity.json"))).unwrap();
+    let results = json["results"].as_array().unwrap();
+    let r = results
+        .iter()
+        .find(|r| r["method"] == "rsa")
+        .expect("an rsa result");
+    assert_eq!(r["indices"]["split"]["text"], "stress_max_mpa <= 400 MPa");
+    let terms = r["indices"]["terms"].as_array().unwrap();
+    let ks = |name: &str| {
+        terms.iter().find(|t| t["name"] == name).unwrap()["values"][0]["value"]
+            .as_f64()
+            .unwrap()
+    };
+    // Above 400 MPa is the fast runs' stress: the speed separates them, the torque not.
+    assert!(ks("run.speed") > ks("excitation.braking.torque_max") + 0.3);
+    // Bad input exits 2 saying what to do instead.
+    err_with(
+        &elevib(&["sensitivity", dir, "--method", "fast"]),
+        &["needs the rows of a fast design", "lhs design", "rbd-fast"],
+    );
+    err_with(
+        &elevib(&["sensitivity", dir, "--method", "rsa"]),
+        &["--limit", "METRIC<=VALUE"],
+    );
+    err_with(
+        &elevib(&["sensitivity", dir, "--limit", "stress_max<=400"]),
+        &["stress_max<=400", "did you mean `stress_max_mpa`"],
+    );
+    err_with(
+        &elevib(&["sensitivity", dir, "--limit", "stress_max_mpa<=1e9"]),
+        &["move the limit"],
+    );
+    err_with(
+        &elevib(&["sensitivity", dir, "--method", "sobel"]),
+        &["sobel", "valid: sobol"],
+    );
+    err_with(
+        &elevib(&[
+            "sensitivity",
+            dir,
+            "--metric",
+            "safety_factor_code",
+            "--method",
+            "delta",
+        ]),
+        &["safety_factor_code", "constant"],
+    );
+}
+
+/// A design of `method_lines` over the load and the speed, eccentric, short runs.
+fn design_sweep(name: &str, method_lines: &str) -> String {
+    format!(
+        "name = \"{name}\"\nscenario = \"eccentric\"\n[set]\n\"sim.duration\" = 1.0\n\"sim.settle\" = 0.3\n[design]\n{method_lines}\n[sensitivity]\nmetrics = [\"stress_max_mpa\"]\nbootstrap = 100\n[[axis]]\nkey = \"car.load\"\nmin = 0.0\nmax = 1.0\n[[axis]]\nkey = \"run.speed\"\nmin = 2.0\nmax = 6.0\n"
+    )
+}
+
+#[test]
+fn fast_finite_diff_and_ff_sweeps_analyse_themselves() {
+    let d = tempfile::tempdir().unwrap();
+    for (name, lines, method, rows) in [
+        (
+            "fa",
+            "method = \"fast\"\nn = 65\nresamples = 2\nseed = 1",
+            "fast",
+            260,
+        ),
+        (
+            "fd",
+            "method = \"finite_diff\"\ncount = 16\nstep = 0.05",
+            "dgsm",
+            48,
+        ),
+        ("ff", "method = \"ff\"", "ff", 4),
+    ] {
+        let f = write(
+            d.path(),
+            &format!("{name}.toml"),
+            &design_sweep(name, lines),
+        );
+        let out = d.path().join(name);
+        let o = sweep(&f, &out, &[]);
+        ok(&o);
+        let csv = read(&out.join("variants.csv"));
+        assert_eq!(csv.lines().count(), 1 + rows, "{name}");
+        let json: serde_json::Value =
+            serde_json::from_str(&read(&out.join("sensitivity.json"))).unwrap();
+        assert_eq!(json["results"][0]["method"], method, "{name}: {json}");
+        assert!(json["results"][0]["indices"]["terms"].is_array(), "{name}");
+    }
+    // The fractional factorial's rows are the axes' ends, in the documented order:
+    // row r < K has level +1 where popcount(r & c) is even, then the negation.
+    let csv = read(&d.path().join("ff/variants.csv"));
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!((rows[0][1], rows[0][2]), ("1", "6"));
+    assert_eq!((rows[1][1], rows[1][2]), ("1", "2"));
+    assert_eq!((rows[2][1], rows[2][2]), ("0", "2"));
+    assert_eq!((rows[3][1], rows[3][2]), ("0", "6"));
+    // The wrong method on a design, and the design keys' checks.
+    err_with(
+        &elevib(&[
+            "sensitivity",
+            d.path().join("ff").to_str().unwrap(),
+            "--method",
+            "sobol",
+        ]),
+        &["needs the rows of a saltelli design", "ff design"],
+    );
+    let dry = |name: &str, lines: &str| {
+        elevib(&[
+            "sweep",
+            &write(d.path(), name, &design_sweep("x", lines)),
+            "--dry-run",
+        ])
+    };
+    err_with(&dry("n.toml", "method = \"fast\""), &["needs `n`", "4 m^2"]);
+    err_with(
+        &dry("small.toml", "method = \"fast\"\nn = 40"),
+        &["n = 40", "more than 4 m^2 = 64"],
+    );
+    err_with(
+        &dry(
+            "step.toml",
+            "method = \"finite_diff\"\ncount = 8\nstep = 0.7",
+        ),
+        &["step = 0.7", "(0, 0.5]"],
+    );
+    err_with(
+        &dry("m.toml", "method = \"saltelli\"\ncount = 4\nm = 4"),
+        &["`m` applies to method = \"fast\" only"],
+    );
+    err_with(
+        &dry(
+            "budget.toml",
+            "method = \"saltelli\"\ncount = 4\nuntil_budget = 100",
+        ),
+        &["until_budget", "add until_ci"],
+    );
+    err_with(
+        &dry("grid.toml", "method = \"lhs\"\ncount = 4\nuntil_ci = 0.1"),
+        &["until_ci", "\"saltelli\" / \"fast\" / \"finite_diff\""],
+    );
+    err_with(
+        &dry("meth.toml", "method = \"efast\""),
+        &["efast", "\"fast\""],
+    );
+}
+
+#[test]
+fn groups_of_factors_in_a_sweep_file() {
+    let d = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{}[[axis]]\nkey = \"hoistway.position\"\nmin = 20.0\nmax = 80.0\ngroup = \"where\"\n[[axis]]\nkey = \"excitation.eccentric.eccentricity\"\nmin = 0.001\nmax = 0.004\ngroup = \"where\"\n",
+        design_sweep("grp", "method = \"saltelli\"\ncount = 8\nseed = 1")
+    );
+    let f = write(d.path(), "g.toml", &text);
+    let out = d.path().join("g");
+    ok(&sweep(&f, &out, &[]));
+    // 8 base points x (3 groups + 2) rows.
+    assert_eq!(read(&out.join("variants.csv")).lines().count(), 1 + 40);
+    let json: serde_json::Value =
+        serde_json::from_str(&read(&out.join("sensitivity.json"))).unwrap();
+    let names: Vec<&str> = json["results"][0]["indices"]["factors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["factor"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["car.load", "run.speed", "where"]);
+    assert_eq!(
+        json["design"]["groups"][2]["factors"][1],
+        "excitation.eccentric.eccentricity"
+    );
+    let lhs = text.replace(
+        "method = \"saltelli\"\ncount = 8",
+        "method = \"lhs\"\ncount = 8",
+    );
+    err_with(
+        &elevib(&["sweep", &write(d.path(), "gl.toml", &lhs), "--dry-run"]),
+        &[
+            "axis `hoistway.position`",
+            "`group` applies to method = \"saltelli\"",
+        ],
+    );
+}
+
+#[test]
+fn until_ci_doubles_a_saltelli_sweep_keeping_its_rows_and_plots_the_convergence() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        d.path(),
+        "u.toml",
+        &design_sweep("until", "method = \"saltelli\"\ncount = 4\nseed = 5"),
+    );
+    let (plain, grown) = (d.path().join("plain"), d.path().join("grown"));
+    let g = grown.to_str().unwrap();
+    ok(&sweep(&f, &plain, &[]));
+    let o = sweep(&f, &grown, &["--until-ci", "0.001", "--until-budget", "64"]);
+    ok(&o);
+    let e = stderr(&o);
+    assert!(e.contains("budget of 64 variants stops it at 64"), "{e}");
+    // 4 -> 8 -> 16 base points of 4 rows; the first 16 rows are the plain sweep's.
+    let (a, b) = (
+        read(&plain.join("variants.csv")),
+        read(&grown.join("variants.csv")),
+    );
+    assert_eq!(b.lines().count(), 1 + 64);
+    let first: Vec<&str> = b.lines().take(17).collect();
+    assert_eq!(a.lines().collect::<Vec<_>>(), first);
+    let md = read(&grown.join("sensitivity.md"));
+    assert!(
+        md.contains("## Convergence") && md.contains("| 16 | 64 |"),
+        "{md}"
+    );
+    assert!(grown
+        .join("plots/sensitivity_convergence_stress_max_mpa.svg")
+        .exists());
+    let json: serde_json::Value =
+        serde_json::from_str(&read(&grown.join("sensitivity.json"))).unwrap();
+    assert_eq!(json["convergence"]["steps"].as_array().unwrap().len(), 3);
+    assert_eq!(json["design"]["units"], 16);
+    // The grown folder reads back as what it is: resume verifies it, sensitivity takes it.
+    let o = elevib(&["sweep", &f, "--out", g, "--backend", "cpu", "--resume"]);
+    ok(&o);
+    assert!(
+        stderr(&o).contains("already complete: 64 rows verified"),
+        "{}",
+        stderr(&o)
+    );
+    ok(&elevib(&["sensitivity", g]));
+    // A target the intervals reach stops there, saying so.
+    let wide = d.path().join("wide");
+    ok(&sweep(
+        &f,
+        &wide,
+        &["--until-ci", "1.5", "--until-budget", "1024"],
+    ));
+    let json: serde_json::Value =
+        serde_json::from_str(&read(&wide.join("sensitivity.json"))).unwrap();
+    let c = &json["convergence"];
+    assert_eq!(c["reached"], true, "{c}");
+    let last = c["steps"].as_array().unwrap().last().unwrap();
+    assert!(last["widest"].as_f64().unwrap() < 1.5, "{c}");
+    err_with(
+        &sweep(&f, &d.path().join("x"), &["--until-budget", "10"]),
+        &["--until-ci W"],
+    );
+    err_with(
+        &sweep(
+            &f,
+            &d.path().join("y"),
+            &["--until-ci", "0.1", "--until-budget", "8"],
+        ),
+        &["--until-budget 8", "already has 16 variants"],
     );
 }

@@ -56,7 +56,7 @@ pub enum Command {
     Calibrate(CalibrateArgs),
     /// SVG plots of a sweep's envelopes along its axes (DIR/plots/) and the results page DIR/index.html.
     Plot(PlotArgs),
-    /// Sobol indices (saltelli design) or Morris screening (morris design) of a finished sweep: DIR/sensitivity.md, .json and SVGs.
+    /// Sensitivity of a finished sweep by any method (the design's own by default; a grid / lhs / sobol sample gets rbd-fast, delta, pawn and hdmr), regional sensitivity against limits: DIR/sensitivity/sensitivity.md, .json and SVGs.
     Sensitivity(SensitivityArgs),
     /// List every parameter key with its unit, current value and valid range.
     Params(ParamsListArgs),
@@ -139,9 +139,15 @@ pub struct SweepArgs {
     /// No progress output on stderr (warnings and errors only).
     #[arg(long)]
     pub quiet: bool,
-    /// Do not run the sensitivity analysis at the end of a saltelli / morris sweep.
+    /// Do not run the sensitivity analysis at the end of a sensitivity design's sweep (saltelli, morris, fast, finite_diff, ff).
     #[arg(long)]
     pub no_analysis: bool,
+    /// Saltelli / fast / finite_diff: double the design (every row kept) and resume until every S1 and ST interval (dgsm for finite_diff) is narrower than W (over the design's until_ci).
+    #[arg(long, value_name = "W")]
+    pub until_ci: Option<f64>,
+    /// With --until-ci: grow to at most N variants (over the design's until_budget).
+    #[arg(long, value_name = "N")]
+    pub until_budget: Option<u64>,
     /// Integrate every variant, also those identical to another for their scenario (same bytes, more time).
     #[arg(long)]
     pub no_dedupe: bool,
@@ -200,15 +206,28 @@ pub struct BenchArgs {
     #[arg(long)]
     pub gpu_only: bool,
     /// Time the sensitivity analysis instead (bootstrap of 8 factors x 4096 base points;
-    /// the analysis of a synthetic 1.3e6-row folder, ~400 MB in the temp dir, removed after).
+    /// the analysis of a synthetic 1.3e6-row folder, ~400 MB in the temp dir, removed after;
+    /// each given-data estimator on 1e6 rows x 10 factors x 1000 resamples).
     #[arg(long)]
     pub sensitivity: bool,
 }
 
 #[derive(Args)]
 pub struct SensitivityArgs {
-    /// A finished saltelli or morris sweep folder, e.g. results/low-load-sensitivity.
+    /// A finished sweep folder, e.g. results/low-load-sensitivity.
     pub dir: PathBuf,
+    /// Methods (repeatable, or a comma list): sobol, morris, fast, rbd-fast, delta, pawn, dgsm, ff, hdmr, rsa (default: the design's own; for a grid, lhs or sobol sample rbd-fast, delta, pawn and hdmr).
+    #[arg(long = "method", value_name = "NAME[,NAME]")]
+    pub methods: Vec<String>,
+    /// Regional sensitivity against a limit, e.g. "acc_wk_max_pp<=0.25" (repeatable; >= too): per factor the KS distance between passing and failing rows and the pass fraction per factor bin.
+    #[arg(long = "limit", value_name = "METRIC<=VALUE")]
+    pub limits: Vec<String>,
+    /// Factors whose total effect is below this (the upper end of its interval) can be fixed (default 0.01); giving it adds the comparison section to a report of one method.
+    #[arg(long, value_name = "SHARE")]
+    pub fix_below: Option<f64>,
+    /// Where the report goes (default DIR/sensitivity/; the report a sweep wrote into DIR is left as it is).
+    #[arg(long, value_name = "OUT")]
+    pub out: Option<PathBuf>,
     /// A metric to analyse (repeatable; default: the sweep file's [sensitivity] metrics, else all).
     #[arg(long = "metric", value_name = "NAME")]
     pub metrics: Vec<String>,

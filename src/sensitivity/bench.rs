@@ -3,6 +3,8 @@
 //! 8 factors x 4096 base points (a Sobol G-function output, no model runs). (2) The whole
 //! `elevib sensitivity DIR` path on a synthetic results folder of about 1.3e6 rows
 //! (2^17 base points x 10 rows), written to a temporary folder and removed afterwards.
+//! (3) Each given-data estimator (RBD-FAST, delta, PAWN, HDMR, regional sensitivity) on
+//! 1e6 rows x 10 factors with 1000 bootstrap resamples.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -45,11 +47,26 @@ pub struct FolderBench {
     pub total_s: f64,
 }
 
-/// Both benchmarks.
+/// Figures of the given-data benchmark.
+#[derive(Debug, Clone, Serialize)]
+pub struct GivenDataBench {
+    pub rows: usize,
+    pub factors: usize,
+    pub resamples: usize,
+    pub threads: usize,
+    /// Seconds per estimator, in the order RBD-FAST, delta, PAWN, HDMR, RSA.
+    pub seconds: Vec<(String, f64)>,
+}
+
+/// The size of the given-data benchmark: rows, factors, bootstrap resamples.
+pub const GIVEN_DATA_SIZE: (usize, usize, usize) = (1_000_000, 10, 1000);
+
+/// Every benchmark.
 #[derive(Debug, Clone, Serialize)]
 pub struct Bench {
     pub bootstrap: Vec<BootstrapBench>,
     pub folder: Option<FolderBench>,
+    pub given_data: Option<GivenDataBench>,
 }
 
 /// Sobol' G-function (Saltelli & Sobol 1995): prod (|4 x - 2| + a) / (1 + a).
@@ -255,7 +272,19 @@ pub fn folder(scratch: &Path, resamples: usize) -> Result<FolderBench, Error> {
     })
 }
 
-/// Both benchmarks (`folder_bench = false` skips the ~300 MB file).
+/// Each given-data estimator once on `rows x factors` with `resamples` resamples.
+pub fn given_data(rows: usize, factors: usize, resamples: usize) -> GivenDataBench {
+    GivenDataBench {
+        rows,
+        factors,
+        resamples,
+        threads: rayon::current_num_threads(),
+        seconds: super::estimators::bench::bench_given_data(rows, factors, resamples),
+    }
+}
+
+/// Every benchmark (`folder_bench = false` skips the ~300 MB file and the 1e6-row
+/// given-data runs).
 pub fn run(repeats: usize, folder_bench: bool) -> Result<Bench, Error> {
     let bootstrap = vec![
         bootstrap(4096, 1000, false, repeats)?,
@@ -268,5 +297,11 @@ pub fn run(repeats: usize, folder_bench: bool) -> Result<Bench, Error> {
     } else {
         None
     };
-    Ok(Bench { bootstrap, folder })
+    let (rows, factors, resamples) = GIVEN_DATA_SIZE;
+    let given_data = folder_bench.then(|| given_data(rows, factors, resamples));
+    Ok(Bench {
+        bootstrap,
+        folder,
+        given_data,
+    })
 }

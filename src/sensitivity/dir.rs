@@ -35,11 +35,6 @@ pub struct DirOptions {
     pub seed: Option<u64>,
     /// The sweep file (default: the one the manifest names).
     pub sweep: Option<PathBuf>,
-}
-
-/// What the analysis computes beside the resampling settings, and where it goes.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct MethodOptions {
     /// Methods (empty: the design's own, or the given-data ones for a sample).
     pub methods: Vec<AnalysisMethod>,
     /// Regional sensitivity against each of these limits.
@@ -87,7 +82,9 @@ pub fn load_spec(dir: &Path, sweep: Option<&Path>) -> Result<SweepSpec, Error> {
             dir.join("manifest.json").display()
         )));
     }
-    SweepSpec::load(&path)
+    // A folder that until_ci grew holds the rows of the doubled design.
+    let doublings = m.get("doublings").and_then(|d| d.as_u64()).unwrap_or(0);
+    SweepSpec::load(&path)?.doubled(u32::try_from(doublings).unwrap_or(u32::MAX))
 }
 
 /// Refuses folders that cannot be analysed as they are.
@@ -253,16 +250,6 @@ pub fn analyse_dir(
     spec: Option<&SweepSpec>,
     opts: &DirOptions,
 ) -> Result<(Report, Vec<PathBuf>), Error> {
-    analyse_dir_with(dir, spec, opts, &MethodOptions::default())
-}
-
-/// [`analyse_dir`] by the methods, limits and into the folder `more` gives.
-pub fn analyse_dir_with(
-    dir: &Path,
-    spec: Option<&SweepSpec>,
-    opts: &DirOptions,
-    more: &MethodOptions,
-) -> Result<(Report, Vec<PathBuf>), Error> {
     let loaded;
     let spec = match spec {
         Some(s) => s,
@@ -271,19 +258,14 @@ pub fn analyse_dir_with(
             &loaded
         }
     };
-    let report = analyse_folder(dir, spec, opts, more)?;
-    let out = more.out.clone().unwrap_or_else(|| dir.to_path_buf());
+    let report = analyse_folder(dir, spec, opts)?;
+    let out = opts.out.clone().unwrap_or_else(|| dir.to_path_buf());
     let files = write_report(&out, &report)?;
     Ok((report, files))
 }
 
 /// The report of the sweep folder `dir` of `spec`, as `opts` asks (nothing written).
-pub fn analyse_folder(
-    dir: &Path,
-    spec: &SweepSpec,
-    opts: &DirOptions,
-    more: &MethodOptions,
-) -> Result<Report, Error> {
+pub fn analyse_folder(dir: &Path, spec: &SweepSpec, opts: &DirOptions) -> Result<Report, Error> {
     check_folder(dir, spec)?;
     let settings = settings(spec, opts)?;
     if let Some(sc) = opts.scenario {
@@ -299,7 +281,7 @@ pub fn analyse_folder(
             )));
         }
     }
-    if let Some(t) = more.fix_below {
+    if let Some(t) = opts.fix_below {
         if !(t > 0.0 && t < 1.0) {
             return Err(Error::Usage(format!(
                 "--fix-below {t}: use a share of the variance in (0, 1), e.g. 0.01"
@@ -307,15 +289,15 @@ pub fn analyse_folder(
         }
     }
     let mut request = Request {
-        methods: more.methods.clone(),
-        limits: more.limits.clone(),
+        methods: opts.methods.clone(),
+        limits: opts.limits.clone(),
         keep_empty: !settings.metrics.is_empty(),
-        strict: !opts.metrics.is_empty() && !more.methods.is_empty(),
+        strict: !opts.metrics.is_empty() && !opts.methods.is_empty(),
         limit_only: Vec::new(),
     };
     let methods = request.methods_for(&spec.design)?;
     let mut metrics = settings.metric_names();
-    for l in &more.limits {
+    for l in &opts.limits {
         if !metrics.contains(&l.metric) {
             metrics.push(l.metric.clone());
             request.limit_only.push(l.metric.clone());
@@ -351,8 +333,8 @@ pub fn analyse_folder(
         .copied()
         .filter(|m| *m != AnalysisMethod::Rsa)
         .collect();
-    let summary = (compared.len() >= 2 || more.fix_below.is_some())
-        .then(|| summary_of(&results, more.fix_below.unwrap_or(FIX_BELOW)));
+    let summary = (compared.len() >= 2 || opts.fix_below.is_some())
+        .then(|| summary_of(&results, opts.fix_below.unwrap_or(FIX_BELOW)));
     Ok(Report {
         sweep: spec.name.clone(),
         sweep_file: spec.source.display().to_string(),
@@ -372,7 +354,7 @@ pub fn analyse_folder(
         failures,
         results,
         summary,
-        convergence: more.convergence.clone(),
+        convergence: opts.convergence.clone(),
         timing: Timing {
             read_s,
             analyse_s: t1.elapsed().as_secs_f64(),
@@ -443,15 +425,33 @@ pub fn write_report(dir: &Path, report: &Report) -> Result<Vec<PathBuf>, Error> 
     Ok(files)
 }
 
-/// For `elevib plot DIR`: the sensitivity SVGs of a saltelli / morris sweep folder, from
-/// its `sensitivity.json` (the analysis runs first, with the sweep file's settings, when
-/// there is none); nothing for other folders.
+/// For `elevib plot DIR`: the sensitivity SVGs of a sweep folder, from its
+/// `sensitivity.json` (for a sensitivity design the analysis runs first, with the sweep
+/// file's settings, when there is none), and from the report `elevib sensitivity` wrote
+/// into `DIR/sensitivity/`, if there is one.
 pub fn plot_dir(dir: &Path) -> Result<Vec<PathBuf>, Error> {
+    let mut files = own_plots(dir)?;
+    let sub = dir.join("sensitivity");
+    if sub.join("sensitivity.json").exists() {
+        files.extend(plots_of(&sub)?);
+    }
+    Ok(files)
+}
+
+/// The SVGs of the report in `dir`, if it has one.
+fn plots_of(dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let jp = dir.join("sensitivity.json");
-    if let Ok(text) = std::fs::read_to_string(&jp) {
-        let report: Report = serde_json::from_str(&text)
-            .map_err(|e| Error::Usage(format!("{}: {e}", jp.display())))?;
-        return super::plot::plot_report(dir, &report);
+    let text = std::fs::read_to_string(&jp)
+        .map_err(|e| Error::io(format!("reading {}", jp.display()), e))?;
+    let report: Report =
+        serde_json::from_str(&text).map_err(|e| Error::Usage(format!("{}: {e}", jp.display())))?;
+    super::plot::plot_report(dir, &report)
+}
+
+/// The SVGs of the sweep folder's own report, analysing a sensitivity design first.
+fn own_plots(dir: &Path) -> Result<Vec<PathBuf>, Error> {
+    if dir.join("sensitivity.json").exists() {
+        return plots_of(dir);
     }
     let Ok(spec) = load_spec(dir, None) else {
         return Ok(Vec::new());

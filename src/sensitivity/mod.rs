@@ -40,6 +40,7 @@ mod settings;
 pub mod sobol;
 pub mod summary;
 pub mod tables;
+pub mod until;
 
 pub use analyse::{analyse, analyse_request, Request};
 pub use bootstrap::{bootstrap_terms, quantile, resample_counts, weighted_means};

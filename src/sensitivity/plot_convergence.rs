@@ -59,18 +59,17 @@ fn draw(path: &Path, c: &Convergence, scenario: &str, metric: &str) -> Result<()
     let widths: Vec<(f64, f64)> = c
         .steps
         .iter()
-        .map(|st| {
-            let w = st
-                .indices
+        .filter_map(|st| {
+            st.indices
                 .iter()
                 .filter(|p| p.scenario == scenario && p.metric == metric)
                 .map(|p| p.hi - p.lo)
-                .fold(0.0, f64::max);
-            (st.units as f64, w)
+                .max_by(f64::total_cmp)
+                .map(|w| (st.units as f64, w))
         })
         .collect();
-    let x0 = widths.first().map_or(1.0, |w| w.0) / 1.5;
-    let x1 = widths.last().map_or(2.0, |w| w.0) * 1.5;
+    let x0 = c.steps.first().map_or(1.0, |s| s.units as f64) / 1.5;
+    let x1 = c.steps.last().map_or(2.0, |s| s.units as f64) * 1.5;
     let (mut lo, mut hi) = (0.0f64, 0.0f64);
     for (_, pts) in &lines {
         for &(_, v, l, h) in pts {
@@ -109,8 +108,10 @@ fn draw(path: &Path, c: &Convergence, scenario: &str, metric: &str) -> Result<()
             .build_cartesian_2d((x0..x1).log_scale(), lo..hi)
             .map_err(|e| draw_err(path, e))?;
         ctx.configure_mesh()
+            .max_light_lines(0)
+            .x_label_formatter(&|x| format!("{x:.0}"))
             .x_desc("base points (replicates for eFAST)")
-            .y_desc("index")
+            .y_desc("index (ST; dgsm for DGSM)")
             .draw()
             .map_err(|e| draw_err(path, e))?;
         for (i, (name, pts)) in lines.iter().enumerate() {
@@ -150,6 +151,8 @@ fn draw(path: &Path, c: &Convergence, scenario: &str, metric: &str) -> Result<()
             .build_cartesian_2d((x0..x1).log_scale(), 0.0..wmax.max(1e-9))
             .map_err(|e| draw_err(path, e))?;
         w.configure_mesh()
+            .max_light_lines(0)
+            .x_label_formatter(&|x| format!("{x:.0}"))
             .x_desc("base points (replicates for eFAST)")
             .y_desc("interval width")
             .draw()

@@ -472,7 +472,7 @@ pub(super) fn convergence_section(s: &mut String, rep: &Report) {
         s,
         "\n## Convergence\n\nRun until every interval of S1 and ST (dgsm for DGSM) is narrower than {}{}: {}.\n\n| {unit} | variants per scenario | widest interval | of |\n|---:|---:|---:|---|",
         short(c.target),
-        c.budget.map_or(String::new(), |b| format!(", at most {b} variants per scenario")),
+        c.budget.map_or(String::new(), |b| format!(", at most {b} variants")),
         c.stopped
     );
     for st in &c.steps {
@@ -481,7 +481,7 @@ pub(super) fn convergence_section(s: &mut String, rep: &Report) {
             "| {} | {} | {} | {} |",
             st.units,
             st.points,
-            idx(st.widest),
+            st.widest.map_or("-".into(), idx),
             st.widest_at
         );
     }

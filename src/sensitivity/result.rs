@@ -87,8 +87,8 @@ pub struct ConvergenceStep {
     pub units: u64,
     /// Design points (rows per scenario).
     pub points: u64,
-    /// The widest interval of the indices followed, and which index it is.
-    pub widest: f64,
+    /// The widest interval of the indices followed (none yet: `None`), and which it is.
+    pub widest: Option<f64>,
     pub widest_at: String,
     pub indices: Vec<ConvergencePoint>,
 }

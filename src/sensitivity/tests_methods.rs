@@ -7,7 +7,7 @@
 
 use std::f64::consts::PI;
 
-use super::dir::{analyse_dir_with, DirOptions, MethodOptions};
+use super::dir::{analyse_dir, DirOptions};
 use super::tests::ishigami;
 use super::*;
 use crate::limits::Limit;
@@ -501,12 +501,12 @@ fn a_synthetic_results_folder_is_analysed_into_its_own_output_folder() {
     }
     std::fs::write(dir.join("variants.csv"), csv).unwrap();
     let out = dir.join("sensitivity");
-    let more = MethodOptions {
+    let opts = DirOptions {
         limits: vec![Limit::parse("stress_max_mpa<=350").unwrap()],
         out: Some(out.clone()),
-        ..MethodOptions::default()
+        ..DirOptions::default()
     };
-    let (report, files) = analyse_dir_with(&dir, None, &DirOptions::default(), &more).unwrap();
+    let (report, files) = analyse_dir(&dir, None, &opts).unwrap();
     // The other metrics have no value in this sweep: left out, not blocks of "0 of
     // 600 rows used".
     assert!(report.results.iter().all(|r| r.metric == "stress_max_mpa"));

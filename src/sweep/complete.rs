@@ -61,7 +61,7 @@ pub fn finish_folder(dir: &Path, manifest: &mut Manifest, run: RunInfo) -> Resul
 }
 
 /// Streams the rows of a finished `variants.csv`, verifying each against the manifest.
-fn read_final(
+pub(super) fn read_final(
     dir: &Path,
     manifest: &Manifest,
     mut each: impl FnMut(&str, &ParsedRow<'_>) -> Result<(), Error>,

@@ -61,6 +61,32 @@ pub fn remove_results(dir: &Path) -> Result<(), Error> {
     Ok(())
 }
 
+/// How often `until_ci` doubled the design of the run of `spec` that `--resume` would
+/// continue in `opts.out` (`None`: no such run there).
+pub fn doublings_found(spec: &SweepSpec, opts: &SweepOptions) -> Result<Option<u32>, Error> {
+    if opts.force || !opts.resume || !opts.out.join("manifest.json").exists() {
+        return Ok(None);
+    }
+    let m = Manifest::read(&opts.out)?;
+    Ok(m.identity
+        .differences(&spec.identity)
+        .is_empty()
+        .then_some(m.doublings))
+}
+
+/// `spec` as the results in `dir` hold it: doubled as often as `until_ci` grew the
+/// folder's design (`spec` itself for any other folder).
+pub fn as_found(spec: &SweepSpec, dir: &Path) -> Result<SweepSpec, Error> {
+    let Ok(m) = Manifest::read(dir) else {
+        return Ok(spec.clone());
+    };
+    if m.doublings > spec.doublings && m.identity.differences(&spec.identity).is_empty() {
+        spec.doubled(m.doublings - spec.doublings)
+    } else {
+        Ok(spec.clone())
+    }
+}
+
 /// What `opts.out` holds for a run of `spec`: nothing (or, with `--force`, nothing any
 /// more), this sweep's interrupted or complete run (`--resume`), or else a refusal that
 /// says why.

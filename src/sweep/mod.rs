@@ -4,7 +4,8 @@
 //! accelerator; [`batches`] loops over the shard's ids ([`shard`]) through the
 //! [`pipeline`], each distinct computation once ([`dedupe`]), into the [`journal`];
 //! [`complete`] turns the journal into the final files), reporting through
-//! [`progress`]. [`merge`] joins the shards of one sweep, [`dry_run`] describes one, and
+//! [`progress`]. [`extend`] grows a complete folder to its doubled design (`until_ci`).
+//! [`merge`] joins the shards of one sweep, [`dry_run`] describes one, and
 //! [`results`] owns every file a folder holds. Nothing here prints.
 
 pub mod batches;
@@ -13,6 +14,7 @@ pub mod dedupe;
 pub mod design;
 pub mod dry_run;
 pub mod engine;
+pub mod extend;
 pub mod folder;
 pub mod identity;
 pub mod journal;

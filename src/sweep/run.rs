@@ -59,6 +59,15 @@ pub fn run_with(
     engine: Option<(Engine, String)>,
     rep: &mut dyn Reporter,
 ) -> Result<Summary, Error> {
+    // A folder that `until_ci` grew holds the rows of the doubled design.
+    let grown;
+    let spec = match super::folder::doublings_found(spec, opts)? {
+        Some(d) if d > spec.doublings => {
+            grown = spec.doubled(d - spec.doublings)?;
+            &grown
+        }
+        _ => spec,
+    };
     if !opts.yes {
         crate::budget::check_sweep_size(spec.len())?;
         crate::budget::check_sweep(spec, opts.shard)?;
@@ -142,6 +151,7 @@ fn new_manifest(spec: &SweepSpec, shard: Option<Shard>, threads: usize) -> Manif
         threads,
         backend: String::new(),
         complete: false,
+        doublings: spec.doublings,
         check: String::new(),
     }
 }

@@ -1,8 +1,8 @@
 //! Sweep files (TOML): a name, a base (preset or config file), scenarios, fixed overrides
 //! (`[set]`, docs/model.md keys) and axes over any numeric parameter key, with a design method
-//! (full grid, Latin hypercube, scrambled Sobol, Saltelli, Morris), per-axis distributions
-//! and, for the sensitivity designs, the analysis settings (`[sensitivity]`). Parsed into a
-//! validated [`SweepSpec`].
+//! (full grid, Latin hypercube, scrambled Sobol, Saltelli, Morris, eFAST, finite
+//! differences, fractional factorial), per-axis distributions and groups, and the
+//! analysis settings (`[sensitivity]`). Parsed into a validated [`SweepSpec`].
 //!
 //! ```toml
 //! name = "paper"
@@ -28,7 +28,13 @@
 //! count = 1024
 //! second_order = false                   # true adds BA_i rows and S2
 //! seed = 1
+//! # until_ci = 0.05                     # saltelli / fast / finite_diff: double the base
+//! # until_budget = 200000                #   points (replicates) until every S1 / ST
+//! #                                      #   interval is narrower, within the budget
 //! # method = "morris", trajectories = 20, levels = 4, optimise = 500 (candidates)
+//! # method = "fast", n = 1025 (> 4 m^2 points per curve), m = 4, resamples = 8
+//! # method = "finite_diff", count = 1024 (Sobol base points), step = 0.01 (unit range)
+//! # method = "ff" (two levels: each axis at its ends; bounded axes only)
 //! [sensitivity]                          # optional; CLI flags override
 //! metrics = ["stress_max_mpa"]           # default: every metric column but dt, steps
 //! bootstrap = 1000
@@ -38,6 +44,8 @@
 //! dist = "normal"                        # or "lognormal" (median, sigma), "triangular"
 //! mean = 1.176e11                        # (min, mode, max); normal / lognormal take
 //! sd = 5e9                               # optional min / max truncation
+//! group = "rope"                         # saltelli / morris: axes of one group move
+//!                                        # together, the indices are per group
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -65,6 +73,21 @@ pub struct SweepSpec {
     pub source: PathBuf,
     /// Everything that decides the rows (see [`Identity`]).
     pub identity: Identity,
+    /// `until_ci` / `until_budget` of `[design]`: grow the design until its intervals are
+    /// narrow enough.
+    pub until: Option<Until>,
+    /// How often the design was doubled from the sweep file's (see [`SweepSpec::doubled`]).
+    pub doublings: u32,
+}
+
+/// Run a sweep, double its design and resume until every followed interval is narrower
+/// than `ci`, or the next doubling would pass `budget` variants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Until {
+    /// Widest interval allowed (an index's `hi - lo`).
+    pub ci: f64,
+    /// Most variants (design points x scenarios) to grow to.
+    pub budget: Option<u64>,
 }
 
 const TOP_KEYS: &[&str] = &[
@@ -80,7 +103,7 @@ const TOP_KEYS: &[&str] = &[
 ];
 const AXIS_KEYS: &[&str] = &[
     "key", "values", "min", "max", "steps", "spacing", "dist", "mean", "sd", "median", "sigma",
-    "mode",
+    "mode", "group",
 ];
 const DESIGN_KEYS: &[&str] = &[
     "method",
@@ -90,15 +113,40 @@ const DESIGN_KEYS: &[&str] = &[
     "trajectories",
     "levels",
     "optimise",
+    "n",
+    "m",
+    "resamples",
+    "step",
+    "until_ci",
+    "until_budget",
 ];
+/// The design methods of a sweep file.
+const METHODS: &[&str] = &[
+    "grid",
+    "lhs",
+    "sobol",
+    "saltelli",
+    "morris",
+    "fast",
+    "finite_diff",
+    "ff",
+];
+/// The designs that double keeping their rows (`until_ci`).
+const GROWING: &[&str] = &["saltelli", "fast", "finite_diff"];
 const SENSITIVITY_KEYS: &[&str] = &["metrics", "bootstrap", "confidence", "seed"];
 /// `[design]` keys and the methods that take them.
 const METHOD_KEYS: &[(&str, &[&str])] = &[
-    ("count", &["lhs", "sobol", "saltelli"]),
+    ("count", &["lhs", "sobol", "saltelli", "finite_diff"]),
     ("second_order", &["saltelli"]),
     ("trajectories", &["morris"]),
     ("levels", &["morris"]),
     ("optimise", &["morris"]),
+    ("n", &["fast"]),
+    ("m", &["fast"]),
+    ("resamples", &["fast"]),
+    ("step", &["finite_diff"]),
+    ("until_ci", GROWING),
+    ("until_budget", GROWING),
 ];
 const BASE_KEYS: &[&str] = &["preset", "config"];
 
@@ -189,7 +237,7 @@ fn dist_keys(dist: &str) -> &'static [&'static str] {
 fn parse_dist(t: &toml::Table, place: &str, dist: &str) -> Result<Distribution, Error> {
     let allowed = dist_keys(dist);
     for k in t.keys() {
-        if !["key", "dist"].contains(&k.as_str()) && !allowed.contains(&k.as_str()) {
+        if !["key", "dist", "group"].contains(&k.as_str()) && !allowed.contains(&k.as_str()) {
             return Err(usage(format!(
                 "{place}: `{k}` does not apply to dist = \"{dist}\", which takes {}",
                 allowed.join(", ")
@@ -337,9 +385,14 @@ fn parse_method(t: &toml::Table) -> Result<Method, Error> {
     let place = "[design]";
     check_keys(t, DESIGN_KEYS, place)?;
     let name = get_str(t, "method", place)?.unwrap_or("grid");
-    if !["grid", "lhs", "sobol", "saltelli", "morris"].contains(&name) {
+    if !METHODS.contains(&name) {
         return Err(usage(format!(
-            "{place}: method `{name}` is not valid; use \"grid\", \"lhs\", \"sobol\", \"saltelli\" or \"morris\""
+            "{place}: method `{name}` is not valid; use {}",
+            METHODS
+                .iter()
+                .map(|m| format!("\"{m}\""))
+                .collect::<Vec<_>>()
+                .join(", ")
         )));
     }
     for (key, methods) in METHOD_KEYS {
@@ -396,8 +449,77 @@ fn parse_method(t: &toml::Table) -> Result<Method, Error> {
             candidates: get_count(t, "optimise", place)?
                 .map(|v| usize::try_from(v).unwrap_or(usize::MAX)),
         },
+        "fast" => Method::Fast {
+            n: need(
+                "n",
+                "the points per search curve (more than 4 m^2; 1025 is usual for m = 4)",
+            )?,
+            m: count_or(t, "m", 4, place)?,
+            resamples: count_or(t, "resamples", 1, place)?,
+            seed,
+        },
+        "finite_diff" => Method::FiniteDiff {
+            count: need(
+                "count",
+                "the number of Sobol base points N (a power of two; the sweep runs N (k + 1) variants)",
+            )?,
+            step: get_f64(t, "step", place)?.unwrap_or(0.01),
+            seed,
+        },
+        "ff" => Method::Ff,
         _ => Method::Grid,
     })
+}
+
+/// An optional count with its default.
+fn count_or(t: &toml::Table, key: &str, default: usize, place: &str) -> Result<usize, Error> {
+    Ok(get_count(t, key, place)?.map_or(default, |v| usize::try_from(v).unwrap_or(usize::MAX)))
+}
+
+/// `until_ci` and `until_budget` of `[design]` (their methods are checked by the caller).
+fn parse_until(t: &toml::Table) -> Result<Option<Until>, Error> {
+    let place = "[design]";
+    let ci = get_f64(t, "until_ci", place)?;
+    let budget = get_count(t, "until_budget", place)?;
+    match (ci, budget) {
+        (None, None) => Ok(None),
+        (None, Some(b)) => Err(usage(format!(
+            "{place}: until_budget = {b} limits how far until_ci grows the design; add until_ci = W, the widest interval to stop at (e.g. 0.05)"
+        ))),
+        (Some(w), _) if !(w > 0.0 && w < 2.0) => Err(usage(format!(
+            "{place}: until_ci = {w} is not valid; give the widest interval of an index to stop at, in (0, 2), e.g. 0.05"
+        ))),
+        (Some(ci), budget) => Ok(Some(Until { ci, budget })),
+    }
+}
+
+/// The groups of the axes' `group` keys (`None` when no axis has one).
+fn parse_groups(
+    tables: &[&toml::Table],
+    axes: &[Axis],
+    method: &Method,
+) -> Result<Option<super::design::Groups>, Error> {
+    let mut labels = Vec::with_capacity(tables.len());
+    for (t, a) in tables.iter().zip(axes) {
+        let place = format!("axis `{}`", a.key);
+        let g = get_str(t, "group", &place)?;
+        if let Some(g) = g {
+            if !matches!(method, Method::Saltelli { .. } | Method::Morris { .. }) {
+                return Err(usage(format!(
+                    "{place}: `group` applies to method = \"saltelli\" (grouped Sobol indices) or \"morris\" (grouped screening), not {}; remove it or change the method",
+                    method.name()
+                )));
+            }
+            if g.trim().is_empty() {
+                return Err(usage(format!(
+                    "{place}: group = \"\" names no group; give the group's name, or leave `group` out for an axis of its own"
+                )));
+            }
+        }
+        labels.push(g.map(str::to_string));
+    }
+    let keys: Vec<&str> = axes.iter().map(|a| a.key.as_str()).collect();
+    super::design::Groups::from_labels(&labels, &keys).map_err(Error::from)
 }
 
 /// `[sensitivity]`: metrics (checked against `Metrics::COLUMNS`), bootstrap, confidence, seed.
@@ -521,7 +643,8 @@ impl SweepSpec {
             Some(_) => return Err(usage(format!("{origin}: [design] must be a table"))),
         };
         let method = parse_method(&design_t)?;
-        let axes = match table.get("axis") {
+        let until = parse_until(&design_t)?;
+        let tables: Vec<&toml::Table> = match table.get("axis") {
             None => Vec::new(),
             Some(toml::Value::Array(a)) => a
                 .iter()
@@ -529,23 +652,22 @@ impl SweepSpec {
                 .map(|(i, v)| {
                     v.as_table()
                         .ok_or_else(|| usage(format!("[[axis]] #{} must be a table", i + 1)))
-                        .and_then(|t| parse_axis(t, i, &method))
                 })
                 .collect::<Result<Vec<_>, _>>()?,
             Some(_) => return Err(usage(format!("{origin}: use [[axis]] tables for the axes"))),
         };
-        let design = Design::new(axes, method).map_err(|e| usage(format!("{origin}: {e}")))?;
+        let axes = tables
+            .iter()
+            .enumerate()
+            .map(|(i, t)| parse_axis(t, i, &method))
+            .collect::<Result<Vec<_>, _>>()?;
+        let groups = parse_groups(&tables, &axes, &method)?;
+        let design = Design::with_groups(axes, method, groups)
+            .map_err(|e| usage(format!("{origin}: {e}")))?;
+        // Any sweep can be analysed (the given-data methods take any sample).
         let analysis = match table.get("sensitivity") {
             None => crate::sensitivity::Settings::default(),
-            Some(toml::Value::Table(t)) => {
-                if !method.is_sensitivity() {
-                    return Err(usage(format!(
-                        "{origin}: [sensitivity] applies to method = \"saltelli\" or \"morris\"; this design is {}",
-                        method.name()
-                    )));
-                }
-                parse_sensitivity(t)?
-            }
+            Some(toml::Value::Table(t)) => parse_sensitivity(t)?,
             Some(_) => return Err(usage(format!("{origin}: [sensitivity] must be a table"))),
         };
         let identity = Identity::new(hash.clone(), includes, &base);
@@ -559,6 +681,8 @@ impl SweepSpec {
             hash,
             source: path.to_path_buf(),
             identity,
+            until,
+            doublings: 0,
         })
     }
 
@@ -576,6 +700,27 @@ impl SweepSpec {
     /// The design's `[min, max]` of each axis, in axis order.
     pub fn axis_ranges(&self) -> Vec<[f64; 2]> {
         self.design.axes().iter().map(|a| a.values.span()).collect()
+    }
+
+    /// The same sweep with its design doubled `times` times (see
+    /// [`super::design::Method::doubled`]): its first variants are this sweep's, id for
+    /// id, under the same identity. An error for a design that does not double.
+    pub fn doubled(&self, times: u32) -> Result<SweepSpec, Error> {
+        let mut spec = self.clone();
+        for _ in 0..times {
+            spec.design = spec
+                .design
+                .doubled()
+                .ok_or_else(|| {
+                    usage(format!(
+                        "a {} design does not grow keeping its rows; until_ci takes method = \"saltelli\", \"fast\" or \"finite_diff\"",
+                        spec.design.method().name()
+                    ))
+                })?
+                .map_err(|e| usage(format!("{}: doubling the design: {e}", spec.source.display())))?;
+            spec.doublings += 1;
+        }
+        Ok(spec)
     }
 
     /// The swept keys, in axis order.

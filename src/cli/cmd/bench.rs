@@ -170,5 +170,20 @@ fn bench_sensitivity(repeats: usize, json: bool) -> Result<()> {
             f.rows, f.file_mb, f.metrics, f.resamples, f.total_s, f.read_s, f.analyse_s
         );
     }
+    if let Some(g) = &b.given_data {
+        let each: Vec<String> = g
+            .seconds
+            .iter()
+            .map(|(name, s)| format!("{name} {s:.1} s"))
+            .collect();
+        outln!(
+            "given-data estimators on {:.0e} rows x {} factors x {} resamples ({} threads): {}",
+            g.rows as f64,
+            g.factors,
+            g.resamples,
+            g.threads,
+            each.join(", ")
+        );
+    }
     Ok(())
 }

@@ -1,5 +1,6 @@
-//! `elevib sensitivity`: the Sobol indices or Morris screening of a finished sweep, as
-//! tables (or JSON), with the files the analysis writes.
+//! `elevib sensitivity`: the sensitivity of a finished sweep by the methods asked for (the
+//! design's own by default), as tables (or JSON), with the files the analysis writes into
+//! its own folder.
 
 use anyhow::{Context, Result};
 
@@ -9,6 +10,10 @@ use crate::cli::plan::set_threads;
 pub fn run(a: SensitivityArgs) -> Result<()> {
     let SensitivityArgs {
         dir,
+        methods,
+        limits,
+        fix_below,
+        out,
         metrics,
         scenario,
         bootstrap,
@@ -19,6 +24,7 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
         json,
     } = a;
     set_threads(threads)?;
+    let out = out.unwrap_or_else(|| dir.join("sensitivity"));
     let opts = elevib::sensitivity::dir::DirOptions {
         metrics,
         scenario: scenario_arg(scenario.as_deref())?,
@@ -26,6 +32,14 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
         confidence,
         seed,
         sweep,
+        methods: elevib::sensitivity::AnalysisMethod::parse_list(&methods)?,
+        limits: limits
+            .iter()
+            .map(|l| elevib::limits::Limit::parse(l).map_err(elevib::Error::from))
+            .collect::<Result<_, _>>()?,
+        fix_below,
+        out: Some(out.clone()),
+        convergence: None,
     };
     let (report, _) = elevib::sensitivity::dir::analyse_dir(&dir, None, &opts)?;
     for w in &report.design.warnings {
@@ -38,7 +52,7 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
         );
         return Ok(());
     }
-    print_sensitivity(&report, &dir)
+    print_sensitivity(&report, &out)
 }
 
 pub fn print_sensitivity(
@@ -51,10 +65,11 @@ pub fn print_sensitivity(
         report.sweep,
         d.method,
         d.units,
-        if d.method == "saltelli" {
-            "base points"
-        } else {
-            "trajectories"
+        match d.method.as_str() {
+            "saltelli" | "finite_diff" => "base points",
+            "morris" => "trajectories",
+            "fast" => "points per curve",
+            _ => "points",
         },
         report.rows,
         report.failed_rows,

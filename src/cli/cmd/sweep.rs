@@ -31,6 +31,8 @@ pub fn run(a: SweepArgs) -> Result<()> {
         threads,
         quiet,
         no_analysis,
+        until_ci,
+        until_budget,
         no_dedupe,
         kernel,
         gpu_batch,
@@ -63,7 +65,21 @@ pub fn run(a: SweepArgs) -> Result<()> {
         gpu,
     };
     let mut rep = StderrReporter::new(&spec.name, quiet);
-    let summary = elevib::sweep::run(&spec, &opts, &mut rep)?;
+    let until = until_of(&spec, until_ci, until_budget)?;
+    if until.is_some() && no_analysis {
+        return Err(elevib::Error::Usage(
+            "--until-ci decides by the analysis: drop --no-analysis".into(),
+        )
+        .into());
+    }
+    let (summary, report) = match until {
+        Some(u) => {
+            let analysis = elevib::sensitivity::dir::DirOptions::default();
+            let r = elevib::sensitivity::until::run_until(&spec, u, &opts, &analysis, &mut rep)?;
+            (r.summary, Some(r.report))
+        }
+        None => (elevib::sweep::run(&spec, &opts, &mut rep)?, None),
+    };
     // The page is written before anything is printed, so a closed stdout cannot lose it.
     let page = (summary.variants > 0).then(|| elevib::report::page::results_page(&out));
     if summary.variants == 0 {
@@ -87,16 +103,48 @@ pub fn run(a: SweepArgs) -> Result<()> {
         ))
         .into());
     }
-    if spec.design.method().is_sensitivity() && !no_analysis {
+    if let Some(report) = report {
+        print_sensitivity(&report, &out)?;
+    } else if spec.design.method().is_sensitivity() && !no_analysis {
         if shard.is_some() {
             errln!("sensitivity: a shard alone cannot be analysed; elevib merge the shards, then elevib sensitivity MERGED");
         } else {
             let opts = elevib::sensitivity::dir::DirOptions::default();
+            let spec = elevib::sweep::folder::as_found(&spec, &out)?;
             let (report, _) = elevib::sensitivity::dir::analyse_dir(&out, Some(&spec), &opts)?;
             print_sensitivity(&report, &out)?;
         }
     }
     Ok(())
+}
+
+/// The run-until-sure settings in force: the command line's over the design's.
+fn until_of(
+    spec: &SweepSpec,
+    ci: Option<f64>,
+    budget: Option<u64>,
+) -> Result<Option<elevib::sweep::spec::Until>> {
+    let from_file = spec.until;
+    let ci = match (ci, from_file) {
+        (Some(w), _) => w,
+        (None, Some(u)) => u.ci,
+        (None, None) if budget.is_some() => return Err(elevib::Error::Usage(
+            "--until-budget limits --until-ci: add --until-ci W (the widest interval to stop at)"
+                .into(),
+        )
+        .into()),
+        (None, None) => return Ok(None),
+    };
+    if !(ci > 0.0 && ci < 2.0) {
+        return Err(elevib::Error::Usage(format!(
+            "--until-ci {ci}: give the widest interval of an index to stop at, in (0, 2), e.g. 0.05"
+        ))
+        .into());
+    }
+    Ok(Some(elevib::sweep::spec::Until {
+        ci,
+        budget: budget.or(from_file.and_then(|u| u.budget)),
+    }))
 }
 
 /// The swept keys with their units, for people.

@@ -37,7 +37,15 @@ pub struct Manifest {
     pub threads: usize,
     pub backend: String,
     pub complete: bool,
+    /// How often `until_ci` doubled the sweep file's design (absent: the design as
+    /// written); the rows are those of the doubled design.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub doublings: u32,
     pub check: String,
+}
+
+fn is_zero(v: &u32) -> bool {
+    *v == 0
 }
 
 impl Manifest {
