@@ -31,44 +31,7 @@ pub(super) fn point_count_grouped(
     method: &Method,
     groups: Option<&Groups>,
 ) -> Result<u64, DesignError> {
-    if axes.is_empty() {
-        return Err(DesignError::NoAxes);
-    }
-    let mut seen: HashMap<&str, usize> = HashMap::with_capacity(axes.len());
-    for (index, axis) in axes.iter().enumerate() {
-        if axis.key.trim().is_empty() {
-            return Err(DesignError::EmptyKey { index });
-        }
-        if let Some(&first) = seen.get(axis.key.as_str()) {
-            return Err(DesignError::DuplicateKey {
-                key: axis.key.clone(),
-                first,
-                second: index,
-            });
-        }
-        seen.insert(&axis.key, index);
-        validate_axis(axis, method)?;
-    }
-    if let Some(g) = groups {
-        if !matches!(method, Method::Saltelli { .. } | Method::Morris { .. }) {
-            return Err(DesignError::GroupsNotSupported {
-                key: axes[0].key.clone(),
-                method: method.name(),
-            });
-        }
-        if g.factors() != axes.len() || g.count() < 2 {
-            return Err(super::sampler_error::SamplerError::parameter(
-                "groups",
-                "groups",
-                g.count(),
-                format!(
-                    "give {} axes at least 2 groups between them (one group has all the variance)",
-                    axes.len()
-                ),
-            )
-            .into());
-        }
-    }
+    check_axes(axes, method, groups)?;
     // What a Saltelli base point or a Morris step moves: a factor, or a group.
     let units = groups.map_or(axes.len(), Groups::count);
     match *method {
@@ -143,50 +106,7 @@ pub(super) fn point_count_grouped(
             levels,
             candidates,
             ..
-        } => {
-            let k = axes.len();
-            if k < 2 {
-                return Err(DesignError::TooFewFactors {
-                    method: method.name(),
-                    found: k,
-                });
-            }
-            if levels < 2 {
-                return Err(DesignError::MorrisLevels { levels });
-            }
-            if trajectories < 2 {
-                return Err(DesignError::MorrisTrajectories { trajectories });
-            }
-            let per = units as u64 + 1;
-            let max = MAX_MORRIS_POINTS / per;
-            if trajectories as u64 > max {
-                return Err(DesignError::CountTooLarge {
-                    method: method.name(),
-                    count: trajectories as u64,
-                    axes: k,
-                    max,
-                });
-            }
-            if let Some(m) = candidates {
-                if m < trajectories {
-                    return Err(DesignError::MorrisCandidates {
-                        candidates: m,
-                        trajectories,
-                    });
-                }
-                let pairs = (m as u128) * (m as u128 - 1) / 2;
-                let work = pairs * u128::from(per * per) * k as u128;
-                if work > u128::from(MAX_MORRIS_OPTIMISE_WORK) {
-                    return Err(DesignError::MorrisOptimiseTooLarge {
-                        candidates: m,
-                        factors: k,
-                        work: u64::try_from(work).unwrap_or(u64::MAX),
-                        max: MAX_MORRIS_OPTIMISE_WORK,
-                    });
-                }
-            }
-            Ok(trajectories as u64 * per)
-        }
+        } => morris_count(axes, method, units, trajectories, levels, candidates),
         Method::Fast {
             n,
             m,
@@ -232,6 +152,102 @@ pub(super) fn point_count_grouped(
             Ok(FfPlan::new(k)?.rows() as u64)
         }
     }
+}
+
+/// Unique, non-empty keys, each axis valid for `method`, and groups only where they apply.
+fn check_axes(axes: &[Axis], method: &Method, groups: Option<&Groups>) -> Result<(), DesignError> {
+    if axes.is_empty() {
+        return Err(DesignError::NoAxes);
+    }
+    let mut seen: HashMap<&str, usize> = HashMap::with_capacity(axes.len());
+    for (index, axis) in axes.iter().enumerate() {
+        if axis.key.trim().is_empty() {
+            return Err(DesignError::EmptyKey { index });
+        }
+        if let Some(&first) = seen.get(axis.key.as_str()) {
+            return Err(DesignError::DuplicateKey {
+                key: axis.key.clone(),
+                first,
+                second: index,
+            });
+        }
+        seen.insert(&axis.key, index);
+        validate_axis(axis, method)?;
+    }
+    if let Some(g) = groups {
+        if !matches!(method, Method::Saltelli { .. } | Method::Morris { .. }) {
+            return Err(DesignError::GroupsNotSupported {
+                key: axes[0].key.clone(),
+                method: method.name(),
+            });
+        }
+        if g.factors() != axes.len() || g.count() < 2 {
+            return Err(super::sampler_error::SamplerError::parameter(
+                "groups",
+                "groups",
+                g.count(),
+                format!(
+                    "give {} axes at least 2 groups between them (one group has all the variance)",
+                    axes.len()
+                ),
+            )
+            .into());
+        }
+    }
+    Ok(())
+}
+
+/// Points of a Morris design of `units` factors (or groups) per step.
+fn morris_count(
+    axes: &[Axis],
+    method: &Method,
+    units: usize,
+    trajectories: usize,
+    levels: usize,
+    candidates: Option<usize>,
+) -> Result<u64, DesignError> {
+    let k = axes.len();
+    if k < 2 {
+        return Err(DesignError::TooFewFactors {
+            method: method.name(),
+            found: k,
+        });
+    }
+    if levels < 2 {
+        return Err(DesignError::MorrisLevels { levels });
+    }
+    if trajectories < 2 {
+        return Err(DesignError::MorrisTrajectories { trajectories });
+    }
+    let per = units as u64 + 1;
+    let max = MAX_MORRIS_POINTS / per;
+    if trajectories as u64 > max {
+        return Err(DesignError::CountTooLarge {
+            method: method.name(),
+            count: trajectories as u64,
+            axes: k,
+            max,
+        });
+    }
+    if let Some(m) = candidates {
+        if m < trajectories {
+            return Err(DesignError::MorrisCandidates {
+                candidates: m,
+                trajectories,
+            });
+        }
+        let pairs = (m as u128) * (m as u128 - 1) / 2;
+        let work = pairs * u128::from(per * per) * k as u128;
+        if work > u128::from(MAX_MORRIS_OPTIMISE_WORK) {
+            return Err(DesignError::MorrisOptimiseTooLarge {
+                candidates: m,
+                factors: k,
+                work: u64::try_from(work).unwrap_or(u64::MAX),
+                max: MAX_MORRIS_OPTIMISE_WORK,
+            });
+        }
+    }
+    Ok(trajectories as u64 * per)
 }
 
 /// Most points of a finite-difference design.
