@@ -112,6 +112,26 @@ fn saltelli_sweep_analyses_itself_and_is_the_same_on_one_or_two_threads() {
     assert!(a
         .join("plots/sensitivity_stress_max_mpa_braking.svg")
         .exists());
+    // `elevib sensitivity` on the folder writes into DIR/sensitivity/ and leaves the
+    // report the sweep wrote (a committed one, say) byte for byte as it was.
+    let own: Vec<(std::path::PathBuf, Vec<u8>)> = [
+        "sensitivity.md",
+        "sensitivity.json",
+        "plots/sensitivity_stress_max_mpa_braking.svg",
+    ]
+    .iter()
+    .map(|f| (a.join(f), std::fs::read(a.join(f)).unwrap()))
+    .collect();
+    ok(&elevib(&[
+        "sensitivity",
+        a.to_str().unwrap(),
+        "--bootstrap",
+        "20",
+    ]));
+    for (path, bytes) in &own {
+        assert_eq!(&std::fs::read(path).unwrap(), bytes, "{}", path.display());
+    }
+    assert!(a.join("sensitivity/sensitivity.md").exists());
     // --no-analysis skips it.
     let c = d.path().join("c");
     ok(&sweep(&f, &c, &["--no-analysis"]));
@@ -734,4 +754,70 @@ fn until_ci_doubles_a_saltelli_sweep_keeping_its_rows_and_plots_the_convergence(
         ),
         &["--until-budget 8", "already has 16 variants"],
     );
+}
+
+#[test]
+fn too_few_rows_for_the_given_data_methods_exit_2_saying_what_to_run() {
+    let d = tempfile::tempdir().unwrap();
+    let small = LHS.replace("count = 320", "count = 16");
+    let f = write(d.path(), "s.toml", &small);
+    let out = d.path().join("s");
+    ok(&sweep(&f, &out, &[]));
+    let dir = out.to_str().unwrap();
+    let metric = ["--metric", "stress_max_mpa"];
+    // Named: the method's own minimum.
+    err_with(
+        &elevib(&[&["sensitivity", dir, "--method", "hdmr"][..], &metric[..]].concat()),
+        &[
+            "hdmr needs at least 300 rows, got 16",
+            "sweep more rows",
+            "count = 1000",
+        ],
+    );
+    err_with(
+        &elevib(&[&["sensitivity", dir, "--method", "delta"][..], &metric[..]].concat()),
+        &["delta needs at least 50 rows, got 16", "sweep more rows"],
+    );
+    // The default given-data methods: none can analyse 16 rows.
+    err_with(
+        &elevib(&[&["sensitivity", dir][..], &metric[..]].concat()),
+        &["lhs sweep of 16 points", "count = 1000"],
+    );
+    assert!(!out.join("sensitivity").join("sensitivity.md").exists());
+}
+
+#[test]
+fn until_ci_doubles_a_fast_sweep_by_whole_replicates() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        d.path(),
+        "f.toml",
+        &design_sweep("fu", "method = \"fast\"\nn = 65\nresamples = 2\nseed = 1"),
+    );
+    let (plain, grown) = (d.path().join("plain"), d.path().join("grown"));
+    ok(&sweep(&f, &plain, &[]));
+    let o = sweep(
+        &f,
+        &grown,
+        &["--until-ci", "0.0001", "--until-budget", "520"],
+    );
+    ok(&o);
+    assert!(stderr(&o).contains("stops it at 520"), "{}", stderr(&o));
+    // 2 -> 4 replicates of 2 curves x 65 points; the first 2 replicates are the plain rows.
+    let (a, b) = (
+        read(&plain.join("variants.csv")),
+        read(&grown.join("variants.csv")),
+    );
+    assert_eq!(b.lines().count(), 1 + 520);
+    let first: Vec<&str> = b.lines().take(1 + 260).collect();
+    assert_eq!(a.lines().collect::<Vec<_>>(), first);
+    let json: serde_json::Value =
+        serde_json::from_str(&read(&grown.join("sensitivity.json"))).unwrap();
+    assert_eq!(json["results"][0]["method"], "fast");
+    let steps = json["convergence"]["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), 2, "{steps:?}");
+    assert!(read(&grown.join("sensitivity.md")).contains("## Convergence"));
+    assert!(grown
+        .join("plots/sensitivity_convergence_stress_max_mpa.svg")
+        .exists());
 }

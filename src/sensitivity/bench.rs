@@ -4,7 +4,7 @@
 //! `elevib sensitivity DIR` path on a synthetic results folder of about 1.3e6 rows
 //! (2^17 base points x 10 rows), written to a temporary folder and removed afterwards.
 //! (3) Each given-data estimator (RBD-FAST, delta, PAWN, HDMR, regional sensitivity) on
-//! 1e6 rows x 10 factors with 1000 bootstrap resamples.
+//! 1e6 rows x 10 factors with 1000 bootstrap resamples (median of the repeats).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -14,6 +14,7 @@ use serde::Serialize;
 
 use super::analyse::analyse;
 use super::dir::{analyse_dir, DirOptions};
+use super::estimators::bench::EstimatorTime;
 use super::samples::evaluate;
 use super::settings::Settings;
 use crate::error::Error;
@@ -54,8 +55,13 @@ pub struct GivenDataBench {
     pub factors: usize,
     pub resamples: usize,
     pub threads: usize,
+    /// Runs of each estimator; the seconds are their median.
+    pub repeats: usize,
     /// Seconds per estimator, in the order RBD-FAST, delta, PAWN, HDMR, RSA.
     pub seconds: Vec<(String, f64)>,
+    /// CPU seconds (all threads) per estimator, the same order; empty off Linux. What
+    /// the estimator costs whatever else the machine runs.
+    pub cpu_seconds: Vec<(String, f64)>,
 }
 
 /// The size of the given-data benchmark: rows, factors, bootstrap resamples.
@@ -272,14 +278,32 @@ pub fn folder(scratch: &Path, resamples: usize) -> Result<FolderBench, Error> {
     })
 }
 
-/// Each given-data estimator once on `rows x factors` with `resamples` resamples.
-pub fn given_data(rows: usize, factors: usize, resamples: usize) -> GivenDataBench {
+/// Each given-data estimator on `rows x factors` with `resamples` resamples, the median
+/// of `repeats` runs.
+pub fn given_data(rows: usize, factors: usize, resamples: usize, repeats: usize) -> GivenDataBench {
+    let runs: Vec<Vec<EstimatorTime>> = (0..repeats.max(1))
+        .map(|_| super::estimators::bench::bench_given_data_cpu(rows, factors, resamples))
+        .collect();
+    let of = |i: usize, f: fn(&EstimatorTime) -> Option<f64>| {
+        let v: Vec<f64> = runs.iter().filter_map(|r| r.get(i).and_then(f)).collect();
+        (!v.is_empty()).then(|| median(v))
+    };
+    let mut seconds = Vec::new();
+    let mut cpu_seconds = Vec::new();
+    for (i, t) in runs[0].iter().enumerate() {
+        seconds.push((t.name.clone(), of(i, |t| Some(t.wall_s)).unwrap_or(0.0)));
+        if let Some(c) = of(i, |t| t.cpu_s) {
+            cpu_seconds.push((t.name.clone(), c));
+        }
+    }
     GivenDataBench {
         rows,
         factors,
         resamples,
         threads: rayon::current_num_threads(),
-        seconds: super::estimators::bench::bench_given_data(rows, factors, resamples),
+        repeats: repeats.max(1),
+        seconds,
+        cpu_seconds,
     }
 }
 
@@ -298,7 +322,7 @@ pub fn run(repeats: usize, folder_bench: bool) -> Result<Bench, Error> {
         None
     };
     let (rows, factors, resamples) = GIVEN_DATA_SIZE;
-    let given_data = folder_bench.then(|| given_data(rows, factors, resamples));
+    let given_data = folder_bench.then(|| given_data(rows, factors, resamples, repeats));
     Ok(Bench {
         bootstrap,
         folder,

@@ -29,6 +29,7 @@ pub mod estimators;
 mod indices;
 pub mod method;
 pub mod morris;
+mod numbers;
 pub mod plot;
 mod plot_convergence;
 pub mod read;

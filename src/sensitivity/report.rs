@@ -5,38 +5,11 @@
 
 use std::fmt::Write;
 
-use super::indices::{Estimate, Indices, MorrisResult, SobolFactor, SobolResult};
+use super::indices::{Indices, MorrisResult, SobolFactor, SobolResult};
+pub use super::numbers::sig;
+use super::numbers::{ci, idx};
 use super::report_tables;
 use super::result::{plot_name, MetricResult, Report};
-
-/// Four significant digits, plain for ordinary magnitudes.
-pub fn sig(v: f64) -> String {
-    if !v.is_finite() {
-        return "-".into();
-    }
-    if v == 0.0 {
-        return "0".into();
-    }
-    let mag = v.abs().log10().floor() as i32;
-    if (-3..6).contains(&mag) {
-        let decimals = (3 - mag).max(0) as usize;
-        format!("{v:.decimals$}")
-    } else {
-        format!("{v:.3e}")
-    }
-}
-
-pub(super) fn idx(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.3}")
-    } else {
-        "-".into()
-    }
-}
-
-pub(super) fn ci(e: &Estimate, f: fn(f64) -> String) -> String {
-    e.ci.map_or("-".into(), |[lo, hi]| format!("[{}, {}]", f(lo), f(hi)))
-}
 
 pub(super) fn exclusions_text(r: &MetricResult, unit_name: &str) -> String {
     let e = &r.analysis.exclusions;

@@ -8,7 +8,7 @@ use std::fmt::Write;
 
 use super::indices::{Estimate, Indices, TableResult, TermKind, TermRow};
 use super::method::AnalysisMethod;
-use super::report::{ci, idx, sig};
+use super::numbers::{ci, idx, sig};
 use super::result::{convergence_plot_name, DesignInfo, MetricResult, Report};
 use crate::sweep::design::short;
 

@@ -245,7 +245,7 @@ pub fn summarise(
                                 "{} {} <= {}",
                                 measures[c].method,
                                 measures[c].index,
-                                super::report::idx(hi(&e))
+                                super::numbers::idx(hi(&e))
                             )
                         })
                     })

@@ -97,14 +97,14 @@ pub fn run_until(
                 until.budget.unwrap_or(0),
                 spec.len(),
                 next.len(),
-                super::report::idx(widest)
+                super::numbers::idx(widest)
             );
             rep.warning(&format!("--until-ci: {why}"));
             break (summary, stop(why, false));
         }
         rep.note(&format!(
             "until-ci: the widest interval is {} (target {}) at {} variants; doubling to {}",
-            super::report::idx(widest),
+            super::numbers::idx(widest),
             crate::sweep::design::short(until.ci),
             spec.len(),
             next.len()

@@ -177,13 +177,25 @@ fn bench_sensitivity(repeats: usize, json: bool) -> Result<()> {
             .map(|(name, s)| format!("{name} {s:.1} s"))
             .collect();
         outln!(
-            "given-data estimators on {:.0e} rows x {} factors x {} resamples ({} threads): {}",
+            "given-data estimators on {:.0e} rows x {} factors x {} resamples (median of {}, {} threads): {}",
             g.rows as f64,
             g.factors,
             g.resamples,
+            g.repeats,
             g.threads,
             each.join(", ")
         );
+        if !g.cpu_seconds.is_empty() {
+            let cpu: Vec<String> = g
+                .cpu_seconds
+                .iter()
+                .map(|(name, s)| format!("{name} {s:.1} s"))
+                .collect();
+            outln!(
+                "  CPU time of all threads (what each costs however busy the machine is): {}",
+                cpu.join(", ")
+            );
+        }
     }
     Ok(())
 }

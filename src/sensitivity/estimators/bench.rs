@@ -32,6 +32,38 @@ pub fn synthetic(rows: usize, factors: usize, seed: u64) -> (Vec<f64>, Vec<f64>)
 /// bootstrap resamples (all factors, one output), in the order RBD-FAST, delta, PAWN,
 /// HDMR (first order), RSA (split at the output's median).
 pub fn bench_given_data(rows: usize, factors: usize, resamples: usize) -> Vec<(String, f64)> {
+    bench_given_data_cpu(rows, factors, resamples)
+        .into_iter()
+        .map(|t| (t.name, t.wall_s))
+        .collect()
+}
+
+/// One estimator's time: wall clock, and the CPU time of the whole process over it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EstimatorTime {
+    pub name: String,
+    pub wall_s: f64,
+    /// User + system seconds of every thread (Linux; `None` elsewhere). On a shared
+    /// machine the wall clock counts the other processes' turns too; the CPU time does
+    /// not, and with every thread busy it bounds the wall time on an idle machine.
+    pub cpu_s: Option<f64>,
+}
+
+/// User + system CPU seconds of this process so far, from `/proc/self/stat` (clock ticks
+/// of 1/100 s, Linux's USER_HZ on every architecture it runs on).
+fn process_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The command name may hold spaces; the fields after its closing parenthesis don't.
+    let rest = &stat[stat.rfind(')')? + 1..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    // utime and stime are fields 14 and 15 of the line, 12 and 13 after the name.
+    let utime: f64 = fields.get(11)?.parse().ok()?;
+    let stime: f64 = fields.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
+
+/// [`bench_given_data`] with the CPU time of each estimator.
+pub fn bench_given_data_cpu(rows: usize, factors: usize, resamples: usize) -> Vec<EstimatorTime> {
     let (x, y) = synthetic(rows, factors, 1);
     let Ok(inputs) = Inputs::new("bench", &x, factors) else {
         return Vec::new();
@@ -47,17 +79,19 @@ pub fn bench_given_data(rows: usize, factors: usize, resamples: usize) -> Vec<(S
     let pass: Vec<bool> = y.iter().map(|&v| v <= median).collect();
     let mut out = Vec::new();
     let mut time = |name: &str, f: &dyn Fn() -> bool| {
+        let cpu = process_cpu_s();
         let t = Instant::now();
         let ok = f();
-        let s = t.elapsed().as_secs_f64();
-        out.push((
-            if ok {
+        let wall_s = t.elapsed().as_secs_f64();
+        out.push(EstimatorTime {
+            name: if ok {
                 name.to_string()
             } else {
                 format!("{name} (failed)")
             },
-            s,
-        ));
+            wall_s,
+            cpu_s: cpu.zip(process_cpu_s()).map(|(a, b)| b - a),
+        });
     };
     time("rbd-fast", &|| {
         rbd_fast::analyse(&inputs, &y, &rbd_fast::RbdOptions::default(), &boot).is_ok()

@@ -398,7 +398,7 @@ pub fn analyse(x: &Inputs, y: &[f64], boot: &Bootstrap) -> Result<IndexTable, Es
         x,
         y,
         50,
-        "the class densities need at least 50 rows; a few thousand give stable indices",
+        "the class densities need at least 50; sweep more rows (a few thousand give stable indices)",
     )?;
     let k = x.factors();
     let mut values = Vec::with_capacity(k);

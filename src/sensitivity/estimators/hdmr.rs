@@ -445,7 +445,7 @@ pub fn analyse(
         x,
         y,
         300,
-        "HDMR needs at least 300 rows (SALib's minimum)",
+        "300 is SALib's minimum; sweep more rows (an lhs design of count = 1000 or more)",
     )?;
     let n = y.len();
     let (mut lo, mut width) = (Vec::with_capacity(d), Vec::with_capacity(d));
