@@ -3,6 +3,8 @@
 //! 8 factors x 4096 base points (a Sobol G-function output, no model runs). (2) The whole
 //! `elevib sensitivity DIR` path on a synthetic results folder of about 1.3e6 rows
 //! (2^17 base points x 10 rows), written to a temporary folder and removed afterwards.
+//! (3) Each given-data estimator (RBD-FAST, delta, PAWN, HDMR, regional sensitivity) on
+//! 1e6 rows x 10 factors with 1000 bootstrap resamples (median of the repeats).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -12,6 +14,7 @@ use serde::Serialize;
 
 use super::analyse::analyse;
 use super::dir::{analyse_dir, DirOptions};
+use super::estimators::bench::EstimatorTime;
 use super::samples::evaluate;
 use super::settings::Settings;
 use crate::error::Error;
@@ -45,11 +48,31 @@ pub struct FolderBench {
     pub total_s: f64,
 }
 
-/// Both benchmarks.
+/// Figures of the given-data benchmark.
+#[derive(Debug, Clone, Serialize)]
+pub struct GivenDataBench {
+    pub rows: usize,
+    pub factors: usize,
+    pub resamples: usize,
+    pub threads: usize,
+    /// Runs of each estimator; the seconds are their median.
+    pub repeats: usize,
+    /// Seconds per estimator, in the order RBD-FAST, delta, PAWN, HDMR, RSA.
+    pub seconds: Vec<(String, f64)>,
+    /// CPU seconds (all threads) per estimator, the same order; empty off Linux. What
+    /// the estimator costs whatever else the machine runs.
+    pub cpu_seconds: Vec<(String, f64)>,
+}
+
+/// The size of the given-data benchmark: rows, factors, bootstrap resamples.
+pub const GIVEN_DATA_SIZE: (usize, usize, usize) = (1_000_000, 10, 1000);
+
+/// Every benchmark.
 #[derive(Debug, Clone, Serialize)]
 pub struct Bench {
     pub bootstrap: Vec<BootstrapBench>,
     pub folder: Option<FolderBench>,
+    pub given_data: Option<GivenDataBench>,
 }
 
 /// Sobol' G-function (Saltelli & Sobol 1995): prod (|4 x - 2| + a) / (1 + a).
@@ -255,7 +278,37 @@ pub fn folder(scratch: &Path, resamples: usize) -> Result<FolderBench, Error> {
     })
 }
 
-/// Both benchmarks (`folder_bench = false` skips the ~300 MB file).
+/// Each given-data estimator on `rows x factors` with `resamples` resamples, the median
+/// of `repeats` runs.
+pub fn given_data(rows: usize, factors: usize, resamples: usize, repeats: usize) -> GivenDataBench {
+    let runs: Vec<Vec<EstimatorTime>> = (0..repeats.max(1))
+        .map(|_| super::estimators::bench::bench_given_data_cpu(rows, factors, resamples))
+        .collect();
+    let of = |i: usize, f: fn(&EstimatorTime) -> Option<f64>| {
+        let v: Vec<f64> = runs.iter().filter_map(|r| r.get(i).and_then(f)).collect();
+        (!v.is_empty()).then(|| median(v))
+    };
+    let mut seconds = Vec::new();
+    let mut cpu_seconds = Vec::new();
+    for (i, t) in runs[0].iter().enumerate() {
+        seconds.push((t.name.clone(), of(i, |t| Some(t.wall_s)).unwrap_or(0.0)));
+        if let Some(c) = of(i, |t| t.cpu_s) {
+            cpu_seconds.push((t.name.clone(), c));
+        }
+    }
+    GivenDataBench {
+        rows,
+        factors,
+        resamples,
+        threads: rayon::current_num_threads(),
+        repeats: repeats.max(1),
+        seconds,
+        cpu_seconds,
+    }
+}
+
+/// Every benchmark (`folder_bench = false` skips the ~300 MB file and the 1e6-row
+/// given-data runs).
 pub fn run(repeats: usize, folder_bench: bool) -> Result<Bench, Error> {
     let bootstrap = vec![
         bootstrap(4096, 1000, false, repeats)?,
@@ -268,5 +321,11 @@ pub fn run(repeats: usize, folder_bench: bool) -> Result<Bench, Error> {
     } else {
         None
     };
-    Ok(Bench { bootstrap, folder })
+    let (rows, factors, resamples) = GIVEN_DATA_SIZE;
+    let given_data = folder_bench.then(|| given_data(rows, factors, resamples, repeats));
+    Ok(Bench {
+        bootstrap,
+        folder,
+        given_data,
+    })
 }
