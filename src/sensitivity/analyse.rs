@@ -6,7 +6,7 @@
 use super::indices::OutputAnalysis;
 use super::method::AnalysisMethod;
 use super::samples::Samples;
-use super::settings::Settings;
+use crate::sweep::analysis::Settings;
 use super::tables::{self, design_values, Output};
 use super::{morris, sobol};
 use crate::error::Error;

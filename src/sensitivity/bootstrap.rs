@@ -2,7 +2,7 @@
 //! stream that depends on (seed, resample) only, weighted means of per-unit terms, and
 //! the intervals' quantiles.
 
-use super::settings::Settings;
+use crate::sweep::analysis::Settings;
 use crate::sweep::design::{hash, SplitMix64};
 
 const DOMAIN_BOOTSTRAP: u64 = 0x424F_4F54_5354_5250; // "BOOTSTRP"

@@ -12,7 +12,7 @@ use super::analyse::{analyse_request, Request};
 use super::method::AnalysisMethod;
 use super::read;
 use super::result::{Convergence, DesignInfo, Factor, Failure, GroupInfo, MetricResult, Timing};
-use super::settings::{check_metric, Settings};
+use crate::sweep::analysis::{check_metric, Settings};
 use super::summary::{summarise, Summary, FIX_BELOW};
 use crate::error::Error;
 use crate::excitation::Scenario;

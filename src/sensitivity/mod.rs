@@ -15,7 +15,8 @@
 //! or a Morris trajectory that holds one is excluded whole, and the report says how many
 //! and why.
 
-//! Files, each importing only those before it: `settings`, `samples`, `indices` (the
+//! Files, each importing only those before it (the settings of an analysis are
+//! `sweep::analysis`, which a sweep file's `[sensitivity]` table fills): `samples`, `indices` (the
 //! estimates of one output), `bootstrap`, `sobol` and `morris` (the estimators),
 //! `analyse` (the dispatch by method), `read` (a sweep's `variants.csv`), `result` (what
 //! `sensitivity.json` holds), `report` and `plot` (its markdown and SVGs), `dir` (a sweep
@@ -37,7 +38,6 @@ pub mod report;
 mod report_tables;
 pub mod result;
 mod samples;
-mod settings;
 pub mod sobol;
 pub mod summary;
 pub mod tables;
@@ -51,7 +51,7 @@ pub use indices::{
 };
 pub use method::AnalysisMethod;
 pub use samples::{evaluate, Samples, FAILURES_SHOWN};
-pub use settings::{check_metric, default_metrics, Settings, MAX_BOOTSTRAP};
+pub use crate::sweep::analysis::{check_metric, default_metrics, Settings, MAX_BOOTSTRAP};
 
 #[cfg(test)]
 mod tests;

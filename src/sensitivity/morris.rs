@@ -15,7 +15,7 @@ use super::indices::{
 };
 use super::method::AnalysisMethod;
 use super::samples::Samples;
-use super::settings::Settings;
+use crate::sweep::analysis::Settings;
 use crate::sweep::design::Design;
 
 /// Elementary effects of one output, `ee[t * k + i]` for the usable trajectories, and

@@ -12,7 +12,7 @@ use super::indices::{
 };
 use super::method::AnalysisMethod;
 use super::samples::Samples;
-use super::settings::Settings;
+use crate::sweep::analysis::Settings;
 use crate::sweep::design::Design;
 
 /// Index layout: S1 (k), ST (k), S2 (k (k - 1) / 2 when second order), sum of S1; and

@@ -16,7 +16,7 @@ use super::indices::{
 };
 use super::method::AnalysisMethod;
 use super::samples::Samples;
-use super::settings::Settings;
+use crate::sweep::analysis::Settings;
 use crate::error::Error;
 use crate::limits::Limit;
 use crate::sweep::design::Design;

@@ -8,6 +8,7 @@
 //! [`merge`] joins the shards of one sweep, [`dry_run`] describes one, and
 //! [`results`] owns every file a folder holds. Nothing here prints.
 
+pub mod analysis;
 pub mod batches;
 pub mod complete;
 pub mod dedupe;

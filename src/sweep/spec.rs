@@ -67,7 +67,7 @@ pub struct SweepSpec {
     pub scenarios: Vec<Scenario>,
     pub design: Design,
     /// `[sensitivity]`: what the analysis of a saltelli / morris sweep reports.
-    pub analysis: crate::sensitivity::Settings,
+    pub analysis: super::analysis::Settings,
     /// SHA-256 of the sweep file's bytes (shards must agree on it).
     pub hash: String,
     pub source: PathBuf,
@@ -523,10 +523,10 @@ fn parse_groups(
 }
 
 /// `[sensitivity]`: metrics (checked against `Metrics::COLUMNS`), bootstrap, confidence, seed.
-fn parse_sensitivity(t: &toml::Table) -> Result<crate::sensitivity::Settings, Error> {
+fn parse_sensitivity(t: &toml::Table) -> Result<super::analysis::Settings, Error> {
     let place = "[sensitivity]";
     check_keys(t, SENSITIVITY_KEYS, place)?;
-    let mut s = crate::sensitivity::Settings::default();
+    let mut s = super::analysis::Settings::default();
     if let Some(v) = t.get("metrics") {
         let arr = v.as_array().ok_or_else(|| {
             usage(format!(
@@ -537,7 +537,7 @@ fn parse_sensitivity(t: &toml::Table) -> Result<crate::sensitivity::Settings, Er
             .iter()
             .map(|m| match m {
                 toml::Value::String(name) => {
-                    crate::sensitivity::check_metric(name).map(|c| c.name.to_string())
+                    super::analysis::check_metric(name).map(|c| c.name.to_string())
                 }
                 other => Err(usage(format!("{place}: metric {other} must be a string"))),
             })
@@ -666,7 +666,7 @@ impl SweepSpec {
             .map_err(|e| usage(format!("{origin}: {e}")))?;
         // Any sweep can be analysed (the given-data methods take any sample).
         let analysis = match table.get("sensitivity") {
-            None => crate::sensitivity::Settings::default(),
+            None => super::analysis::Settings::default(),
             Some(toml::Value::Table(t)) => parse_sensitivity(t)?,
             Some(_) => return Err(usage(format!("{origin}: [sensitivity] must be a table"))),
         };

@@ -1,5 +1,6 @@
-//! How an analysis is run (metrics, bootstrap resamples, confidence level, seed) and
-//! which metric names it accepts.
+//! How a sensitivity analysis of a sweep is run (metrics, bootstrap resamples, confidence
+//! level, seed) and which metric names it accepts: the `[sensitivity]` table of a sweep
+//! file, read by the sweep layer and used by `sensitivity`.
 
 use crate::error::Error;
 use crate::metrics::{Column, Metrics};
