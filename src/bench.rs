@@ -49,16 +49,26 @@ impl Default for BenchSpec {
     }
 }
 
+/// Memory one variant of the batch holds (its parameters, prepared model and results:
+/// 86 kB measured at n = 5, from the peak RSS at 2 000 and 20 000 variants), per segment.
+const BYTES_PER_VARIANT_SEGMENT: u64 = 20_000;
+
 impl BenchSpec {
     /// Checks the segment count against the parameter registry (typed error naming
-    /// `hoistway.segments` and its range).
+    /// `hoistway.segments` and its range), and the batch's memory against the budget
+    /// before any of it is allocated.
     pub fn check(&self) -> Result<(), Error> {
         let mut p = Params::paper();
         p.set(
             "hoistway.segments",
             &crate::params::keys::Value::Int(self.segments as i64),
         )?;
-        Ok(())
+        crate::budget::check_memory(
+            &format!("bench --variants {}", self.variants),
+            self.variants as u64,
+            BYTES_PER_VARIANT_SEGMENT * u64::from(self.segments.max(5)),
+            "use fewer --variants",
+        )
     }
 }
 

@@ -1,19 +1,29 @@
-//! Budgets for the work a command starts without `--yes`. Valid parameters can still ask
-//! for hours (`hoistway.segments = 100`: ~40 s to prepare one model and tens of minutes
-//! to integrate it; a grid of 1e8 variants): `simulate` and `sweep` estimate the cost
-//! first and refuse, with exit code 2, anything over these budgets, saying what to
-//! change. The estimates are one-core CPU time on the project's 2-core dev box (Intel
-//! Xeon, KVM), from measured preparation and step costs; a faster machine only makes
-//! them conservative.
+//! Budgets for the work a command starts without `--yes`, and for the memory a command
+//! sized by a user's number may allocate. Valid parameters can still ask for hours
+//! (`hoistway.segments = 100`: seconds to prepare one model and tens of minutes to
+//! integrate it; a grid of 1e8 variants): `simulate` and `sweep` estimate the cost first
+//! and refuse, with exit code 2, anything over these budgets, saying what to change.
+//! Two cost models, both one-core CPU time: bounds for the one-model and one-run budgets
+//! (the kernel as first measured, conservative today, so a run is refused before it is
+//! long), and typical costs measured on the project's 2-core dev box (AMD EPYC, KVM) for
+//! a sweep's total, which is within 2x of what the sweeps in `sweeps/` take.
 //!
-//! - preparing one model (modes and complex modes, O(N^3.7) in the DOF count N = 4n + 6):
-//!   at most [`PREPARE_BUDGET_S`];
-//! - integrating one variant (steps x per-step cost of its slots x outputs): at most
-//!   [`RUN_BUDGET_S`];
+//! - preparing one model (modes and complex modes, growing steeply with the DOF count
+//!   N = 4n + 6): at most [`PREPARE_BUDGET_S`];
+//! - integrating one variant (integrated steps x per-step cost of its slots and outputs):
+//!   at most [`RUN_BUDGET_S`];
 //! - a whole sweep (or shard): at most [`SWEEP_BUDGET_S`] of CPU time in all, and at most
-//!   [`MAX_WITHOUT_YES`] variants in the design.
+//!   [`MAX_WITHOUT_YES`] variants in the design;
+//! - memory: an allocation sized by a user's number (`bench --variants`) at most
+//!   [`memory_budget`] (half the machine's memory); `--yes` does not pass it.
+//!
+//! A sweep's estimate covers every variant: its probes are spread over the whole shard
+//! (the first, middle and last variant and a hashed sample, so no period of alternating
+//! values hides from them), each variant's own `sim.duration` and fixed `sim.dt` scale
+//! its integration exactly, and the one-variant budget is checked at the design's worst
+//! corner (longest duration, smallest fixed step, most segments).
 
-use crate::error::{Error, SimError};
+use crate::error::{Error, SimError, UsageError};
 use crate::params::Params;
 use crate::simulate::Prepared;
 use crate::sweep::shard::Shard;
@@ -28,6 +38,9 @@ pub const RUN_BUDGET_S: f64 = 60.0;
 /// A whole sweep or shard, CPU-seconds (10 CPU-hours).
 pub const SWEEP_BUDGET_S: f64 = 36_000.0;
 
+/// Bounds of one model's preparation and one run's integration, for the one-run
+/// budgets: the kernel as first measured (Intel Xeon KVM box), conservative by 3-20x on
+/// the code and machine of today, so a budget refuses a run before it is long.
 /// Preparation of the paper model (n = 5, 26 DOFs), s.
 const PREPARE_S_N5: f64 = 1.5e-3;
 /// Growth of the preparation with the DOF count (fitted to 1.5 ms at n = 5, 0.5 s at
@@ -36,17 +49,49 @@ const PREPARE_EXPONENT: f64 = 3.73;
 /// Per-step cost: fixed part and part per slot x output, s.
 const STEP_S: f64 = 0.5e-6;
 const STEP_S_PER_SLOT_OUTPUT: f64 = 0.7e-9;
+/// What a sweep's total is estimated with: typical costs measured on the AMD EPYC 2-core
+/// KVM box (one core). Preparation: 0.26 ms, 45 ms, 0.37 s and 1.8 s at n = 5, 20, 40
+/// and 80.
+const TYPICAL_PREPARE_S_N5: f64 = 0.3e-3;
+const TYPICAL_PREPARE_EXPONENT: f64 = 3.5;
+/// Integration per step with its metrics: 51 ns, 0.46, 0.93, 1.7, 4.1 and 7.5 us at
+/// n = 5, 20, 30, 40, 60 and 80 (slots x outputs from 550 to 200 000; the fixed part
+/// includes what a combined scenario adds).
+const TYPICAL_STEP_S: f64 = 40e-9;
+const TYPICAL_STEP_S_PER_SLOT_OUTPUT: f64 = 41e-12;
+/// Variants probed (prepared) for a sweep's estimate, at most, and the preparation time
+/// the probes may take together, s.
+const PROBES: usize = 24;
+const PROBE_BUDGET_S: f64 = 0.5;
+/// Up to this many variants the estimate reads every variant's own duration, step and
+/// segment count, and counts the deduplicated work; beyond, a sample of
+/// [`SAMPLED_VARIANTS`] stands for them.
+const EVERY_VARIANT: u64 = 200_000;
+const SAMPLED_VARIANTS: u64 = 100_000;
 
-/// Estimated preparation of one model with `segments` per rope, s.
+/// The bound of one model's preparation with `segments` per rope, s.
 pub fn prepare_seconds(segments: u64) -> f64 {
     let dofs = 4.0 * segments as f64 + 6.0;
     PREPARE_S_N5 * (dofs / 26.0).powf(PREPARE_EXPONENT)
 }
 
-/// Estimated integration of a prepared variant, s.
+/// The bound of a prepared variant's integration, s.
 pub fn run_seconds(p: &Prepared) -> f64 {
     let l = p.reduced.layout();
     p.grid.steps as f64 * (STEP_S + STEP_S_PER_SLOT_OUTPUT * (l.slots * l.outputs) as f64)
+}
+
+/// The typical preparation of one model with `segments` per rope, s.
+pub fn typical_prepare_seconds(segments: u64) -> f64 {
+    let dofs = 4.0 * segments as f64 + 6.0;
+    TYPICAL_PREPARE_S_N5 * (dofs / 26.0).powf(TYPICAL_PREPARE_EXPONENT)
+}
+
+/// The typical integration of a prepared variant, s.
+pub fn typical_run_seconds(p: &Prepared) -> f64 {
+    let l = p.reduced.layout();
+    p.grid.integrated() as f64
+        * (TYPICAL_STEP_S + TYPICAL_STEP_S_PER_SLOT_OUTPUT * (l.slots * l.outputs) as f64)
 }
 
 /// Human duration.
@@ -60,6 +105,48 @@ pub fn show_seconds(s: f64) -> String {
     } else {
         format!("{:.1} h", s / 3600.0)
     }
+}
+
+/// Human bytes.
+pub fn show_bytes(b: f64) -> String {
+    if b < 1e6 {
+        format!("{:.0} kB", b / 1e3)
+    } else if b < 1e9 {
+        format!("{:.0} MB", b / 1e6)
+    } else {
+        format!("{:.1} GB", b / 1e9)
+    }
+}
+
+/// The memory an allocation sized by a user's number may take: half the machine's
+/// physical memory (`MemTotal`), or 4 GB where that cannot be read.
+pub fn memory_budget() -> u64 {
+    let total = std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| {
+        t.lines()
+            .find_map(|l| l.strip_prefix("MemTotal:"))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+    });
+    total.map_or(4_000_000_000, |kb| kb.saturating_mul(1024) / 2)
+}
+
+/// Refuses `count` items of `bytes_each` beyond [`memory_budget`]: `what` names the
+/// number (`bench --variants 100000000`), `advice` what to do instead.
+pub fn check_memory(what: &str, count: u64, bytes_each: u64, advice: &str) -> Result<(), Error> {
+    let need = count.saturating_mul(bytes_each);
+    let budget = memory_budget();
+    if need > budget {
+        return Err(SimError::OverMemory {
+            what: what.to_string(),
+            needed: show_bytes(need as f64),
+            budget: show_bytes(budget as f64),
+            advice: format!(
+                "{advice} (at most about {} fit)",
+                budget / bytes_each.max(1)
+            ),
+        }
+        .into());
+    }
+    Ok(())
 }
 
 fn prepare_advice() -> String {
@@ -115,71 +202,221 @@ pub struct SweepEstimate {
     pub variants: u64,
     /// The largest `hoistway.segments` of the design.
     pub max_segments: u64,
+    /// The bound of preparing the largest model of the design.
     pub prepare_s: f64,
-    /// The largest integration estimate among the probed variants.
+    /// The bound of the longest integration of one variant: the largest of the probes'
+    /// and of the design's worst corner.
     pub run_s: f64,
+    /// The typical integration of a variant (the probes' mean).
+    pub mean_run_s: f64,
+    /// Every computed variant prepared and integrated at typical costs, copies free.
     pub total_s: f64,
+}
+
+/// The design's `[min, max]` of an axis `key`, if it is one.
+fn axis_span(spec: &SweepSpec, key: &str) -> Option<[f64; 2]> {
+    spec.design
+        .axes()
+        .iter()
+        .find(|a| a.key == key)
+        .map(|a| a.values.span())
 }
 
 /// The largest segment count any variant of the sweep has.
 fn max_segments(spec: &SweepSpec) -> u64 {
     let base = u64::from(spec.base.hoistway.segments);
-    spec.design
-        .axes()
-        .iter()
-        .find(|a| a.key == "hoistway.segments")
-        .map_or(base, |a| a.values.span()[1] as u64)
+    axis_span(spec, "hoistway.segments").map_or(base, |s| s[1] as u64)
 }
 
-/// Estimates a sweep's cost: preparation from the largest segment count, integration
-/// from preparing the first, middle and last variant of the shard (only the first when
-/// one preparation is slow); every variant counted as a model of its own.
-pub fn estimate_sweep(spec: &SweepSpec, shard: Option<Shard>) -> SweepEstimate {
-    let shard = Shard::of(shard);
-    let variants = shard.len(spec.len());
-    let max_segments = max_segments(spec);
-    let prepare_s = prepare_seconds(max_segments);
-    let mut run_s: f64 = 0.0;
-    if variants > 0 && prepare_s <= PREPARE_BUDGET_S {
-        let picks: &[u64] = if prepare_s < 0.1 {
-            &[0, variants / 2, variants - 1]
-        } else {
-            &[0]
+/// A hashed position in `0..len` (splitmix64): probes no period of the design aligns with.
+fn hashed(i: u64, len: u64) -> u64 {
+    let mut z = i.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    (z ^ (z >> 31)) % len.max(1)
+}
+
+/// One probed variant: its duration, step, integration bound and typical integration.
+struct Probe {
+    duration: f64,
+    dt: f64,
+    run_s: f64,
+    typical_s: f64,
+}
+
+/// The probes of a shard: positions first, middle, last and hashed ones, prepared.
+fn probes(
+    spec: &SweepSpec,
+    shard: Shard,
+    variants: u64,
+    count: usize,
+) -> (Vec<Probe>, Vec<Params>) {
+    let mut at = vec![0, variants / 2, variants.saturating_sub(1)];
+    at.extend((0..count.saturating_sub(3) as u64).map(|i| hashed(i, variants)));
+    at.truncate(count.max(1));
+    at.sort_unstable();
+    at.dedup();
+    let mut out = Vec::new();
+    let mut params = Vec::new();
+    for i in at {
+        let Some((vals, sc)) = spec.point(shard.id(i)) else {
+            continue;
         };
-        for &i in picks {
-            let Some((vals, sc)) = spec.point(shard.id(i)) else {
-                continue;
-            };
-            let Ok(p) = spec.params(&vals, sc) else {
-                continue;
-            };
-            if let Ok(prep) = Prepared::new(&p) {
-                run_s = run_s.max(run_seconds(&prep));
-            }
+        let Ok(p) = spec.params(&vals, sc) else {
+            continue;
+        };
+        if let Ok(prep) = Prepared::new(&p) {
+            out.push(Probe {
+                duration: p.sim.duration,
+                dt: prep.grid.dt,
+                run_s: run_seconds(&prep),
+                typical_s: typical_run_seconds(&prep),
+            });
+            params.push(p);
         }
     }
-    SweepEstimate {
+    (out, params)
+}
+
+/// The longest integration a variant of the design can have: the most expensive probe
+/// moved to the design's longest `sim.duration`, smallest fixed `sim.dt` and most
+/// segments (prepared where it can be, else scaled).
+fn worst_corner(spec: &SweepSpec, probes: &[Probe], params: &[Params]) -> f64 {
+    let Some((i, worst)) = probes
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.run_s.total_cmp(&b.1.run_s))
+    else {
+        return 0.0;
+    };
+    let mut p = params[i];
+    let duration = axis_span(spec, "sim.duration").map(|s| s[1]);
+    let dt = axis_span(spec, "sim.dt").map(|s| s[0]);
+    if let Some(d) = duration {
+        let _ = p.set_f64("sim.duration", d);
+    }
+    if let Some(d) = dt {
+        let _ = p.set_f64("sim.dt", d);
+    }
+    if let Some(n) = axis_span(spec, "hoistway.segments").map(|s| s[1]) {
+        let _ = p.set_f64("hoistway.segments", n);
+    }
+    let scaled = worst.run_s
+        * duration.map_or(1.0, |d| d / worst.duration).max(1.0)
+        * dt.map_or(1.0, |d| worst.dt / d).max(1.0);
+    match Prepared::new(&p) {
+        Ok(prep) => run_seconds(&prep).max(worst.run_s),
+        Err(_) => scaled,
+    }
+}
+
+/// The index of axis `key` among the design's keys.
+fn key_index(spec: &SweepSpec, key: &str) -> Option<usize> {
+    spec.design.keys().iter().position(|k| *k == key)
+}
+
+/// Σ over the shard's variants (all of them, or a sample scaled up) of each one's
+/// preparation and integration: its own duration and fixed step scale the probes' mean
+/// cost per simulated second.
+fn total_over_variants(spec: &SweepSpec, shard: Shard, variants: u64, probes: &[Probe]) -> f64 {
+    let n = probes.len().max(1) as f64;
+    let per_s = probes.iter().map(|p| p.typical_s / p.duration).sum::<f64>() / n;
+    let per_s_dt = probes
+        .iter()
+        .map(|p| p.typical_s / p.duration * p.dt)
+        .sum::<f64>()
+        / n;
+    let (kd, kt, ks) = (
+        key_index(spec, "sim.duration"),
+        key_index(spec, "sim.dt"),
+        key_index(spec, "hoistway.segments"),
+    );
+    let base = &spec.base;
+    let cost = |vals: &[f64]| {
+        let duration = kd.map_or(base.sim.duration, |k| vals[k]);
+        let run = match kt {
+            Some(k) => duration * per_s_dt / vals[k],
+            None => duration * per_s,
+        };
+        let segments = ks.map_or(u64::from(base.hoistway.segments), |k| vals[k] as u64);
+        typical_prepare_seconds(segments) + run
+    };
+    if kd.is_none() && kt.is_none() && ks.is_none() {
+        return variants as f64 * cost(&[]);
+    }
+    let (picks, scale) = if variants <= EVERY_VARIANT {
+        (variants, 1.0)
+    } else {
+        (SAMPLED_VARIANTS, variants as f64 / SAMPLED_VARIANTS as f64)
+    };
+    let mut sum = 0.0;
+    for j in 0..picks {
+        let i = if scale > 1.0 { hashed(j, variants) } else { j };
+        if let Some((vals, _)) = spec.point(shard.id(i)) {
+            sum += cost(&vals);
+        }
+    }
+    sum * scale
+}
+
+/// Estimates a sweep's cost (see the module's docs); `dedupe`: identical variants are
+/// integrated once (counted when the shard is small enough to count).
+pub fn estimate_sweep(spec: &SweepSpec, shard: Option<Shard>, dedupe: bool) -> SweepEstimate {
+    let shard_of = Shard::of(shard);
+    let variants = shard_of.len(spec.len());
+    let max_segments = max_segments(spec);
+    let prepare_s = prepare_seconds(max_segments);
+    let mut e = SweepEstimate {
         variants,
         max_segments,
         prepare_s,
-        run_s,
-        total_s: variants as f64 * (prepare_s + run_s),
+        run_s: 0.0,
+        mean_run_s: 0.0,
+        total_s: variants as f64 * prepare_s,
+    };
+    if variants == 0 || prepare_s > PREPARE_BUDGET_S {
+        return e;
     }
+    let count = ((PROBE_BUDGET_S / prepare_s) as usize).clamp(1, PROBES);
+    let (probes, params) = probes(spec, shard_of, variants, count);
+    if probes.is_empty() {
+        return e;
+    }
+    e.run_s = worst_corner(spec, &probes, &params)
+        .max(probes.iter().map(|p| p.run_s).fold(0.0, f64::max));
+    e.mean_run_s = probes.iter().map(|p| p.typical_s).sum::<f64>() / probes.len() as f64;
+    let total = total_over_variants(spec, shard_of, variants, &probes);
+    let computed = if dedupe {
+        crate::sweep::dedupe::count(spec, shard, EVERY_VARIANT)
+            .map_or(1.0, |(c, k)| c as f64 / (c + k).max(1) as f64)
+    } else {
+        1.0
+    };
+    e.total_s = total * computed;
+    e
 }
 
 /// Refuses a sweep of more than [`MAX_WITHOUT_YES`] variants (without `--yes`).
 pub fn check_sweep_size(total: u64) -> Result<(), Error> {
     if total > MAX_WITHOUT_YES {
-        return Err(Error::Usage(format!(
-            "the sweep has {total} variants (more than {MAX_WITHOUT_YES}); pass --yes to run it anyway"
-        )));
+        return Err(UsageError::Needs {
+            flag: "--yes".into(),
+            needs: format!(
+                "is needed for a sweep of {total} variants (more than {MAX_WITHOUT_YES}); pass it to run the sweep anyway"
+            ),
+        }
+        .into());
     }
     Ok(())
 }
 
 /// Refuses a sweep over any budget (without `--yes`).
-pub fn check_sweep(spec: &SweepSpec, shard: Option<Shard>) -> Result<SweepEstimate, Error> {
-    let e = estimate_sweep(spec, shard);
+pub fn check_sweep(
+    spec: &SweepSpec,
+    shard: Option<Shard>,
+    dedupe: bool,
+) -> Result<SweepEstimate, Error> {
+    let e = estimate_sweep(spec, shard, dedupe);
     if e.prepare_s > PREPARE_BUDGET_S {
         return Err(SimError::OverBudget {
             what: format!(
@@ -195,7 +432,7 @@ pub fn check_sweep(spec: &SweepSpec, shard: Option<Shard>) -> Result<SweepEstima
     }
     if e.run_s > RUN_BUDGET_S {
         return Err(SimError::OverBudget {
-            what: "integrating one variant".into(),
+            what: "integrating one variant (the design's longest)".into(),
             estimate: show_seconds(e.run_s),
             budget: show_seconds(RUN_BUDGET_S),
             advice: RUN_ADVICE.into(),
@@ -205,9 +442,9 @@ pub fn check_sweep(spec: &SweepSpec, shard: Option<Shard>) -> Result<SweepEstima
     if e.total_s > SWEEP_BUDGET_S {
         return Err(SimError::OverBudget {
             what: format!(
-                "the sweep ({} variants x {} each)",
+                "the sweep ({} variants, {} each on average)",
                 e.variants,
-                show_seconds(e.prepare_s + e.run_s)
+                show_seconds(e.total_s / e.variants.max(1) as f64)
             ),
             estimate: format!("{} of CPU time", show_seconds(e.total_s)),
             budget: show_seconds(SWEEP_BUDGET_S),

@@ -43,7 +43,8 @@ impl Unknown {
     pub fn parse(text: &str) -> Result<Unknown, Error> {
         let bad = || {
             Error::Usage(format!(
-                "malformed unknown `{text}`: expected key=min:max, e.g. hoistway.travel=20:200"
+                "malformed unknown `{}`: expected key=min:max, e.g. hoistway.travel=20:200",
+                crate::error::shown(text)
             ))
         };
         let (key, range) = text.split_once('=').ok_or_else(bad)?;

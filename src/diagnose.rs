@@ -159,6 +159,33 @@ pub fn blame(p: &Params, e: ModelError) -> ModelError {
     }
 }
 
+/// The key behind a failure of `p` that `works` notices: the first of the keys furthest
+/// from the paper preset (at most [`MAX_TRIES`]) whose preset value makes `works` hold,
+/// in words; else the key furthest from the preset.
+pub fn cause_of(p: &Params, works: impl Fn(&Params) -> bool) -> Option<String> {
+    let preset = Params::paper();
+    let list = suspects(p, &preset, |_| true);
+    for s in list.iter().take(MAX_TRIES) {
+        let Some(spec) = registry().iter().find(|r| r.key == s.key) else {
+            continue;
+        };
+        let mut q = *p;
+        copy_key(spec, &preset, &mut q);
+        if q.validate().is_ok() && works(&q) {
+            return Some(format!(
+                "caused by `{}` = {}: with the paper preset's {} it runs",
+                s.key, s.value, s.reference
+            ));
+        }
+    }
+    list.first().map(|s| {
+        format!(
+            "no single key explains it; the value furthest from the paper preset is `{}` = {} (preset {})",
+            s.key, s.value, s.reference
+        )
+    })
+}
+
 /// The first non-finite scalar metric or per-section stress.
 pub fn first_non_finite(m: &Metrics) -> Option<(String, f64)> {
     for (c, v) in Metrics::COLUMNS.iter().zip(m.values()) {

@@ -1,24 +1,38 @@
 //! The library's typed errors. Each variant carries the offending key or value and says
 //! what would be valid; `Error::exit_code` maps them to the CLI's exit codes. A variant of
 //! a batch that fails does not fail the batch: its [`VariantError`] says in which phase
-//! and becomes the text of its row's `error` cell.
+//! and becomes the text of its row's `error` cell. A value a user gave is echoed through
+//! [`shown`], so a 300-digit number or a 120 KB string comes back cut short.
 
 use std::sync::Arc;
 
 use thiserror::Error;
 
+/// The most characters of a user's value an error message echoes.
+pub const MAX_ECHO: usize = 100;
+
+/// `text` as echoed in messages: cut to [`MAX_ECHO`] characters, saying how long it was.
+pub fn shown(text: &str) -> String {
+    let n = text.chars().count();
+    if n <= MAX_ECHO {
+        return text.to_string();
+    }
+    let head: String = text.chars().take(MAX_ECHO).collect();
+    format!("{head}... ({n} characters)")
+}
+
 /// A bad parameter, config file or override.
 #[derive(Debug, Error)]
 pub enum ParamError {
-    #[error("unknown key `{key}`; did you mean `{suggestion}`?")]
+    #[error("unknown key `{}`; did you mean `{suggestion}`?", shown(.key))]
     UnknownKey { key: String, suggestion: String },
-    #[error("invalid value {value} for `{key}`: expected {valid}")]
+    #[error("invalid value {} for `{key}`: expected {valid}", shown(.value))]
     Invalid {
         key: String,
         value: String,
         valid: String,
     },
-    #[error("`{key}` = {value} is not allowed here: need {valid}")]
+    #[error("`{key}` = {} is not allowed here: need {valid}", shown(.value))]
     Relation {
         key: String,
         value: String,
@@ -33,9 +47,9 @@ pub enum ParamError {
     },
     #[error("malformed TOML in {origin}: {message}")]
     Toml { origin: String, message: String },
-    #[error("malformed override `{text}`: expected key=value, e.g. car.load=0.5")]
+    #[error("malformed override `{}`: expected key=value, e.g. car.load=0.5", shown(.text))]
     MalformedSet { text: String },
-    #[error("unknown preset `{name}`; valid presets: {valid}")]
+    #[error("unknown preset `{}`; valid presets: {valid}", shown(.name))]
     UnknownPreset { name: String, valid: String },
     #[error("cannot read {path}")]
     Io {
@@ -43,6 +57,9 @@ pub enum ParamError {
         #[source]
         source: std::io::Error,
     },
+    /// An input file that is not read at all (a device, a FIFO, too large).
+    #[error(transparent)]
+    File(#[from] FileError),
 }
 
 /// A model that cannot be analysed (should not happen for validated parameters).
@@ -88,7 +105,7 @@ pub enum SimError {
     NoSteadyState,
     #[error("no excitation is enabled: enable one of excitation.eccentric.enabled, excitation.braking.enabled, excitation.rail.enabled or pass --scenario")]
     NoExcitation,
-    #[error("unknown scenario `{name}`; valid: {valid}")]
+    #[error("unknown scenario `{}`; valid: {valid}", shown(.name))]
     UnknownScenario { name: String, valid: String },
     #[error("the run needs {steps} steps (duration {duration} s at dt {dt:.3e} s); the limit is {limit}: raise sim.dt, set sim.f_cut, or shorten sim.duration")]
     TooManySteps {
@@ -110,6 +127,170 @@ pub enum SimError {
         budget: String,
         advice: String,
     },
+    /// More memory than the machine has would be needed (`--yes` does not pass this).
+    #[error("{what} needs about {needed} of memory, more than the {budget} elevib allows itself here: {advice}")]
+    OverMemory {
+        what: String,
+        needed: String,
+        budget: String,
+        advice: String,
+    },
+    /// A run error whose cause was found among the parameters (`crate::diagnose`).
+    #[error("{inner}; {cause}")]
+    Caused { inner: Box<SimError>, cause: String },
+}
+
+/// A flag, a key of an input file, or a combination of them that cannot be used as
+/// given: each names the flag or key, the value given (cut short by [`shown`]) and what
+/// would be valid. The CLI prints them; the exit code is 2.
+#[derive(Debug, Clone, Error)]
+pub enum UsageError {
+    /// A flag with a value it does not take (`--shard 3/2`, `--threads 0`).
+    #[error("{flag} `{}` is not valid: {valid}", shown(.value))]
+    Flag {
+        flag: String,
+        value: String,
+        valid: String,
+    },
+    /// A flag that needs another flag or value (`--plot` without `--scenario travel`).
+    #[error("{flag} {needs}")]
+    Needs { flag: String, needs: String },
+    /// A key a table of a file does not take.
+    #[error("unknown key `{}` in {place}; did you mean `{near}`? (valid: {valid})", shown(.key))]
+    UnknownKey {
+        place: String,
+        key: String,
+        near: String,
+        valid: String,
+    },
+    /// A key of a file whose value has the wrong type or is out of what it takes.
+    #[error("{place}: `{key}` = {} {valid}", shown(.value))]
+    Value {
+        place: String,
+        key: String,
+        value: String,
+        valid: String,
+    },
+    /// A file, or a part of one, that lacks what it needs or holds what cannot go
+    /// together (`give either values or min/max`).
+    #[error("{place}: {problem}")]
+    File { place: String, problem: String },
+}
+
+/// A file elevib was asked to read or write that it must not touch as asked: the path,
+/// what it is, and what would be valid.
+#[derive(Debug, Clone, Error)]
+pub enum FileError {
+    /// An output path that exists and is not a regular file (a symlink, FIFO, device or
+    /// folder): replacing it would destroy it, writing through it would write elsewhere.
+    #[error("{path} is a {kind}, not a regular file: elevib writes {role} only to a new path or over a regular file{hint}")]
+    NotRegular {
+        path: String,
+        kind: &'static str,
+        role: &'static str,
+        /// What to do instead (`; give - for standard output`), or nothing.
+        hint: &'static str,
+    },
+    /// An input that is not a regular file (a device or FIFO has no end to read to).
+    #[error(
+        "{path} is a {kind}, not a regular file: elevib reads {role} only from a regular file"
+    )]
+    NotRegularInput {
+        path: String,
+        kind: &'static str,
+        role: &'static str,
+    },
+    /// An input larger than elevib reads.
+    #[error("{path} is {size} bytes, more than elevib reads for {role} ({limit} bytes)")]
+    TooLarge {
+        path: String,
+        size: u64,
+        limit: u64,
+        role: &'static str,
+    },
+}
+
+/// A results folder, or a file of one, that cannot be used as asked: which folder or
+/// file, and what would be valid. Exit code 2.
+#[derive(Debug, Clone, Error)]
+pub enum FolderError {
+    /// Another live process holds the folder's lock.
+    #[error("{dir} is in use by another elevib run ({holder}); wait for it to finish or stop it (the lock goes with that process), or choose another --out")]
+    Locked { dir: String, holder: String },
+    /// A folder that exists and holds something, without `--force` or `--resume`.
+    #[error(
+        "results folder {dir} already exists; use --force to overwrite or --resume to continue"
+    )]
+    Exists { dir: String },
+    /// `--resume` of a folder that holds files but no manifest.
+    #[error("--resume: {dir} holds files ({present}) but no manifest.json, so it is not a sweep results folder; use --force to overwrite it or choose another --out")]
+    NotResults { dir: String, present: String },
+    /// The folder holds results of another sweep, shard or results format.
+    #[error("{what}: {dir} holds results of a different sweep: {}; {advice}", .differences.join("; "))]
+    OtherSweep {
+        what: &'static str,
+        dir: String,
+        differences: Vec<String>,
+        advice: &'static str,
+    },
+    /// The folder holds another shard.
+    #[error("--resume: {dir} holds shard {there} but this run asks for shard {here}; use the same --shard, or --force")]
+    OtherShard {
+        dir: String,
+        there: String,
+        here: String,
+    },
+    /// Rows of another build of elevib or another backend class would be mixed.
+    #[error("{what}: {made}; {now}: the rows would mix two builds or backends. Run it with the build and backend that made them, start over with --force, or pass --accept-build if you know the difference does not change the results (the manifest then says so)")]
+    OtherMaker {
+        what: String,
+        made: String,
+        now: String,
+    },
+    /// A file of the folder that is damaged, edited or not this sweep's.
+    #[error("{file}: {problem}")]
+    Damaged { file: String, problem: String },
+    /// A row of `variants.csv` or of the journal that fails verification.
+    #[error("{file} line {line}: {problem}")]
+    Row {
+        file: String,
+        line: u64,
+        problem: RowProblem,
+    },
+}
+
+/// What is wrong with one row of a results folder.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum RowProblem {
+    #[error("the row of variant {id} fails its check: it was edited, or comes from another sweep")]
+    Check { id: String },
+    #[error("not a row of this sweep (no check column)")]
+    NoCheck,
+    #[error("malformed row ({0})")]
+    Malformed(String),
+    #[error("a row cut short")]
+    CutShort,
+    #[error("variant {id} is outside the design ({total} variants)")]
+    OutsideDesign { id: u64, total: u64 },
+    #[error("variant {id} does not belong to shard {shard}")]
+    OtherShard { id: u64, shard: String },
+    #[error("variant {id} appears twice")]
+    Twice { id: u64 },
+    #[error("variant {want} is missing (the next row is {id})")]
+    Missing { want: u64, id: u64 },
+    #[error("variant {id} has `{key}` = {}, but the design's value there is {design}: the row is not the design's", shown(.value))]
+    NotDesign {
+        id: u64,
+        key: String,
+        value: String,
+        design: String,
+    },
+    #[error("variant {id} has scenario {}, but the design's is {design}: the row is not the design's", shown(.scenario))]
+    Scenario {
+        id: u64,
+        scenario: String,
+        design: String,
+    },
 }
 
 /// Anything the library can fail with.
@@ -121,6 +302,12 @@ pub enum Error {
     Model(#[from] ModelError),
     #[error(transparent)]
     Sim(#[from] SimError),
+    #[error(transparent)]
+    Invalid(#[from] UsageError),
+    #[error(transparent)]
+    File(#[from] FileError),
+    #[error(transparent)]
+    Folder(#[from] FolderError),
     #[error("{0}")]
     Usage(String),
     #[error("{context}")]
@@ -140,6 +327,7 @@ impl Error {
     /// 2 for bad input (the user can fix it), 1 for everything else.
     pub fn exit_code(&self) -> u8 {
         match self {
+            Error::Invalid(_) | Error::File(_) | Error::Folder(_) => 2,
             Error::Io { .. } | Error::Gpu(_) | Error::Stopped(_) => 1,
             Error::Param(_) | Error::Sim(_) | Error::Usage(_) => 2,
             Error::Model(_) => 2,

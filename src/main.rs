@@ -28,8 +28,40 @@ fn ensure_runtime_dir() {
     }
 }
 
+/// The longest error message printed: every value in it is echoed cut short already, this
+/// bounds the rest (a message a module built from a long input).
+const MAX_MESSAGE: usize = 4000;
+
+fn capped(text: String) -> String {
+    let n = text.chars().count();
+    if n <= MAX_MESSAGE {
+        return text;
+    }
+    let head: String = text.chars().take(MAX_MESSAGE).collect();
+    format!(
+        "{head}... (the message goes on for {} characters)",
+        n - MAX_MESSAGE
+    )
+}
+
+/// Help, version and argument errors from clap: printed where clap prints them, and a
+/// help text that cannot be written (`--help > /dev/full`) is a failure, not exit 0.
+fn clap_exit(e: clap::Error) -> ExitCode {
+    match e.print() {
+        Ok(()) => ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2)),
+        Err(w) if w.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::from(141),
+        Err(w) => {
+            errln!("error: cannot write to standard output: {w}");
+            ExitCode::from(1)
+        }
+    }
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return clap_exit(e),
+    };
     if matches!(cli.command, Command::Sweep(_) | Command::Bench(_)) {
         ensure_runtime_dir();
     }
@@ -42,11 +74,11 @@ fn main() -> ExitCode {
             {
                 // A reader that went away (`| head -1`) is no error to report.
                 if closed.0.kind() != std::io::ErrorKind::BrokenPipe {
-                    errln!("error: {e:#}");
+                    errln!("error: {}", capped(format!("{e:#}")));
                 }
                 return ExitCode::from(closed.exit_code());
             }
-            errln!("error: {e:#}");
+            errln!("error: {}", capped(format!("{e:#}")));
             let code = e
                 .chain()
                 .find_map(|c| c.downcast_ref::<elevib::Error>())

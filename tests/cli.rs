@@ -451,3 +451,70 @@ fn bench_names_the_cpu_and_reports_phases() {
         assert!(text.contains(&format!(" {phase} ")), "{phase} in {text}");
     }
 }
+
+/// Whether `text` holds a NaN or infinity as a word.
+fn has_non_finite(text: &str) -> bool {
+    text.split(|c: char| c.is_whitespace() || ",;:()[]{}=\"'".contains(c))
+        .map(|w| w.trim_matches(|c: char| c == '.' || c == '-' || c == '+'))
+        .any(|w| matches!(w.to_ascii_lowercase().as_str(), "nan" | "inf" | "infinity"))
+}
+
+#[test]
+fn no_nan_or_inf_is_printed_with_exit_0_and_the_error_names_the_key() {
+    for (set, key) in [
+        ("hoist_rope.diameter=4.9e-324", "hoist_rope.diameter"),
+        ("sheave.radius=1.797e308", "sheave.radius"),
+    ] {
+        for json in [false, true] {
+            let mut args = vec!["simulate", "--set", set];
+            if json {
+                args.push("--json");
+            }
+            let o = elevib(&args);
+            let out = String::from_utf8_lossy(&o.stdout).into_owned();
+            if o.status.success() {
+                assert!(!has_non_finite(&out), "{set}: exit 0 with {out}");
+            } else {
+                rejects(&args, &[key]);
+            }
+        }
+    }
+    // The step count that the stiff rubber asks for names the rubber.
+    rejects(
+        &["simulate", "--set", "machine.rubber_upper_c=1e10"],
+        &["steps", "machine.rubber_upper_c"],
+    );
+}
+
+#[test]
+fn echoed_values_are_cut_short() {
+    let digits = "9".repeat(300);
+    let long = "x".repeat(120_000);
+    for args in [
+        vec!["simulate", "--scenario", digits.as_str()],
+        vec!["simulate", "--scenario", long.as_str()],
+        vec!["simulate", "--set", long.as_str()],
+        vec!["simulate", "--set", &format!("car.load={digits}")],
+        vec!["calibrate", "--unknown", long.as_str()],
+    ] {
+        let o = elevib(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.len() < 400, "{} bytes: {}", err.len(), &err[..200]);
+        assert!(err.contains("characters)"), "{err}");
+    }
+}
+
+#[test]
+fn help_that_cannot_be_written_is_an_error() {
+    for args in [
+        &["--help"][..],
+        &["sweep", "--help"][..],
+        &["--version"][..],
+    ] {
+        let full = std::fs::File::create("/dev/full").unwrap();
+        let o = common::cmd(args).stdout(full).output().unwrap();
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+    }
+    assert!(elevib(&["--help"]).status.success());
+}

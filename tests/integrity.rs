@@ -1089,3 +1089,585 @@ fn terminal_and_json_outputs_carry_units_and_labels() {
         "{t}"
     );
 }
+
+// ---------------------------------------------------------------------------------------
+// The second round of attacks: the files around the results, the build and backend in
+// the identity, bounded input. Each reproducer of that round is a test below.
+
+/// A runs-in-a-second simulate with `extra` arguments.
+fn quick_sim(extra: &[&str]) -> Output {
+    let mut args = vec![
+        "simulate",
+        "--scenario",
+        "eccentric",
+        "--set",
+        "sim.duration=0.3",
+        "--set",
+        "sim.settle=0.1",
+    ];
+    args.extend_from_slice(extra);
+    elevib(&args)
+}
+
+/// Runs `sh -c script` with a memory limit (KiB of address space) and a time limit (s):
+/// an unbounded read or allocation ends in the limit, never on the test machine.
+fn limited(script: &str, kib: u64, secs: u64) -> Output {
+    let bin = env!("CARGO_BIN_EXE_elevib");
+    let mut child = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v {kib}; {}",
+            script.replace("ELEVIB", bin)
+        ))
+        .env_remove(elevib::io::failpoint::VAR)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > Duration::from_secs(secs) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("`{script}` still ran after {secs} s");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn mkfifo(p: &Path) {
+    let ok = std::process::Command::new("mkfifo")
+        .arg(p)
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "mkfifo {}", p.display());
+}
+
+fn is_root() -> bool {
+    std::fs::read_to_string("/proc/self/status")
+        .map(|s| {
+            s.lines()
+                .any(|l| l.starts_with("Uid:") && l.split_whitespace().nth(1) == Some("0"))
+        })
+        .unwrap_or(false)
+}
+
+#[test]
+fn output_paths_that_are_not_regular_files_are_refused_and_dash_is_stdout() {
+    use std::os::unix::fs::FileTypeExt;
+    let d = tempfile::tempdir().unwrap();
+    let target = d.path().join("target.csv");
+    std::fs::write(&target, "keep").unwrap();
+    let link = d.path().join("link.csv");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    let fifo = d.path().join("fifo.csv");
+    mkfifo(&fifo);
+    let folder = d.path().join("folder");
+    std::fs::create_dir(&folder).unwrap();
+    let mut cases = vec![
+        (link.clone(), "symbolic link"),
+        (fifo.clone(), "FIFO"),
+        (folder.clone(), "directory"),
+    ];
+    let null = d.path().join("mynull");
+    if is_root() {
+        let made = std::process::Command::new("mknod")
+            .args([s(&null), "c", "1", "3"])
+            .status()
+            .unwrap()
+            .success();
+        if made {
+            cases.push((null.clone(), "character device"));
+        }
+    }
+    for (path, kind) in &cases {
+        for flag in ["--out", "--cycles"] {
+            let o = quick_sim(&[flag, s(path)]);
+            err_with(&o, &[s(path), kind]);
+        }
+    }
+    let o = elevib(&["simulate", "--scenario", "travel", "--plot", s(&link)]);
+    err_with(&o, &["link.csv", "symbolic link"]);
+    // Nothing was replaced, nothing was written through the link.
+    assert_eq!(read(&target), "keep");
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    if null.exists() {
+        assert!(std::fs::metadata(&null)
+            .unwrap()
+            .file_type()
+            .is_char_device());
+    }
+    // A regular file is replaced; `-` is standard output.
+    ok(&quick_sim(&["--out", s(&target)]));
+    assert!(read(&target).starts_with("t,cabin_acc"));
+    let o = quick_sim(&["--out", "-"]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("t,cabin_acc"));
+    assert!(!Path::new("-").exists());
+}
+
+#[test]
+fn a_linked_lock_file_is_refused_and_its_target_untouched() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(d.path(), "s.toml", SMALL);
+    let victim = d.path().join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    let sym = d.path().join("Ls");
+    std::fs::create_dir(&sym).unwrap();
+    std::os::unix::fs::symlink(&victim, sym.join(".elevib.lock")).unwrap();
+    err_with(
+        &elevib(&["sweep", &f, "--out", s(&sym), "--quiet"]),
+        &[".elevib.lock", "symbolic link"],
+    );
+    let hard = d.path().join("Lh");
+    std::fs::create_dir(&hard).unwrap();
+    std::fs::hard_link(&victim, hard.join(".elevib.lock")).unwrap();
+    err_with(
+        &elevib(&["sweep", &f, "--out", s(&hard), "--quiet"]),
+        &[".elevib.lock", "link"],
+    );
+    // merge locks its --out the same way.
+    let one = d.path().join("one");
+    ok(&elevib(&["sweep", &f, "--out", s(&one), "--quiet"]));
+    err_with(
+        &elevib(&["merge", s(&one), "--out", s(&sym)]),
+        &[".elevib.lock", "symbolic link"],
+    );
+    assert_eq!(read(&victim), "precious");
+    // A run that is refused leaves no lock file where it found none.
+    let other = d.path().join("other");
+    std::fs::create_dir(&other).unwrap();
+    std::fs::write(other.join("notes.txt"), "mine").unwrap();
+    err_with(&elevib(&["sweep", &f, "--out", s(&other)]), &["--force"]);
+    err_with(
+        &elevib(&["sweep", &f, "--out", s(&other), "--resume"]),
+        &["no manifest.json"],
+    );
+    assert_eq!(names(&other), ["notes.txt"]);
+}
+
+/// Runs `sweep f --out dir` with a failpoint and a build id (None: this build's).
+fn sweep_as(
+    f: &str,
+    dir: &Path,
+    extra: &[&str],
+    build: Option<&str>,
+    crash_at: Option<u64>,
+) -> Output {
+    let mut args = vec!["sweep", f, "--out", s(dir), "--quiet", "--threads", "1"];
+    args.extend_from_slice(extra);
+    let mut c = cmd(&args);
+    if let Some(b) = build {
+        c.env("ELEVIB_BUILD_ID", b);
+    }
+    if let Some(k) = crash_at {
+        c.env(elevib::io::failpoint::VAR, k.to_string());
+    }
+    c.output().unwrap()
+}
+
+#[test]
+fn rows_of_another_build_are_refused_on_resume_and_merge_unless_accepted() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(d.path(), "s.toml", &many(8));
+    let full = d.path().join("full");
+    ok(&sweep_as(&f, &full, &[], None, None));
+    let want = read(&full.join("variants.csv"));
+    // Killed after two batches under the previous build, resumed under this one.
+    let part = d.path().join("part");
+    let o = sweep_as(&f, &part, &[], Some("0.1.0+previous"), Some(11));
+    assert_eq!(o.status.code(), Some(elevib::io::failpoint::EXIT_CODE));
+    let o = sweep_as(&f, &part, &["--resume"], None, None);
+    err_with(&o, &["0.1.0+previous", "--accept-build"]);
+    assert!(!part.join("variants.csv").exists());
+    // The user who knows the change is harmless says so; the manifest records it.
+    ok(&sweep_as(
+        &f,
+        &part,
+        &["--resume", "--accept-build"],
+        None,
+        None,
+    ));
+    assert_eq!(read(&part.join("variants.csv")), want);
+    let m = read(&part.join("manifest.json"));
+    assert!(
+        m.contains("0.1.0+previous") && m.contains("accept-build"),
+        "{m}"
+    );
+    // A shard from each build does not merge without the same acceptance.
+    let one = d.path().join("one");
+    let two = d.path().join("two");
+    ok(&sweep_as(
+        &f,
+        &one,
+        &["--shard", "1/2"],
+        Some("0.1.0+previous"),
+        None,
+    ));
+    ok(&sweep_as(&f, &two, &["--shard", "2/2"], None, None));
+    let merged = d.path().join("merged");
+    err_with(
+        &elevib(&["merge", s(&one), s(&two), "--out", s(&merged)]),
+        &["0.1.0+previous", "shard 1/2", "--accept-build"],
+    );
+    assert!(!merged.join("variants.csv").exists());
+    ok(&elevib(&[
+        "merge",
+        s(&one),
+        s(&two),
+        "--out",
+        s(&merged),
+        "--accept-build",
+    ]));
+    assert_eq!(read(&merged.join("variants.csv")), want);
+    assert!(read(&merged.join("manifest.json")).contains("accept-build"));
+}
+
+/// Whether `--backend gpu` finds an adapter here (lavapipe counts).
+fn gpu_here() -> bool {
+    matches!(elevib::backend::gpu::GpuContext::new(true), Ok(Some(_)))
+}
+
+#[test]
+fn rows_of_another_backend_are_refused_on_resume_and_merge() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(d.path(), "g.toml", &many(8));
+    if !gpu_here() {
+        eprintln!("SKIPPED: no GPU adapter (not even lavapipe)");
+        return;
+    }
+    let mix = d.path().join("mixg");
+    let o = sweep_as(&f, &mix, &["--backend", "cpu"], None, Some(11));
+    assert_eq!(o.status.code(), Some(elevib::io::failpoint::EXIT_CODE));
+    err_with(
+        &sweep_as(&f, &mix, &["--resume", "--backend", "gpu"], None, None),
+        &["cpu-f64", "gpu-f32", "--accept-build"],
+    );
+    assert!(!mix.join("variants.csv").exists());
+    // The same backend resumes.
+    ok(&sweep_as(
+        &f,
+        &mix,
+        &["--resume", "--backend", "cpu"],
+        None,
+        None,
+    ));
+    let one = d.path().join("one");
+    let two = d.path().join("two");
+    ok(&sweep_as(
+        &f,
+        &one,
+        &["--shard", "1/2", "--backend", "cpu"],
+        None,
+        None,
+    ));
+    ok(&sweep_as(
+        &f,
+        &two,
+        &["--shard", "2/2", "--backend", "gpu"],
+        None,
+        None,
+    ));
+    assert!(read(&two.join("manifest.json")).contains("gpu-f32"));
+    err_with(
+        &elevib(&["merge", s(&one), s(&two), "--out", s(&d.path().join("m"))]),
+        &["cpu-f64", "gpu-f32", "shard 2/2"],
+    );
+}
+
+/// Multiplies `metric` by 3 in every `every`-th row of `dir/variants.csv`, keeping the
+/// rows' checks.
+fn edit_metric(dir: &Path, metric: &str, every: usize) {
+    let p = dir.join("variants.csv");
+    let text = read(&p);
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let col = header.split(',').position(|c| c == metric).unwrap();
+    let mut out = format!("{header}\n");
+    for (i, line) in lines.enumerate() {
+        let mut f: Vec<String> = line.split(',').map(String::from).collect();
+        if i % every == 0 {
+            if let Ok(v) = f[col].parse::<f64>() {
+                f[col] = format!("{}", v * 3.0);
+            }
+        }
+        out.push_str(&f.join(","));
+        out.push('\n');
+    }
+    std::fs::write(&p, out).unwrap();
+}
+
+#[test]
+fn readers_of_a_folder_refuse_edited_rows_and_take_its_lock() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(d.path(), "s.toml", SMALL);
+    let out = d.path().join("r");
+    ok(&elevib(&["sweep", &f, "--out", s(&out), "--quiet"]));
+    // plot takes the folder's lock for what it writes.
+    let lock = elevib::io::lock::DirLock::acquire(&out).unwrap();
+    err_with(
+        &elevib(&["plot", s(&out)]),
+        &["in use by another elevib run"],
+    );
+    drop(lock);
+    ok(&elevib(&["plot", s(&out)]));
+    edit_metric(&out, "stress_max_mpa", 7);
+    err_with(
+        &elevib(&["plot", s(&out)]),
+        &["variants.csv line 2", "fails its check"],
+    );
+    // The library's readers refuse the same file.
+    assert!(results::read_rows(&out).is_err());
+    assert!(elevib::view::SweepScan::read(&out).is_err());
+}
+
+#[test]
+fn force_removes_what_the_previous_run_wrote_and_a_killed_force_resumes() {
+    let d = tempfile::tempdir().unwrap();
+    // A morris sweep with its analysis and plots, then a grid run forced into its folder.
+    let morris = write(
+        d.path(),
+        "m.toml",
+        r#"
+name = "m"
+scenario = "eccentric"
+[set]
+"sim.duration" = 0.5
+"sim.settle" = 0.2
+"sim.dt" = 0.001
+[design]
+method = "morris"
+trajectories = 4
+levels = 4
+[[axis]]
+key = "car.load"
+min = 0.0
+max = 1.0
+[[axis]]
+key = "tension_sheave.mass"
+min = 1000.0
+max = 1500.0
+"#,
+    );
+    let out = d.path().join("r");
+    ok(&elevib(&["sweep", &morris, "--out", s(&out), "--quiet"]));
+    assert!(out.join("sensitivity.md").exists());
+    let old_plots = names(&out.join("plots"));
+    let f = write(d.path(), "s.toml", SMALL);
+    ok(&elevib(&[
+        "sweep",
+        &f,
+        "--out",
+        s(&out),
+        "--force",
+        "--quiet",
+    ]));
+    assert!(!out.join("sensitivity.md").exists());
+    assert!(!out.join("sensitivity.json").exists());
+    let new_plots = names(&out.join("plots"));
+    for p in &old_plots {
+        if p.contains("tension_sheave") || p.contains("tornado") || p.contains("morris") {
+            assert!(!new_plots.contains(p), "{p} survived --force");
+        }
+    }
+    // A --force killed at any durability point leaves a folder --resume finishes.
+    let full = d.path().join("full");
+    ok(&elevib(&["sweep", &f, "--out", s(&full), "--quiet"]));
+    let want = read(&full.join("variants.csv"));
+    let mut points = 0;
+    for k in 1..60u64 {
+        let dir = d.path().join(format!("f{k}"));
+        copy_dir(&out, &dir);
+        let o = sweep_as(&f, &dir, &["--force"], None, Some(k));
+        if o.status.success() {
+            break;
+        }
+        assert_eq!(o.status.code(), Some(elevib::io::failpoint::EXIT_CODE));
+        points += 1;
+        let o = sweep_as(&f, &dir, &["--resume"], None, None);
+        ok(&o);
+        assert_eq!(read(&dir.join("variants.csv")), want, "point {k}");
+    }
+    assert!(points >= 5, "only {points} durability points");
+}
+
+#[test]
+fn a_killed_merge_leaves_no_finished_looking_folder() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(d.path(), "s.toml", SMALL);
+    let one = d.path().join("one");
+    let two = d.path().join("two");
+    ok(&elevib(&[
+        "sweep",
+        &f,
+        "--out",
+        s(&one),
+        "--shard",
+        "1/2",
+        "--quiet",
+    ]));
+    ok(&elevib(&[
+        "sweep",
+        &f,
+        "--out",
+        s(&two),
+        "--shard",
+        "2/2",
+        "--quiet",
+    ]));
+    let whole = d.path().join("whole");
+    ok(&elevib(&["merge", s(&one), s(&two), "--out", s(&whole)]));
+    let want = read(&whole.join("variants.csv"));
+    let mut points = 0;
+    for k in 1..40u64 {
+        let out = d.path().join(format!("m{k}"));
+        let o = cmd(&["merge", s(&one), s(&two), "--out", s(&out)])
+            .env(elevib::io::failpoint::VAR, k.to_string())
+            .output()
+            .unwrap();
+        if o.status.success() {
+            break;
+        }
+        points += 1;
+        // Whatever is left: a finished folder, or one the same merge finishes.
+        if out.join("variants.csv").exists() {
+            let m = Manifest::read(&out);
+            assert!(
+                m.is_ok_and(|m| !m.complete) || out.join("manifest.json").exists(),
+                "point {k}: a variants.csv without a manifest"
+            );
+        }
+        ok(&elevib(&["merge", s(&one), s(&two), "--out", s(&out)]));
+        assert_eq!(read(&out.join("variants.csv")), want, "point {k}");
+    }
+    assert!(points >= 3, "only {points} durability points");
+}
+
+#[test]
+fn inputs_that_are_devices_fifos_or_too_large_are_refused() {
+    let d = tempfile::tempdir().unwrap();
+    // 2 GiB of address space: far more than elevib needs, far less than an unbounded read.
+    let lim = 2 * 1024 * 1024;
+    let o = limited("ELEVIB simulate --config /dev/zero", lim, 30);
+    err_with(&o, &["/dev/zero", "character device"]);
+    let o = limited("ELEVIB sweep /dev/zero --dry-run", lim, 30);
+    err_with(&o, &["/dev/zero", "character device"]);
+    let inc = write(
+        d.path(),
+        "inc.toml",
+        &SMALL.replace("[set]", "[base]\nconfig = \"/dev/zero\"\n[set]"),
+    );
+    let o = limited(&format!("ELEVIB sweep {inc} --dry-run"), lim, 30);
+    err_with(&o, &["/dev/zero", "character device"]);
+    let fifo = d.path().join("fifo.toml");
+    mkfifo(&fifo);
+    let o = limited(&format!("ELEVIB sweep {} --dry-run", s(&fifo)), lim, 30);
+    err_with(&o, &["fifo.toml", "FIFO"]);
+    // A regular file over the size limit is refused with its size.
+    let big = d.path().join("big.toml");
+    std::fs::write(&big, format!("# {}\n", "x".repeat(17 << 20))).unwrap();
+    let o = limited(&format!("ELEVIB simulate --config {}", s(&big)), lim, 30);
+    err_with(&o, &["big.toml", "17825795 bytes", "16777216"]);
+    // An allocation sized by a user number is checked before it is made.
+    let o = limited("ELEVIB bench --variants 100000000", lim, 30);
+    err_with(&o, &["--variants 100000000", "memory"]);
+}
+
+#[test]
+fn a_sweep_alternating_short_and_long_variants_needs_yes() {
+    let d = tempfile::tempdir().unwrap();
+    // 500 loads x 2 durations, the duration varying fastest: ids alternate between a
+    // 0.01 s and a 140 s variant.
+    let f = write(
+        d.path(),
+        "alt.toml",
+        "name = \"alt\"\nscenario = \"eccentric\"\n[set]\n\"hoistway.segments\" = 30\n\
+         \"sim.settle\" = 0.005\n[[axis]]\nkey = \"car.load\"\nmin = 0.0\nmax = 1.0\n\
+         steps = 500\n[[axis]]\nkey = \"sim.duration\"\nvalues = [0.01, 140.0]\n",
+    );
+    let out = d.path().join("r");
+    let o = limited(
+        &format!("ELEVIB sweep {f} --out {} --quiet --backend cpu", s(&out)),
+        4 * 1024 * 1024,
+        120,
+    );
+    err_with(&o, &["--yes"]);
+    assert!(!out.join("variants.csv").exists());
+}
+
+#[test]
+fn forged_rows_that_are_not_design_points_are_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let (f, part, _) = interrupted(d.path(), &many(8), 1);
+    let m = Manifest::read(&part).unwrap();
+    let key = m.identity.sha256.clone();
+    // The first row of the first batch, its speed changed and its check recomputed.
+    let forge = |change: &dyn Fn(&mut Vec<String>)| {
+        let mut recs = journal_records(&part);
+        let text = String::from_utf8(recs[1].1.clone()).unwrap();
+        let first = text.lines().next().unwrap().to_string();
+        let (body, _) = first.rsplit_once(',').unwrap();
+        let mut cells: Vec<String> = body.split(',').map(String::from).collect();
+        change(&mut cells);
+        let body = cells.join(",");
+        let forged = format!("{body},{}", results::row_check(&key, &body));
+        recs[1].1 = text.replacen(&first, &forged, 1).into_bytes();
+        let dir = d.path().join(format!("forged-{}", cells[1]));
+        copy_dir(&part, &dir);
+        rewrite_journal(&dir, &recs);
+        dir
+    };
+    let dir = forge(&|c| c[1] = "0.777".into());
+    err_with(&resume(&f, &dir), &["run.speed", "0.777", "design"]);
+    let dir = forge(&|c| c[3] = "braking".into());
+    err_with(&resume(&f, &dir), &["scenario", "braking", "design"]);
+    ok(&resume(&f, &part));
+}
+
+#[test]
+fn a_restored_summary_keeps_the_run_counts_and_says_it_was_restored() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(d.path(), "s.toml", SMALL);
+    let out = d.path().join("r");
+    ok(&elevib(&["sweep", &f, "--out", s(&out), "--quiet"]));
+    let before = results::read_summary(&out).unwrap();
+    std::fs::remove_file(out.join("summary.json")).unwrap();
+    ok(&resume(&f, &out));
+    let after = results::read_summary(&out).unwrap();
+    assert_eq!(
+        (after.variants, after.failed, after.computed, after.copied),
+        (
+            before.variants,
+            before.failed,
+            before.computed,
+            before.copied
+        )
+    );
+    assert_ne!(after.run.backend, "none");
+    assert!(
+        after.run.backend.contains("restored"),
+        "{}",
+        after.run.backend
+    );
+}
+
+#[test]
+fn an_axis_whose_samples_are_not_finite_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        d.path(),
+        "ln.toml",
+        "name = \"ln\"\nscenario = \"eccentric\"\n[design]\nmethod = \"lhs\"\ncount = 8\n\
+         [[axis]]\nkey = \"car.load\"\ndist = \"lognormal\"\nmedian = 0.5\nsigma = 1e300\n",
+    );
+    err_with(
+        &elevib(&["sweep", &f, "--dry-run"]),
+        &["car.load", "not finite"],
+    );
+}

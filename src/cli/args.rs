@@ -154,6 +154,11 @@ pub struct SweepArgs {
     /// GPU: batches in flight (default 2; 1: no overlap of host and device work).
     #[arg(long, value_name = "N")]
     pub gpu_depth: Option<usize>,
+    /// With --resume: continue rows made by another build of elevib or another backend
+    /// class (CPU f64 / GPU f32) when you know the difference does not change the results;
+    /// the manifest records who made which rows and that you accepted it.
+    #[arg(long, requires = "resume")]
+    pub accept_build: bool,
 }
 
 #[derive(Args)]
@@ -167,6 +172,14 @@ pub struct MergeArgs {
     /// Overwrite an existing output folder.
     #[arg(long)]
     pub force: bool,
+    /// Merge shards made by different builds of elevib or backend classes (the merged
+    /// manifest records who made which shard and that you accepted it).
+    #[arg(long)]
+    pub accept_build: bool,
+    /// The sweep file the shards ran (default: the one their manifests name), whose
+    /// design every row is checked against.
+    #[arg(long, value_name = "FILE.toml")]
+    pub sweep: Option<PathBuf>,
 }
 
 #[derive(Args)]

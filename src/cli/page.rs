@@ -1,14 +1,26 @@
-//! The results page after a sweep or a merge, reported on the terminal.
+//! The results page after a sweep or a merge, written under the folder's lock and
+//! recorded in its manifest, reported on the terminal.
 
 use anyhow::Result;
 
 /// After a sweep or a merge: the plots and `DIR/index.html`. The results themselves are
 /// already written, so a failure here is a warning, not the command's failure.
 pub fn results_page(dir: &std::path::Path) -> Result<()> {
-    print_page(dir, Some(elevib::report::page::results_page(dir)))
+    print_page(dir, Some(write_page(dir)))
 }
 
-/// Reports a results page written by [`elevib::report::page::results_page`].
+/// [`elevib::report::page::results_page`] holding the folder's lock, its files recorded
+/// in the manifest (what `--force` removes).
+pub fn write_page(dir: &std::path::Path) -> elevib::Result<elevib::report::page::ResultsPage> {
+    elevib::sweep::results::manifest::writing_outputs(dir, || {
+        let page = elevib::report::page::results_page(dir)?;
+        let mut files = vec![page.index.clone()];
+        files.extend(page.plots.plots.iter().map(|p| p.path.clone()));
+        Ok((page, files))
+    })
+}
+
+/// Reports a results page written by [`write_page`].
 pub fn print_page(
     dir: &std::path::Path,
     page: Option<elevib::Result<elevib::report::page::ResultsPage>>,

@@ -1,11 +1,69 @@
 //! Writing files so that a crash or a full disk never leaves a half-written file under
 //! its final name: atomic replacement (temporary sibling, fsync, rename, folder fsync),
 //! its streaming form, and the removal of temporaries a killed run left behind.
+//!
+//! The rename replaces whatever has the final name, so both forms first check what is
+//! there: nothing or a regular file is replaced; a symlink, FIFO, device, socket or
+//! folder is refused ([`FileError::NotRegular`]), since replacing it would destroy it and
+//! writing through it would write somewhere else. The path `-` is standard output, the one
+//! way to ask for a stream.
 
 use std::path::Path;
 
 use super::failpoint;
-use crate::error::Error;
+use crate::error::{Error, FileError};
+
+/// What the file type of an existing path is called in messages.
+pub fn kind_name(t: std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if t.is_symlink() {
+        "symbolic link"
+    } else if t.is_dir() {
+        "directory"
+    } else if t.is_fifo() {
+        "FIFO (named pipe)"
+    } else if t.is_char_device() {
+        "character device"
+    } else if t.is_block_device() {
+        "block device"
+    } else if t.is_socket() {
+        "socket"
+    } else if t.is_file() {
+        "regular file"
+    } else {
+        "special file"
+    }
+}
+
+/// Refuses an output path that exists and is not a regular file (the path itself, not
+/// what a symlink points to).
+pub fn check_target(path: &Path) -> Result<(), Error> {
+    match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_file() => Ok(()),
+        Ok(m) => Err(FileError::NotRegular {
+            path: path.display().to_string(),
+            kind: kind_name(m.file_type()),
+            role: "output files",
+            hint: "; give - for standard output, or another path",
+        }
+        .into()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(Error::io(format!("looking at {}", path.display()), e)),
+    }
+}
+
+/// Whether `path` names standard output (`-`).
+pub fn is_stdout(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+fn write_stdout(bytes: &[u8]) -> Result<(), Error> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_all(bytes)
+        .and_then(|_| out.flush())
+        .map_err(|e| Error::io("writing to standard output", e))
+}
 
 /// Marks the temporary sibling of `name` written by process `pid`.
 fn temp_name(name: &str, pid: u32) -> String {
@@ -28,9 +86,14 @@ pub fn is_temp_name(file_name: &str) -> bool {
 
 /// Writes `bytes` to `path` atomically: a temporary sibling, fsync, then rename and a
 /// directory fsync, so a crash or interrupt never leaves a half-written file under the
-/// final name, and a finished rename survives a power loss.
+/// final name, and a finished rename survives a power loss. The path `-` writes `bytes` to standard output instead; an existing path that is not a
+/// regular file is refused (see the module's docs).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     use std::io::Write;
+    if is_stdout(path) {
+        return write_stdout(bytes);
+    }
+    check_target(path)?;
     let dir = parent_dir(path);
     std::fs::create_dir_all(dir)
         .map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
@@ -75,7 +138,9 @@ pub struct AtomicFile {
 }
 
 impl AtomicFile {
+    /// Starts the file (an existing path that is not a regular file is refused).
     pub fn create(path: &Path) -> Result<AtomicFile, Error> {
+        check_target(path)?;
         let dir = parent_dir(path);
         let name = path
             .file_name()

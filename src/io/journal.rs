@@ -8,9 +8,12 @@
 //!
 //! `<checksum>` is 32 hex digits of SHA-256 over the length, the meta text and the
 //! payload, so a record that was cut short (a kill or a full disk in the middle of a
-//! write) or whose bytes changed is recognised. Records are appended with one write each
-//! and the file is fsynced at most [`SYNC_INTERVAL`] after a record (and on
-//! [`JournalWriter::sync`]), so a power loss costs at most that much work.
+//! write) or whose bytes changed is recognised. Records are appended with one write each;
+//! a background thread fsyncs the file [`SYNC_DELAY`] after the first record not yet
+//! synced (so within [`SYNC_INTERVAL`] of every record, however long the next batch
+//! takes), and [`JournalWriter::sync`] syncs at once, so a power loss costs at most that
+//! much work. One fsync covers every record written before it: a fast run syncs about
+//! once a second, not once a record.
 //!
 //! Reading stops at the first record that is not whole. If no whole record follows it,
 //! it is a torn tail and the caller drops it ([`Scan::Torn`]); if a whole record does
@@ -22,6 +25,7 @@
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use sha2::{Digest, Sha256};
@@ -30,6 +34,9 @@ use crate::error::Error;
 
 /// The longest time between a record's write and its fsync.
 pub const SYNC_INTERVAL: Duration = Duration::from_secs(2);
+/// How long after the first unsynced record the background fsync starts (half the
+/// interval: the fsync itself has the other half).
+pub const SYNC_DELAY: Duration = Duration::from_secs(1);
 /// Records larger than this are refused on reading (a damaged length field).
 pub const MAX_RECORD: u64 = 1 << 30;
 const TAG: &str = "#frame ";
@@ -268,12 +275,67 @@ pub fn truncate(path: &Path, offset: u64) -> Result<(), Error> {
         .map_err(|e| Error::io(format!("truncating {}", path.display()), e))
 }
 
-/// Appends records, fsyncing at a bounded interval.
+/// What the writer and its background syncer share.
+#[derive(Default)]
+struct SyncState {
+    /// When the oldest record not yet synced was written.
+    dirty_since: Option<Instant>,
+    /// A failed background fsync, reported by the next append or sync.
+    failed: Option<std::io::Error>,
+    stop: bool,
+    syncs: u64,
+}
+
+struct Shared {
+    state: Mutex<SyncState>,
+    wake: Condvar,
+}
+
+impl Shared {
+    fn lock(&self) -> MutexGuard<'_, SyncState> {
+        // A panic while holding it leaves plain data behind; keep using it.
+        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    }
+}
+
+/// Fsyncs `file` [`SYNC_DELAY`] after a record made it dirty, until told to stop.
+fn syncer(file: File, shared: Arc<Shared>) {
+    let mut st = shared.lock();
+    loop {
+        if st.stop {
+            return;
+        }
+        let Some(since) = st.dirty_since else {
+            st = shared.wake.wait(st).unwrap_or_else(|p| p.into_inner());
+            continue;
+        };
+        let due = since + SYNC_DELAY;
+        let now = Instant::now();
+        if now < due {
+            st = shared
+                .wake
+                .wait_timeout(st, due - now)
+                .unwrap_or_else(|p| p.into_inner())
+                .0;
+            continue;
+        }
+        st.dirty_since = None;
+        drop(st);
+        let r = file.sync_data();
+        st = shared.lock();
+        st.syncs += 1;
+        if let Err(e) = r {
+            st.failed.get_or_insert(e);
+        }
+    }
+}
+
+/// Appends records; each is fsynced within [`SYNC_INTERVAL`] by a background thread.
 pub struct JournalWriter {
     file: File,
     path: PathBuf,
-    last_sync: Instant,
-    unsynced: bool,
+    shared: Arc<Shared>,
+    thread: Option<std::thread::JoinHandle<()>>,
 }
 
 impl JournalWriter {
@@ -286,21 +348,36 @@ impl JournalWriter {
 
     /// Opens an existing journal for appending (after any torn tail was truncated).
     pub fn append_to(path: &Path) -> Result<JournalWriter, Error> {
-        let file = OpenOptions::new()
-            .append(true)
-            .open(path)
-            .map_err(|e| Error::io(format!("opening {}", path.display()), e))?;
+        let open = |e| Error::io(format!("opening {}", path.display()), e);
+        let file = OpenOptions::new().append(true).open(path).map_err(open)?;
+        let for_syncer = file.try_clone().map_err(open)?;
+        let shared = Arc::new(Shared {
+            state: Mutex::new(SyncState::default()),
+            wake: Condvar::new(),
+        });
+        let theirs = Arc::clone(&shared);
+        let thread = std::thread::Builder::new()
+            .name("elevib-journal-sync".into())
+            .spawn(move || syncer(for_syncer, theirs))
+            .map_err(|e| Error::io("starting the journal's sync thread", e))?;
         Ok(JournalWriter {
             file,
             path: path.to_path_buf(),
-            last_sync: Instant::now(),
-            unsynced: false,
+            shared,
+            thread: Some(thread),
         })
     }
 
-    /// Appends one record in a single write; syncs if the last sync is
-    /// [`SYNC_INTERVAL`] old.
+    fn sync_error(&self, e: std::io::Error) -> Error {
+        Error::io(format!("syncing {}", self.path.display()), e)
+    }
+
+    /// Appends one record in a single write; the background thread syncs it within
+    /// [`SYNC_INTERVAL`]. A failed background sync is reported here.
     pub fn append(&mut self, meta: &str, payload: &[u8]) -> Result<(), Error> {
+        if let Some(e) = self.shared.lock().failed.take() {
+            return Err(self.sync_error(e));
+        }
         let bytes = frame(meta, payload);
         if super::failpoint::hit() {
             // A write cut short, as a kill or a full disk leaves it.
@@ -311,23 +388,47 @@ impl JournalWriter {
             .write_all(&bytes)
             .map_err(|e| Error::io(format!("writing {}", self.path.display()), e))?;
         super::failpoint::point();
-        self.unsynced = true;
-        if self.last_sync.elapsed() >= SYNC_INTERVAL {
-            self.sync()?;
+        let mut st = self.shared.lock();
+        if st.dirty_since.is_none() {
+            st.dirty_since = Some(Instant::now());
+            self.shared.wake.notify_all();
         }
         Ok(())
     }
 
-    /// Flushes everything written so far to disk.
+    /// Flushes everything written so far to disk, now.
     pub fn sync(&mut self) -> Result<(), Error> {
-        if self.unsynced {
-            self.file
-                .sync_data()
-                .map_err(|e| Error::io(format!("syncing {}", self.path.display()), e))?;
-            self.unsynced = false;
+        let dirty = {
+            let mut st = self.shared.lock();
+            if let Some(e) = st.failed.take() {
+                return Err(self.sync_error(e));
+            }
+            st.dirty_since.take().is_some()
+        };
+        if dirty {
+            self.file.sync_data().map_err(|e| self.sync_error(e))?;
         }
-        self.last_sync = Instant::now();
         Ok(())
+    }
+
+    /// Whether records written are still waiting for their fsync.
+    pub fn pending(&self) -> bool {
+        self.shared.lock().dirty_since.is_some()
+    }
+
+    /// How many fsyncs the background thread made.
+    pub fn background_syncs(&self) -> u64 {
+        self.shared.lock().syncs
+    }
+}
+
+impl Drop for JournalWriter {
+    fn drop(&mut self) {
+        self.shared.lock().stop = true;
+        self.shared.wake.notify_all();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
     }
 }
 
@@ -411,6 +512,31 @@ mod tests {
         bytes[n - 2] = b'x';
         std::fs::write(&p, &bytes).unwrap();
         assert!(matches!(read_all(&p).1, Scan::Torn { .. }));
+    }
+
+    #[test]
+    fn a_record_is_synced_within_the_interval_without_another_append() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("j");
+        let mut w = JournalWriter::create(&p, "header", b"h\n").unwrap();
+        let t0 = Instant::now();
+        w.append("rows=1", b"0,a\n").unwrap();
+        assert!(w.pending());
+        while w.background_syncs() == 0 {
+            assert!(
+                t0.elapsed() < SYNC_INTERVAL,
+                "not synced within the interval"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        assert!(!w.pending());
+        // Records written while one sync is due share it.
+        w.append("rows=1", b"1,b\n").unwrap();
+        w.append("rows=1", b"2,c\n").unwrap();
+        w.sync().unwrap();
+        assert!(!w.pending());
+        std::thread::sleep(SYNC_DELAY + Duration::from_millis(100));
+        assert_eq!(w.background_syncs(), 1);
     }
 
     #[test]

@@ -74,11 +74,13 @@ pub fn apply_toml_str(p: &mut Params, text: &str, origin: &str) -> Result<(), Pa
     })
 }
 
-/// Reads a file into a string, naming the path on failure.
+/// Reads an input file into a string, naming the path on failure (bounded: see
+/// [`crate::io::read_input`]).
 pub fn read_text(path: &Path) -> Result<String, ParamError> {
-    std::fs::read_to_string(path).map_err(|source| ParamError::Io {
+    let bytes = crate::io::read_input(path, "an input file")?;
+    String::from_utf8(bytes).map_err(|e| ParamError::Io {
         path: path.display().to_string(),
-        source,
+        source: std::io::Error::new(std::io::ErrorKind::InvalidData, e),
     })
 }
 

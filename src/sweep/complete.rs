@@ -1,9 +1,9 @@
-//! The end of a run: the journal streamed into `variants.csv` (every row verified, the
-//! summary accumulated on the way), then `columns.json`, `summary.json` and the manifest
-//! marked complete, then the journal removed; and `--resume` of a folder that is already
-//! complete (verified, a missing summary or columns file restored).
+//! The end of a run: the journal streamed into `variants.csv` (every row verified against
+//! the design, the summary accumulated on the way), then `columns.json`, `summary.json`
+//! and the manifest marked complete with the run's counts, then the journal removed; and
+//! `--resume` of a folder that is already complete (verified, a missing summary or
+//! columns file restored from the rows and the manifest).
 
-use std::io::BufRead;
 use std::path::Path;
 
 use super::folder::JOURNAL;
@@ -11,29 +11,36 @@ use super::journal::read_journal;
 use super::progress::Reporter;
 use super::results::columns::{columns, write_columns, Columns};
 use super::results::manifest::Manifest;
-use super::results::rows::{header_line, ParsedRow};
+use super::results::read::for_each_row;
+use super::results::rows::header_line;
 use super::results::summary::{read_summary, write_summary, RunInfo, Summary};
 use super::results::summary_builder::SummaryBuilder;
 use super::shard::Shard;
-use crate::error::Error;
+use super::spec::SweepSpec;
+use crate::error::{Error, FolderError};
 
 /// Streams verified rows into `variants.csv` and writes the summary, columns and the
 /// complete manifest, then removes the journal.
-pub fn finish_folder(dir: &Path, manifest: &mut Manifest, run: RunInfo) -> Result<Summary, Error> {
+pub fn finish_folder(
+    dir: &Path,
+    manifest: &mut Manifest,
+    spec: &SweepSpec,
+    run: RunInfo,
+) -> Result<Summary, Error> {
     let mut out = crate::io::AtomicFile::create(&dir.join("variants.csv"))?;
     out.write(header_line(&manifest.keys).as_bytes())?;
     let mut builder = SummaryBuilder::new(&manifest.sweep, &manifest.keys, &manifest.axis_ranges);
-    let totals = read_journal(dir, manifest, false, |line, row| {
+    let totals = read_journal(dir, manifest, Some(spec), false, |line, row| {
         builder.add(row);
         out.write(line.as_bytes())
     })?;
     let expected = Shard::of(manifest.shard).len(manifest.variants_total);
     if totals.rows != expected {
-        return Err(Error::Usage(format!(
-            "{}: the journal holds {} of the shard's {expected} rows",
-            dir.display(),
-            totals.rows
-        )));
+        return Err(FolderError::Damaged {
+            file: dir.join(JOURNAL).display().to_string(),
+            problem: format!("holds {} of the shard's {expected} rows", totals.rows),
+        }
+        .into());
     }
     out.commit()?;
     let summary = builder.finish(totals.computed, totals.copied, run);
@@ -42,6 +49,8 @@ pub fn finish_folder(dir: &Path, manifest: &mut Manifest, run: RunInfo) -> Resul
     let dt = builder.range_of("dt");
     manifest.dt_min = dt.map(|d| d.0);
     manifest.dt_max = dt.map(|d| d.1);
+    manifest.computed = Some(totals.computed);
+    manifest.copied = Some(totals.copied);
     manifest.complete = true;
     manifest.write(dir)?;
     match std::fs::remove_file(dir.join(JOURNAL)) {
@@ -60,65 +69,43 @@ pub fn finish_folder(dir: &Path, manifest: &mut Manifest, run: RunInfo) -> Resul
     Ok(summary)
 }
 
-/// Streams the rows of a finished `variants.csv`, verifying each against the manifest.
-fn read_final(
-    dir: &Path,
-    manifest: &Manifest,
-    mut each: impl FnMut(&str, &ParsedRow<'_>) -> Result<(), Error>,
-) -> Result<u64, Error> {
-    let path = dir.join("variants.csv");
-    let f = std::fs::File::open(&path).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::NotFound {
-            Error::Usage(format!("{} has no variants.csv", dir.display()))
-        } else {
-            Error::io(format!("opening {}", path.display()), e)
-        }
-    })?;
-    let mut r = std::io::BufReader::with_capacity(1 << 16, f);
-    let mut line = String::new();
-    let read = |r: &mut std::io::BufReader<std::fs::File>, line: &mut String| {
-        line.clear();
-        r.read_line(line)
-            .map_err(|e| Error::io(format!("reading {}", path.display()), e))
+/// The summary of a complete folder rebuilt from its verified rows: the counts of the
+/// run from the manifest (or, from an elevib that did not record them, every row that
+/// ran counted as integrated), and a backend that says it was restored.
+fn restored_summary(manifest: &Manifest, builder: &SummaryBuilder, rows: u64) -> Summary {
+    let ran = rows - builder.failed();
+    let (computed, copied) = match (manifest.computed, manifest.copied) {
+        (Some(c), Some(k)) => (c, k),
+        _ => (ran, 0),
     };
-    read(&mut r, &mut line)?;
-    if line != header_line(&manifest.keys) {
-        return Err(Error::Usage(format!(
-            "{}: the header is not this sweep's ({})",
-            path.display(),
-            line.trim_end().chars().take(80).collect::<String>()
-        )));
-    }
-    let mut v = manifest.row_verifier(path.display().to_string());
-    let mut line_no = 1;
-    while read(&mut r, &mut line)? > 0 {
-        line_no += 1;
-        let body = line
-            .strip_suffix('\n')
-            .ok_or_else(|| Error::Usage(format!("{} line {line_no}: cut short", path.display())))?;
-        let row = v.verify(body, line_no)?;
-        each(&line, &row)?;
-    }
-    v.finish()?;
-    Ok(v.count)
+    let run = RunInfo {
+        backend: format!(
+            "{} (summary.json restored from variants.csv)",
+            manifest.backend
+        ),
+        threads: manifest.threads,
+        ..RunInfo::none()
+    };
+    builder.finish(computed, copied, run)
 }
 
-/// `--resume` of a complete folder: verify it, restore a missing summary or columns
-/// file, clear leftovers of an interrupted final write.
+/// `--resume` of a complete folder: verify it against the design, restore a missing
+/// summary or columns file, clear leftovers of an interrupted final write.
 pub fn verify_complete(
     dir: &Path,
     manifest: &Manifest,
+    spec: &SweepSpec,
     rep: &mut dyn Reporter,
 ) -> Result<Summary, Error> {
     let mut builder = SummaryBuilder::new(&manifest.sweep, &manifest.keys, &manifest.axis_ranges);
-    let rows = read_final(dir, manifest, |_, row| {
+    let rows = for_each_row(dir, manifest, Some(spec), |_, row| {
         builder.add(row);
         Ok(())
     })?;
     let summary = match read_summary(dir) {
         Ok(s) if s.variants == rows && s.failed == builder.failed() => s,
         _ => {
-            let s = builder.finish(rows - builder.failed(), 0, RunInfo::none());
+            let s = restored_summary(manifest, &builder, rows);
             write_summary(dir, &s)?;
             s
         }

@@ -2,6 +2,7 @@
 //! picks after probing a variant like the shard's next ones (or one a test hands in), and
 //! the backend name the summary records.
 
+use super::identity::BackendClass;
 use super::progress::Reporter;
 use super::spec::SweepSpec;
 use crate::backend::gpu::GpuOptions;
@@ -26,6 +27,15 @@ impl Engine {
             }
             Engine::Cpu => "cpu".into(),
             Engine::Accelerated(_) => requested.into(),
+        }
+    }
+
+    /// The arithmetic the engine's rows come from (an accelerator's refusals run on the
+    /// CPU within its class).
+    pub fn class(&self) -> BackendClass {
+        match self {
+            Engine::Cpu => BackendClass::CpuF64,
+            Engine::Accelerated(_) => BackendClass::GpuF32,
         }
     }
 }

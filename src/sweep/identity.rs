@@ -1,7 +1,9 @@
 //! The identity of a sweep: the hash of everything that decides its rows (the sweep
-//! file, its includes, the resolved base, the build and the results format), and how two
-//! identities differ in words. Resume and merge compare it; every row's check is keyed
-//! by it.
+//! file, its includes, the resolved base, the version, layout and results format), and how
+//! two identities differ in words; and who made a folder's rows ([`Maker`]: the build of
+//! elevib and the class of backend, recorded part by part in the manifest as [`Part`]s).
+//! Resume and merge compare both; every row's check is keyed by the identity's hash, which
+//! leaves the build out so two builds of the same model write the same bytes.
 
 use serde::{Deserialize, Serialize};
 
@@ -11,6 +13,113 @@ use crate::params::Params;
 /// The format of the results files (bump on any change of the row, journal or manifest
 /// format; it is part of the sweep identity).
 pub const RESULTS_FORMAT: u32 = 2;
+
+/// The environment variable that replaces this binary's build id (for tests that play
+/// another build).
+pub const BUILD_ID_VAR: &str = "ELEVIB_BUILD_ID";
+
+/// This build of elevib: the crate version and the hash of its sources baked in by
+/// `build.rs` (`0.1.0+1a2b3c4d5e6f7a8b`), or what [`BUILD_ID_VAR`] says.
+pub fn build_id() -> String {
+    match std::env::var(BUILD_ID_VAR) {
+        Ok(b) if !b.trim().is_empty() => b.trim().to_string(),
+        _ => format!("{}+{}", env!("CARGO_PKG_VERSION"), env!("ELEVIB_BUILD_ID")),
+    }
+}
+
+/// Which arithmetic integrates the rows: the same model on two classes gives rows that
+/// differ in their last digits, so a folder or merge never mixes them silently.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum BackendClass {
+    /// The CPU kernel in f64.
+    #[serde(rename = "cpu-f64")]
+    CpuF64,
+    /// The GPU kernel in f32 (the variants it cannot take run on the CPU in f64).
+    #[serde(rename = "gpu-f32")]
+    GpuF32,
+}
+
+impl BackendClass {
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendClass::CpuF64 => "cpu-f64",
+            BackendClass::GpuF32 => "gpu-f32",
+        }
+    }
+}
+
+/// Who made rows: the build and the backend class (and the adapter, for people).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Maker {
+    /// [`build_id`] of the binary that integrated them.
+    pub build: String,
+    pub backend: BackendClass,
+    /// The backend as the run named it (`cpu`, `gpu (NVIDIA H100, vulkan)`).
+    pub adapter: String,
+}
+
+impl Maker {
+    /// Whether rows of `self` and `other` may share a folder (same build and class; the
+    /// adapter is only said).
+    pub fn same_rows(&self, other: &Maker) -> bool {
+        self.build == other.build && self.backend == other.backend
+    }
+}
+
+impl std::fmt::Display for Maker {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "build {} on {} ({})",
+            self.build,
+            self.backend.name(),
+            self.adapter
+        )
+    }
+}
+
+/// Rows of a folder made by one [`Maker`]: the shard's rows from position `from` up to
+/// the next part's `from` (or the end).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Part {
+    /// The shard the rows belong to (set in a merged folder; a shard's own folder says it
+    /// in its manifest).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<super::shard::Shard>,
+    pub from: u64,
+    #[serde(flatten)]
+    pub maker: Maker,
+    /// Set when the user accepted this part beside rows of another maker.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accepted: Option<String>,
+}
+
+/// What [`Part::accepted`] says.
+pub const ACCEPTED: &str =
+    "--accept-build: the user accepted these rows beside rows of another build or backend";
+
+/// The parts in words, for a refusal: `rows 0 to 127 by build B on cpu-f64 (cpu)`;
+/// `rows` is the count of the single folder's rows (`None` for a merged folder's parts).
+pub fn describe_parts(parts: &[Part], rows: Option<u64>) -> String {
+    if parts.is_empty() {
+        return "its rows were made by an elevib that did not record its build".into();
+    }
+    let mut out = Vec::new();
+    for (i, p) in parts.iter().enumerate() {
+        let next = parts
+            .get(i + 1)
+            .filter(|n| n.shard == p.shard)
+            .map(|n| n.from);
+        let shard = p.shard.map_or(String::new(), |s| format!("shard {s}: "));
+        let range = match next.or(rows) {
+            Some(end) if end > p.from => format!("rows {} to {}", p.from, end - 1),
+            _ if p.from > 0 => format!("rows from {} on", p.from),
+            _ => "its rows".to_string(),
+        };
+        out.push(format!("{shard}{range} by {}", p.maker));
+    }
+    out.join("; ")
+}
 
 /// A file a sweep file includes (`[base] config`), as written there, and its hash.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]

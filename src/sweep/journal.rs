@@ -10,7 +10,7 @@ use super::results::manifest::Manifest;
 use super::results::rows::ParsedRow;
 use super::shard::Shard;
 use super::spec::SweepSpec;
-use crate::error::Error;
+use crate::error::{Error, FolderError};
 use crate::io::journal::{self, JournalReader, JournalWriter, Scan};
 
 /// The journal's first record: the results format, identity, shard and keys it holds
@@ -58,12 +58,13 @@ pub struct JournalTotals {
     pub fresh: bool,
 }
 
-/// Reads the journal, verifying its header and every row, calling `each` with every row
-/// line (with its newline). A torn tail is dropped when `truncate_torn`, an error
-/// otherwise; damage in the middle is always an error.
+/// Reads the journal, verifying its header and every row (against `design`'s points when
+/// given), calling `each` with every row line (with its newline). A torn tail is dropped
+/// when `truncate_torn`, an error otherwise; damage in the middle is always an error.
 pub fn read_journal(
     dir: &Path,
     manifest: &Manifest,
+    design: Option<&SweepSpec>,
     truncate_torn: bool,
     mut each: impl FnMut(&str, &ParsedRow<'_>) -> Result<(), Error>,
 ) -> Result<JournalTotals, Error> {
@@ -76,7 +77,14 @@ pub fn read_journal(
     }
     let mut reader = JournalReader::open(&path)?;
     let mut totals = JournalTotals::default();
-    let mut verifier = manifest.row_verifier(path.display().to_string());
+    let mut verifier = manifest.row_verifier(path.display().to_string(), design);
+    let damaged = |problem: String| -> Error {
+        FolderError::Damaged {
+            file: path.display().to_string(),
+            problem,
+        }
+        .into()
+    };
     let want_header = journal_header(&manifest.identity, manifest.shard, &manifest.keys);
     let mut first = true;
     let mut line_no = 0u64;
@@ -87,18 +95,17 @@ pub fn read_journal(
                 if first {
                     first = false;
                     if rec.meta != "header" || rec.payload != want_header.as_bytes() {
-                        return Err(Error::Usage(format!(
-                            "{}: the journal belongs to another sweep or shard; use --force to start over",
-                            path.display()
-                        )));
+                        return Err(damaged(
+                            "the journal belongs to another sweep or shard; use --force to start over"
+                                .into(),
+                        ));
                     }
                     line_no += rec.payload.iter().filter(|&&b| b == b'\n').count() as u64;
                     continue;
                 }
                 let bad = |why: &str| {
-                    Error::Usage(format!(
-                        "{}: record at byte {}: {why}; use --force to start over",
-                        path.display(),
+                    damaged(format!(
+                        "record at byte {}: {why}; use --force to start over",
                         rec.offset
                     ))
                 };
@@ -132,7 +139,7 @@ pub fn read_journal(
                     path.display()
                 );
                 if !truncate_torn {
-                    return Err(Error::Usage(format!("{what}: resume the sweep")));
+                    return Err(damaged(format!("{what}: resume the sweep")));
                 }
                 if first {
                     // Not even the header is whole: start the journal afresh.
@@ -148,9 +155,8 @@ pub fn read_journal(
                 break;
             }
             Scan::Damaged { offset, next, why } => {
-                return Err(Error::Usage(format!(
-                    "{}: the record at byte {offset} is damaged ({why}) but a whole record follows at byte {next}: the file was changed after elevib wrote it; use --force to start over",
-                    path.display()
+                return Err(damaged(format!(
+                    "the record at byte {offset} is damaged ({why}) but a whole record follows at byte {next}: the file was changed after elevib wrote it; use --force to start over"
                 )));
             }
         }

@@ -26,7 +26,7 @@ pub mod shard;
 pub mod spec;
 
 pub use engine::Engine;
-pub use merge::merge;
+pub use merge::{merge, MergeOptions};
 pub use options::{default_out, SweepOptions};
 pub use progress::{Held, Progress, Reporter, Silent, Started};
 pub use run::{run, run_on, run_with};

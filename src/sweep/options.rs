@@ -8,7 +8,7 @@ use super::shard::Shard;
 use super::spec::SweepSpec;
 use crate::backend::gpu::GpuOptions;
 use crate::backend::BackendChoice;
-use crate::error::Error;
+use crate::error::{Error, UsageError};
 
 /// How a sweep runs.
 #[derive(Debug, Clone)]
@@ -24,6 +24,9 @@ pub struct SweepOptions {
     pub dedupe: bool,
     /// How a GPU engine runs (kernel, batches in flight, batch size).
     pub gpu: GpuOptions,
+    /// `--accept-build`: resume rows made by another build or backend class (the
+    /// manifest records it).
+    pub accept_build: bool,
 }
 
 impl SweepOptions {
@@ -38,6 +41,7 @@ impl SweepOptions {
             yes: false,
             dedupe: true,
             gpu: Default::default(),
+            accept_build: false,
         }
     }
 }
@@ -51,10 +55,13 @@ pub fn default_out(spec: &SweepSpec, shard: Option<Shard>) -> Result<PathBuf, Er
         .all(|c| matches!(c, std::path::Component::Normal(_)))
         && name.components().count() == 1;
     if !plain {
-        return Err(Error::Usage(format!(
-            "sweep name `{}` does not name a folder inside results/",
-            spec.name
-        )));
+        return Err(UsageError::Value {
+            place: "the sweep file".into(),
+            key: "name".into(),
+            value: spec.name.clone(),
+            valid: "does not name a folder inside results/".into(),
+        }
+        .into());
     }
     let base = PathBuf::from("results").join(name);
     Ok(match shard {

@@ -21,15 +21,17 @@
 use super::batches::{self, Batches};
 use super::complete::{finish_folder, verify_complete};
 use super::engine::{self, Chosen, Engine};
-use super::folder::{inspect, Found};
+use super::folder::{inspect, remove_results, Found};
+use super::identity::{build_id, describe_parts, Maker, Part, ACCEPTED};
 use super::journal::{self, read_journal, JournalTotals};
 use super::options::SweepOptions;
 use super::progress::{Reporter, Started};
-use super::results::manifest::Manifest;
+use super::results::manifest::{relative_to, Manifest};
 use super::results::summary::Summary;
 use super::shard::Shard;
 use super::spec::SweepSpec;
-use crate::error::Error;
+use crate::backend::BackendChoice;
+use crate::error::{Error, FolderError};
 use crate::io::lock::DirLock;
 
 /// Runs a sweep (or one shard of it) into `opts.out` on the backend `opts.backend` picks.
@@ -53,6 +55,8 @@ pub fn run_on(
 }
 
 /// Runs a sweep with an engine (chosen from `opts.backend` when `None`) and a reporter.
+/// A run refused before it wrote anything leaves no trace: no lock file it created, no
+/// folder it created.
 pub fn run_with(
     spec: &SweepSpec,
     opts: &SweepOptions,
@@ -61,38 +65,117 @@ pub fn run_with(
 ) -> Result<Summary, Error> {
     if !opts.yes {
         crate::budget::check_sweep_size(spec.len())?;
-        crate::budget::check_sweep(spec, opts.shard)?;
+        crate::budget::check_sweep(spec, opts.shard, opts.dedupe)?;
     }
     let dir = &opts.out;
+    let existed = dir.exists();
     std::fs::create_dir_all(dir)
         .map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
-    let _lock = DirLock::acquire(dir)?;
+    let result = run_locked(spec, opts, engine, rep);
+    if result.is_err() && !existed {
+        // Only an empty folder goes: one the run wrote into stays for --resume.
+        let _ = std::fs::remove_dir(dir);
+    }
+    result
+}
+
+/// Refuses to add rows of `now` after rows of another maker, unless the user accepted
+/// it; returns the folder's parts with this run's.
+fn parts_with(
+    manifest: &Manifest,
+    rows: u64,
+    now: &Maker,
+    opts: &SweepOptions,
+) -> Result<Vec<Part>, Error> {
+    let part = |from, accepted| Part {
+        shard: None,
+        from,
+        maker: now.clone(),
+        accepted,
+    };
+    if rows == 0 {
+        return Ok(vec![part(0, None)]);
+    }
+    match manifest.last_maker() {
+        Some(last) if last.same_rows(now) => Ok(manifest.parts.clone()),
+        _ if opts.accept_build => {
+            let mut parts = manifest.parts.clone();
+            parts.push(part(rows, Some(ACCEPTED.to_string())));
+            Ok(parts)
+        }
+        _ => Err(FolderError::OtherMaker {
+            what: format!("--resume: {}", opts.out.display()),
+            made: describe_parts(&manifest.parts, Some(rows)),
+            now: format!("this run is {now}"),
+        }
+        .into()),
+    }
+}
+
+/// `auto` continues on the class of backend the folder's rows were made on, so a resume
+/// on a machine with a GPU does not mix GPU rows into a CPU run.
+fn backend_for(opts: &SweepOptions, m: &Manifest, rows: u64) -> BackendChoice {
+    match (opts.backend, m.last_maker().map(|k| k.backend)) {
+        (BackendChoice::Auto, Some(super::identity::BackendClass::CpuF64)) if rows > 0 => {
+            BackendChoice::Cpu
+        }
+        (b, _) => b,
+    }
+}
+
+fn run_locked(
+    spec: &SweepSpec,
+    opts: &SweepOptions,
+    engine: Option<(Engine, String)>,
+    rep: &mut dyn Reporter,
+) -> Result<Summary, Error> {
+    let dir = &opts.out;
+    let mut lock = DirLock::acquire_tentative(dir)?;
     crate::io::remove_stale_temps(dir)?;
     let threads = rayon::current_num_threads();
+    let build = build_id();
     let (mut manifest, totals) = match inspect(spec, opts)? {
-        Found::Complete(m) => return verify_complete(dir, &m, rep),
+        Found::Complete(m) => {
+            lock.keep();
+            return verify_complete(dir, &m, spec, rep);
+        }
         Found::Interrupted(m) => {
-            let t = read_journal(dir, &m, true, |_, _| Ok(()))?;
+            lock.keep();
+            let t = read_journal(dir, &m, Some(spec), true, |_, _| Ok(()))?;
             (m, t)
         }
-        Found::Nothing => (
-            new_manifest(spec, opts.shard, threads),
-            JournalTotals {
-                fresh: true,
-                ..Default::default()
-            },
-        ),
+        Found::Replace { outputs } => {
+            // The new manifest first, saying what is being cleared: a kill at any point
+            // of the removal leaves a folder --resume finishes clearing and starts.
+            lock.keep();
+            let mut m = new_manifest(spec, opts, threads);
+            m.outputs = outputs;
+            m.clearing = true;
+            m.write(dir)?;
+            remove_results(dir, &m.outputs, true)?;
+            m.outputs.clear();
+            m.clearing = false;
+            (m, fresh())
+        }
+        Found::Nothing => (new_manifest(spec, opts, threads), fresh()),
     };
     let shard = Shard::of(opts.shard);
     let total = shard.len(spec.len());
     // A variant like the shard's next ones, for the backend's probes (batch size, auto).
     let next = (totals.rows..total.min(totals.rows + 64)).map(|i| shard.id(i));
+    let backend = backend_for(opts, &manifest, totals.rows);
     let Chosen {
         mut engine,
         name: backend_name,
         why,
         sample,
-    } = engine::choose(engine, opts.backend, opts.gpu, spec, next, rep)?;
+    } = engine::choose(engine, backend, opts.gpu, spec, next, rep)?;
+    let maker = Maker {
+        build,
+        backend: engine.class(),
+        adapter: backend_name.clone(),
+    };
+    manifest.parts = parts_with(&manifest, totals.rows, &maker, opts)?;
     rep.started(&Started {
         backend: backend_name.clone(),
         why,
@@ -101,6 +184,7 @@ pub fn run_with(
         done: totals.rows,
         dropped: totals.torn.clone(),
     });
+    lock.keep();
     manifest.threads = threads;
     manifest.backend = backend_name.clone();
     manifest.complete = false;
@@ -118,17 +202,24 @@ pub fn run_with(
     let ran = batches::run(&work, &mut engine, journal, rep)?;
     let run = ran.info(engine.name(&backend_name), threads);
     manifest.backend = run.backend.clone();
-    finish_folder(dir, &mut manifest, run)
+    finish_folder(dir, &mut manifest, spec, run)
+}
+
+fn fresh() -> JournalTotals {
+    JournalTotals {
+        fresh: true,
+        ..Default::default()
+    }
 }
 
 /// The manifest of a run that starts afresh (not complete, the backend still to say).
-fn new_manifest(spec: &SweepSpec, shard: Option<Shard>, threads: usize) -> Manifest {
+fn new_manifest(spec: &SweepSpec, opts: &SweepOptions, threads: usize) -> Manifest {
     Manifest {
         sweep: spec.name.clone(),
         sweep_file: spec.source.display().to_string(),
         identity: spec.identity.clone(),
         variants_total: spec.len(),
-        shard,
+        shard: opts.shard,
         keys: spec.keys(),
         axis_ranges: spec.axis_ranges(),
         scenarios: spec
@@ -142,6 +233,13 @@ fn new_manifest(spec: &SweepSpec, shard: Option<Shard>, threads: usize) -> Manif
         threads,
         backend: String::new(),
         complete: false,
+        sweep_file_from_folder: relative_to(&spec.source, &opts.out),
+        parts: Vec::new(),
+        computed: None,
+        copied: None,
+        merged_from: Vec::new(),
+        outputs: Vec::new(),
+        clearing: false,
         check: String::new(),
     }
 }

@@ -44,7 +44,7 @@ use std::path::{Path, PathBuf};
 
 use super::design::{Axis, AxisValues, Design, Distribution, Method, Spacing};
 use super::identity::{Identity, Include};
-use crate::error::{Error, ParamError};
+use crate::error::{Error, UsageError};
 use crate::excitation::Scenario;
 use crate::io::hash::sha256_hex;
 use crate::params::{config, keys, Params};
@@ -437,10 +437,7 @@ fn parse_sensitivity(t: &toml::Table) -> Result<crate::sensitivity::Settings, Er
 impl SweepSpec {
     /// Reads and validates a sweep file.
     pub fn load(path: &Path) -> Result<SweepSpec, Error> {
-        let bytes = std::fs::read(path).map_err(|source| ParamError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
+        let bytes = crate::io::read_input(path, "a sweep file")?;
         let text = String::from_utf8_lossy(&bytes).into_owned();
         let hash = sha256_hex(&bytes);
         SweepSpec::parse(&text, path, hash)
@@ -535,6 +532,7 @@ impl SweepSpec {
             Some(_) => return Err(usage(format!("{origin}: use [[axis]] tables for the axes"))),
         };
         let design = Design::new(axes, method).map_err(|e| usage(format!("{origin}: {e}")))?;
+        check_spans(&design, &origin)?;
         let analysis = match table.get("sensitivity") {
             None => crate::sensitivity::Settings::default(),
             Some(toml::Value::Table(t)) => {
@@ -601,6 +599,24 @@ impl SweepSpec {
         crate::model::geometry::validate(&p)?;
         Ok(p)
     }
+}
+
+/// Refuses an axis whose values or samples reach beyond the finite numbers (`values =
+/// [inf]`, a lognormal with `sigma = 1e300`): every row would echo them.
+fn check_spans(design: &Design, origin: &str) -> Result<(), Error> {
+    for a in design.axes() {
+        let [lo, hi] = a.values.span();
+        if !(lo.is_finite() && hi.is_finite()) {
+            return Err(UsageError::Value {
+                place: origin.to_string(),
+                key: format!("axis {}", a.key),
+                value: format!("[{lo}, {hi}]"),
+                valid: "is not finite: its values or its distribution's parameters reach beyond the numbers a row can hold; give finite values or smaller parameters".into(),
+            }
+            .into());
+        }
+    }
+    Ok(())
 }
 
 /// A sweep name names its results folder under `results/`: letters, digits, '-', '_'

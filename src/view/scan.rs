@@ -1,6 +1,8 @@
 //! One streamed pass over a sweep's `variants.csv` that keeps what its plots need, per
 //! scenario and metric: the row count, the envelope along every swept key and the sample,
-//! in memory bounded by the number of columns and scenarios.
+//! in memory bounded by the number of columns and scenarios. A results folder (one with
+//! a `manifest.json`) is read through the sweep's verified reader, so an edited row is
+//! refused, never drawn; a bare CSV is drawn as it is and said to be unverified.
 
 use std::path::{Path, PathBuf};
 
@@ -10,6 +12,7 @@ use crate::chart::PALETTE;
 use crate::error::Error;
 use crate::excitation::Scenario;
 use crate::metrics::Metrics;
+use crate::sweep::results::{for_each_row, Manifest, VerifiedRows};
 
 /// Metrics plotted against every swept key.
 /// (`ride_*`: trips only; a scenario without the column draws no plot of it.)
@@ -113,6 +116,8 @@ pub struct ScanHeld {
     pub distinct_max: usize,
     /// Whether the bins' axis ranges came from `manifest.json` (else a first pass).
     pub ranges_from_manifest: bool,
+    /// Whether every row was verified against the folder's manifest (a bare CSV is not).
+    pub rows_verified: bool,
 }
 
 /// The streamed state of one `variants.csv`: what its plots need, in memory bounded by
@@ -127,6 +132,7 @@ pub struct SweepScan {
     pub(super) groups: Vec<GroupAcc>,
     rows: u64,
     ranges_from_manifest: bool,
+    rows_verified: bool,
 }
 
 /// The columns of a `variants.csv`, by index.
@@ -198,7 +204,7 @@ fn open(csv_path: &Path) -> Result<(csv::Reader<std::fs::File>, Layout), Error> 
 /// The axis ranges of `manifest.json` when it is a verified manifest of these keys with
 /// finite ranges.
 fn manifest_ranges(dir: &Path, keys: &[String]) -> Option<Vec<[f64; 2]>> {
-    let m = crate::sweep::results::Manifest::read(dir).ok()?;
+    let m = Manifest::read(dir).ok()?;
     (m.keys == keys
         && m.axis_ranges.len() == keys.len()
         && m.axis_ranges
@@ -228,8 +234,124 @@ fn scanned_ranges(csv_path: &Path) -> Result<Vec<[f64; 2]>, Error> {
 
 impl SweepScan {
     /// Streams `dir/variants.csv` (twice when `dir/manifest.json` cannot give the axis
-    /// ranges) and keeps what its plots need.
+    /// ranges of a bare CSV) and keeps what its plots need. A folder with a manifest is
+    /// read through [`VerifiedRows`]: an edited manifest or row is refused by line.
     pub fn read(dir: &Path) -> Result<SweepScan, Error> {
+        if dir.join("manifest.json").exists() {
+            let m = Manifest::read(dir)?;
+            return SweepScan::read_verified(dir, &m);
+        }
+        SweepScan::read_bare(dir)
+    }
+
+    fn new(
+        csv: PathBuf,
+        axes: Vec<(usize, String)>,
+        metrics: Vec<(usize, &'static str)>,
+        ranges_from_manifest: bool,
+        rows_verified: bool,
+    ) -> SweepScan {
+        SweepScan {
+            csv,
+            axes,
+            metrics,
+            groups: Vec::new(),
+            rows: 0,
+            ranges_from_manifest,
+            rows_verified,
+        }
+    }
+
+    /// One successful row: its id, scenario, swept values and the plotted metrics'
+    /// values (`metric(k)` for the k-th of `self.metrics`, finite or `None`).
+    fn add(
+        &mut self,
+        id: u64,
+        scenario: &str,
+        values: &[f64],
+        ranges: &[[f64; 2]],
+        metric: impl Fn(usize) -> Option<f64>,
+    ) -> Result<(), Error> {
+        let key = scatter(id);
+        let g = self.group(scenario, ranges)?;
+        g.rows += 1;
+        for (d, &v) in g.axes.iter_mut().zip(values) {
+            d.add(v);
+        }
+        for (k, m) in g.metrics.iter_mut().enumerate() {
+            let Some(y) = metric(k) else {
+                continue;
+            };
+            m.count += 1;
+            for (e, &x) in m.envelopes.iter_mut().zip(values) {
+                e.add(x, y);
+            }
+            m.sample.offer(key, id, y, values);
+        }
+        Ok(())
+    }
+
+    /// The rows of a results folder, each verified against its manifest.
+    fn read_verified(dir: &Path, m: &Manifest) -> Result<SweepScan, Error> {
+        if m.keys.is_empty() {
+            return Err(Error::Usage(format!(
+                "{} has no swept keys: there is nothing to plot against",
+                dir.display()
+            )));
+        }
+        let names: Vec<&str> = Metrics::names().collect();
+        let first_metric = 1 + m.keys.len() + 1;
+        let metrics: Vec<(usize, &'static str)> = SWEEP_METRICS
+            .iter()
+            .filter_map(|&s| {
+                names
+                    .iter()
+                    .position(|n| *n == s)
+                    .map(|i| (first_metric + i, s))
+            })
+            .collect();
+        let axes = m
+            .keys
+            .iter()
+            .enumerate()
+            .map(|(i, k)| (1 + i, k.clone()))
+            .collect();
+        let (ranges, from_manifest) = match manifest_ranges(dir, &m.keys) {
+            Some(r) => (r, true),
+            None => (
+                vec![[f64::INFINITY, f64::NEG_INFINITY]; m.keys.len()],
+                false,
+            ),
+        };
+        let mut scan = SweepScan::new(dir.join("variants.csv"), axes, metrics, from_manifest, true);
+        let mut ranges = ranges;
+        if !from_manifest {
+            for_each_row(dir, m, None, |_, r| {
+                if r.error.is_empty() {
+                    for (g, &v) in ranges.iter_mut().zip(&r.values) {
+                        *g = [g[0].min(v), g[1].max(v)];
+                    }
+                }
+                Ok(())
+            })?;
+        }
+        let cols: Vec<usize> = scan.metrics.iter().map(|(c, _)| c - first_metric).collect();
+        let mut rows = VerifiedRows::open(dir, m, None)?;
+        while let Some((_, r)) = rows.next_row()? {
+            scan.rows += 1;
+            if !r.error.is_empty() {
+                continue;
+            }
+            let metric = |k: usize| r.metrics[cols[k]];
+            scan.add(r.id, r.scenario.name(), &r.values, &ranges, metric)?;
+        }
+        rows.finish()?;
+        scan.groups.sort_by(|a, b| a.scenario.cmp(&b.scenario));
+        Ok(scan)
+    }
+
+    /// A CSV without a manifest: drawn as it is, its rows unverified.
+    fn read_bare(dir: &Path) -> Result<SweepScan, Error> {
         let csv_path = dir.join("variants.csv");
         let (mut rdr, layout) = open(&csv_path)?;
         if layout.axes.is_empty() {
@@ -238,19 +360,14 @@ impl SweepScan {
                 csv_path.display()
             )));
         }
-        let keys: Vec<String> = layout.axes.iter().map(|(_, k)| k.clone()).collect();
-        let (ranges, ranges_from_manifest) = match manifest_ranges(dir, &keys) {
-            Some(r) => (r, true),
-            None => (scanned_ranges(&csv_path)?, false),
-        };
-        let mut scan = SweepScan {
-            csv: csv_path,
-            axes: layout.axes.clone(),
-            metrics: layout.metrics.clone(),
-            groups: Vec::new(),
-            rows: 0,
-            ranges_from_manifest,
-        };
+        let ranges = scanned_ranges(&csv_path)?;
+        let mut scan = SweepScan::new(
+            csv_path,
+            layout.axes.clone(),
+            layout.metrics.clone(),
+            false,
+            false,
+        );
         let mut values = vec![0.0; layout.axes.len()];
         let mut rec = csv::StringRecord::new();
         while rdr
@@ -269,22 +386,8 @@ impl SweepScan {
                 .and_then(|c| rec.get(c))
                 .and_then(|s| s.trim().parse::<u64>().ok())
                 .unwrap_or(ordinal);
-            let key = scatter(id);
-            let g = scan.group(scenario, &ranges)?;
-            g.rows += 1;
-            for (d, &v) in g.axes.iter_mut().zip(&values) {
-                d.add(v);
-            }
-            for (m, (c, _)) in g.metrics.iter_mut().zip(&layout.metrics) {
-                let Some(y) = Layout::num(&rec, *c) else {
-                    continue;
-                };
-                m.count += 1;
-                for (e, &x) in m.envelopes.iter_mut().zip(&values) {
-                    e.add(x, y);
-                }
-                m.sample.offer(key, id, y, &values);
-            }
+            let metric = |k: usize| Layout::num(&rec, layout.metrics[k].0);
+            scan.add(id, scenario, &values, &ranges, metric)?;
         }
         scan.groups.sort_by(|a, b| a.scenario.cmp(&b.scenario));
         Ok(scan)
@@ -345,6 +448,7 @@ impl SweepScan {
                 .max()
                 .unwrap_or(0),
             ranges_from_manifest: self.ranges_from_manifest,
+            rows_verified: self.rows_verified,
         }
     }
 

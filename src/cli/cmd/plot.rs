@@ -1,4 +1,5 @@
-//! `elevib plot`: the SVG plots and results page of a sweep folder.
+//! `elevib plot`: the SVG plots and results page of a sweep folder, written under the
+//! folder's lock and recorded in its manifest.
 
 use anyhow::Result;
 
@@ -13,10 +14,16 @@ pub fn run(a: PlotArgs) -> Result<()> {
         ))
         .into());
     }
-    let plots = elevib::report::plot::plot_sweep_detailed(&dir)?;
-    // A saltelli / morris folder also gets its tornado / bar charts.
-    let tornado = elevib::sensitivity::dir::plot_dir(&dir)?;
-    let index = elevib::report::page::write_page(&dir, &plots)?;
+    let (plots, tornado, index) = elevib::sweep::results::manifest::writing_outputs(&dir, || {
+        let plots = elevib::report::plot::plot_sweep_detailed(&dir)?;
+        // A saltelli / morris folder also gets its tornado / bar charts.
+        let tornado = elevib::sensitivity::dir::plot_dir(&dir)?;
+        let index = elevib::report::page::write_page(&dir, &plots)?;
+        let mut files: Vec<_> = plots.plots.iter().map(|p| p.path.clone()).collect();
+        files.extend(tornado.iter().cloned());
+        files.push(index.clone());
+        Ok(((plots, tornado, index), files))
+    })?;
     for p in &plots.plots {
         outln!("{}", p.path.display());
     }

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use crate::cli::args::{scenario_arg, SimulateArgs};
+use elevib::error::UsageError;
 use elevib::excitation::Scenario;
 use elevib::Params;
 
@@ -39,15 +40,18 @@ fn simulate(
     }
     let travel = scenario == Some(Scenario::Travel);
     if plot.is_some() && !travel {
-        return Err(
-            elevib::Error::Usage("--plot draws a trip: it needs --scenario travel".into()).into(),
-        );
+        return Err(elevib::Error::from(UsageError::Needs {
+            flag: "--plot".into(),
+            needs: "draws a trip: it needs --scenario travel".into(),
+        })
+        .into());
     }
     let (metrics, travel) = if travel {
         if cycles.is_some() {
-            return Err(elevib::Error::Usage(
-                "--cycles is not available with --scenario travel yet (its fatigue metrics are computed; the cycle list is not kept)".into(),
-            )
+            return Err(elevib::Error::from(UsageError::Needs {
+                flag: "--cycles".into(),
+                needs: "is not available with --scenario travel yet (its fatigue metrics are computed; the cycle list is not kept)".into(),
+            })
             .into());
         }
         let opts = elevib::travel::TravelOptions {
@@ -70,6 +74,8 @@ fn simulate(
     };
     // Never print inf / NaN: say which metric and which input.
     elevib::diagnose::check_finite(&metrics, &plan).map_err(elevib::Error::from)?;
+    let verdict = metrics.rope_code.verdict(&plan);
+    check_verdict(&verdict, &plan)?;
     if json {
         outln!(
             "{}",
@@ -91,11 +97,46 @@ fn simulate(
             print_ride(ride, r.profile_cruise)?;
         }
     }
-    outln!("rope code check     {}", metrics.rope_code.verdict(&plan));
+    outln!("rope code check     {verdict}");
     for path in [out, cycles, plot].into_iter().flatten() {
         errln!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// Whether `text` holds a NaN or infinity as a number.
+fn has_non_finite(text: &str) -> bool {
+    text.split(|c: char| c.is_whitespace() || ",;:()[]=".contains(c))
+        .map(|w| w.trim_matches(|c: char| c == '.' || c == '-' || c == '+'))
+        .any(|w| matches!(w, "NaN" | "inf" | "nan"))
+}
+
+/// Refuses a rope code verdict with a NaN or infinite figure in it (a valid but extreme
+/// rope diameter or sheave radius), naming the input furthest from the preset.
+fn check_verdict(verdict: &str, p: &Params) -> Result<()> {
+    if !has_non_finite(verdict) {
+        return Ok(());
+    }
+    let suspects = elevib::diagnose::suspects(p, &Params::paper(), |k| {
+        k.starts_with("hoist_rope.") || k.starts_with("sheave.") || k.starts_with("car.")
+    });
+    let cause = suspects.first().map_or(String::new(), |s| {
+        format!(
+            "; the input furthest from the paper preset is `{}` = {} (preset {})",
+            s.key, s.value, s.reference
+        )
+    });
+    Err(elevib::Error::Sim(elevib::error::SimError::NonFinite {
+        metric: "the EN 81 rope code check".into(),
+        value: "NaN".into(),
+        cause: format!(
+            "its D/d = 2 sheave.radius / hoist_rope.diameter is {} ({} m / {} m){cause}",
+            2.0 * p.sheave.radius / p.hoist_rope.diameter,
+            p.sheave.radius,
+            p.hoist_rope.diameter
+        ),
+    })
+    .into())
 }
 
 /// The trip's ISO 18738-1 ride report, as a ride-quality analyser prints it.
@@ -145,7 +186,7 @@ fn simulate_fixed(
     cycles: Option<&std::path::Path>,
     yes: bool,
 ) -> Result<elevib::metrics::Metrics> {
-    let prepared = elevib::simulate::Prepared::new(plan)?;
+    let prepared = elevib::simulate::Prepared::new(plan).map_err(|e| blame_steps(plan, e))?;
     if !yes {
         elevib::budget::check_run(&prepared)?;
     }
@@ -161,6 +202,24 @@ fn simulate_fixed(
         elevib::simulate::write_cycles(path, &counted)?;
     }
     Ok(m)
+}
+
+/// A step count over the limit says which key made the step so small.
+fn blame_steps(plan: &Params, e: elevib::Error) -> elevib::Error {
+    use elevib::error::SimError;
+    match e {
+        elevib::Error::Sim(s @ SimError::TooManySteps { .. }) => {
+            let works = |q: &Params| elevib::simulate::Prepared::new(q).is_ok();
+            match elevib::diagnose::cause_of(plan, works) {
+                Some(cause) => elevib::Error::Sim(SimError::Caused {
+                    inner: Box::new(s),
+                    cause,
+                }),
+                None => elevib::Error::Sim(s),
+            }
+        }
+        other => other,
+    }
 }
 
 fn print_metrics(metrics: &elevib::metrics::Metrics, scenario: Option<Scenario>) -> Result<()> {

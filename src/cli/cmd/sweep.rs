@@ -8,7 +8,7 @@ use anyhow::Result;
 
 use super::sensitivity::print_sensitivity;
 use crate::cli::args::SweepArgs;
-use crate::cli::page::print_page;
+use crate::cli::page::{print_page, write_page};
 use crate::cli::plan::{backend_choice, gpu_options, set_threads};
 use crate::cli::progress::StderrReporter;
 use elevib::params::keys;
@@ -35,6 +35,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         kernel,
         gpu_batch,
         gpu_depth,
+        accept_build,
     } = a;
     set_threads(threads)?;
     let gpu = gpu_options(&kernel, gpu_batch, gpu_depth)?;
@@ -61,11 +62,12 @@ pub fn run(a: SweepArgs) -> Result<()> {
         yes,
         dedupe: !no_dedupe,
         gpu,
+        accept_build,
     };
     let mut rep = StderrReporter::new(&spec.name, quiet);
     let summary = elevib::sweep::run(&spec, &opts, &mut rep)?;
     // The page is written before anything is printed, so a closed stdout cannot lose it.
-    let page = (summary.variants > 0).then(|| elevib::report::page::results_page(&out));
+    let page = (summary.variants > 0).then(|| write_page(&out));
     if summary.variants == 0 {
         outln!(
             "sweep {}: no variants in this shard -> {}",
@@ -92,7 +94,9 @@ pub fn run(a: SweepArgs) -> Result<()> {
             errln!("sensitivity: a shard alone cannot be analysed; elevib merge the shards, then elevib sensitivity MERGED");
         } else {
             let opts = elevib::sensitivity::dir::DirOptions::default();
-            let (report, _) = elevib::sensitivity::dir::analyse_dir(&out, Some(&spec), &opts)?;
+            let report = elevib::sweep::results::manifest::writing_outputs(&out, || {
+                elevib::sensitivity::dir::analyse_dir(&out, Some(&spec), &opts)
+            })?;
             print_sensitivity(&report, &out)?;
         }
     }
@@ -149,10 +153,11 @@ fn describe(
             outln!("    {} does not read {}", sc.name(), ignored.join(", "));
         }
     }
-    let e = elevib::budget::estimate_sweep(spec, shard);
+    let e = elevib::budget::estimate_sweep(spec, shard, !no_dedupe);
     outln!(
-        "  estimated work: {} of CPU time ({} to prepare and {} to integrate a variant)",
+        "  estimated work: {} of CPU time ({} to integrate a variant on average); bounds for the budgets: {} to prepare the largest model, {} for the longest variant",
         elevib::budget::show_seconds(e.total_s),
+        elevib::budget::show_seconds(e.mean_run_s),
         elevib::budget::show_seconds(e.prepare_s),
         elevib::budget::show_seconds(e.run_s)
     );

@@ -3,8 +3,9 @@
 //! the row's bytes, so an edited, foreign or misplaced row is recognised and named, and
 //! [`verify`] names it), `summary.json` ([`summary`], accumulated online in O(1) memory by
 //! [`summary_builder`] with the binning rule of [`axis_bins`]), `columns.json`
-//! ([`columns`]), `manifest.json` ([`manifest`]: provenance and the sweep identity, with
-//! its own check) and the rows of a finished folder in memory ([`read`]).
+//! ([`columns`]), `manifest.json` ([`manifest`]: provenance, the sweep identity and who
+//! made which rows, with its own check) and [`read`]: the verified reader of a finished
+//! folder's rows that every consumer of a folder uses.
 
 pub mod axis_bins;
 pub mod columns;
@@ -18,7 +19,7 @@ pub mod verify;
 pub use axis_bins::{AXIS_BINS, MAX_AXIS_POINTS};
 pub use columns::{columns, write_columns, ColumnInfo, Columns};
 pub use manifest::Manifest;
-pub use read::{read_rows, Row};
+pub use read::{for_each_row, read_rows, Row, VerifiedRows};
 pub use rows::{header, header_line, parse_row, push_result, push_row, row_check, ParsedRow};
 pub use summary::{
     read_summary, write_summary, AcceleratorCounts, AxisEnvelope, AxisPoint, Envelope, FirstError,

@@ -5,6 +5,7 @@
 
 use std::fmt::{self, Write as _};
 
+use crate::error::{shown, RowProblem};
 use crate::excitation::Scenario;
 use crate::io::hash::hex;
 use crate::metrics::Metrics;
@@ -131,23 +132,33 @@ pub fn parse_row<'a>(
     nkeys: usize,
     identity_sha256: &str,
 ) -> Result<ParsedRow<'a>, String> {
-    let (body, check) = line
-        .rsplit_once(',')
-        .ok_or_else(|| "not a row of this sweep (no check column)".to_string())?;
+    parse(line, nkeys, identity_sha256).map_err(|p| p.to_string())
+}
+
+/// A number of a row: finite (a row never holds NaN or infinity).
+fn finite(s: &str) -> Option<f64> {
+    s.parse::<f64>().ok().filter(|v| v.is_finite())
+}
+
+/// [`parse_row`] with the problem typed.
+pub fn parse<'a>(
+    line: &'a str,
+    nkeys: usize,
+    identity_sha256: &str,
+) -> Result<ParsedRow<'a>, RowProblem> {
+    let (body, check) = line.rsplit_once(',').ok_or(RowProblem::NoCheck)?;
     let id_text = body.split(',').next().unwrap_or("");
     if check.len() != CHECK_HEX || row_check(identity_sha256, body) != check {
-        return Err(format!(
-            "the row of variant {} fails its check: it was edited, or comes from another sweep",
-            if id_text.bytes().all(|b| b.is_ascii_digit()) && !id_text.is_empty() {
-                id_text
-            } else {
-                "?"
-            }
-        ));
+        let id = if id_text.bytes().all(|b| b.is_ascii_digit()) && !id_text.is_empty() {
+            id_text
+        } else {
+            "?"
+        };
+        return Err(RowProblem::Check { id: shown(id) });
     }
     let fields = 1 + nkeys + 1 + Metrics::COUNT;
     let mut parts = body.splitn(fields + 1, ',');
-    let bad = |what: &str| format!("malformed row ({what})");
+    let bad = |what: &str| RowProblem::Malformed(what.to_string());
     let id: u64 = parts
         .next()
         .and_then(|s| s.parse().ok())
@@ -157,7 +168,7 @@ pub fn parse_row<'a>(
         values.push(
             parts
                 .next()
-                .and_then(|s| s.parse::<f64>().ok())
+                .and_then(finite)
                 .ok_or_else(|| bad("swept value"))?,
         );
     }
@@ -169,7 +180,7 @@ pub fn parse_row<'a>(
     for m in metrics.iter_mut() {
         let c = parts.next().ok_or_else(|| bad("too few columns"))?;
         if !c.is_empty() {
-            *m = Some(c.parse::<f64>().map_err(|_| bad("metric"))?);
+            *m = Some(finite(c).ok_or_else(|| bad("metric"))?);
         }
     }
     let error = parts.next().ok_or_else(|| bad("no error column"))?;

@@ -1,41 +1,56 @@
-//! Verification of a stream of rows against a sweep: each row's check, and that the ids
-//! are exactly those of one shard, in order. Names duplicates, ids outside the design or
-//! the shard, gaps and edited rows.
+//! Verification of a stream of rows against a sweep: each row's check, that the ids
+//! are exactly those of one shard, in order, and (given the design) that each row's swept
+//! values and scenario are the design's at its id. Names duplicates, ids outside the
+//! design or the shard, gaps, edited rows and rows that are no design point.
 
-use super::rows::{parse_row, ParsedRow};
-use crate::error::Error;
+use super::rows::{parse, ParsedRow};
+use crate::error::{Error, FolderError, RowProblem};
 use crate::sweep::identity::Identity;
 use crate::sweep::shard::Shard;
+use crate::sweep::spec::SweepSpec;
 
 /// Checks that rows are exactly the ids of one shard, in order, each with a valid check:
-/// names duplicates, ids outside the design or the shard, gaps and edited rows.
-pub struct RowVerifier {
+/// names duplicates, ids outside the design or the shard, gaps and edited rows; with a
+/// design, also rows whose values or scenario are not the design's.
+pub struct RowVerifier<'a> {
     identity: String,
     nkeys: usize,
     total: u64,
     shard: Shard,
+    design: Option<&'a SweepSpec>,
+    /// The design's keys, in axis order.
+    keys: Vec<String>,
     /// Rows accepted so far.
     pub count: u64,
     /// Where the rows come from, for messages.
     source: String,
 }
 
-impl RowVerifier {
+impl<'a> RowVerifier<'a> {
     pub fn new(
         identity: &Identity,
         nkeys: usize,
         total: u64,
         shard: Option<Shard>,
         source: String,
-    ) -> RowVerifier {
+    ) -> RowVerifier<'a> {
         RowVerifier {
             identity: identity.sha256.clone(),
             nkeys,
             total,
             shard: Shard::of(shard),
+            design: None,
+            keys: Vec::new(),
             count: 0,
             source,
         }
+    }
+
+    /// Compares each row's swept values and scenario with `design`'s point at its id.
+    pub fn against(mut self, design: Option<&'a SweepSpec>) -> RowVerifier<'a> {
+        self.design = design;
+        self.keys = design.map_or_else(Vec::new, |d| d.keys());
+        self
     }
 
     /// The id the next row must carry.
@@ -48,30 +63,71 @@ impl RowVerifier {
         self.shard.len(self.total)
     }
 
+    /// Where the rows come from.
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    fn refuse(&self, line: u64, problem: RowProblem) -> Error {
+        FolderError::Row {
+            file: self.source.clone(),
+            line,
+            problem,
+        }
+        .into()
+    }
+
+    /// Why `row` is not the design's point at its id, if it is not.
+    fn not_the_design(&self, row: &ParsedRow<'_>) -> Option<RowProblem> {
+        let spec = self.design?;
+        let Some((values, scenario)) = spec.point(row.id) else {
+            return Some(RowProblem::OutsideDesign {
+                id: row.id,
+                total: spec.len(),
+            });
+        };
+        for ((key, &want), &got) in self.keys.iter().zip(&values).zip(&row.values) {
+            if want.to_bits() != got.to_bits() {
+                return Some(RowProblem::NotDesign {
+                    id: row.id,
+                    key: key.clone(),
+                    value: format!("{got}"),
+                    design: format!("{want}"),
+                });
+            }
+        }
+        (scenario != row.scenario).then(|| RowProblem::Scenario {
+            id: row.id,
+            scenario: row.scenario.name().to_string(),
+            design: scenario.name().to_string(),
+        })
+    }
+
     /// Verifies the next row (`line` without its newline; `line_no` 1-based in its file).
-    pub fn verify<'a>(&mut self, line: &'a str, line_no: u64) -> Result<ParsedRow<'a>, Error> {
-        let at = format!("{} line {line_no}", self.source);
-        let row = parse_row(line, self.nkeys, &self.identity)
-            .map_err(|why| Error::Usage(format!("{at}: {why}")))?;
+    pub fn verify<'l>(&mut self, line: &'l str, line_no: u64) -> Result<ParsedRow<'l>, Error> {
+        let row = parse(line, self.nkeys, &self.identity).map_err(|p| self.refuse(line_no, p))?;
         let id = row.id;
         let want = self.expected();
         let shard = self.shard;
         let why = if id >= self.total {
-            Some(format!(
-                "variant {id} is outside the design ({} variants)",
-                self.total
-            ))
+            Some(RowProblem::OutsideDesign {
+                id,
+                total: self.total,
+            })
         } else if !shard.owns(id) {
-            Some(format!("variant {id} does not belong to shard {shard}"))
+            Some(RowProblem::OtherShard {
+                id,
+                shard: shard.to_string(),
+            })
         } else if id < want {
-            Some(format!("variant {id} appears twice"))
+            Some(RowProblem::Twice { id })
         } else if id > want {
-            Some(format!("variant {want} is missing (the next row is {id})"))
+            Some(RowProblem::Missing { want, id })
         } else {
-            None
+            self.not_the_design(&row)
         };
         if let Some(why) = why {
-            return Err(Error::Usage(format!("{at}: {why}")));
+            return Err(self.refuse(line_no, why));
         }
         self.count += 1;
         Ok(row)
@@ -80,13 +136,16 @@ impl RowVerifier {
     /// After the last row: every id of the shard was there.
     pub fn finish(&self) -> Result<(), Error> {
         if self.count != self.shard_len() {
-            return Err(Error::Usage(format!(
-                "{}: holds {} of the shard's {} rows (variant {} is the first missing)",
-                self.source,
-                self.count,
-                self.shard_len(),
-                self.expected()
-            )));
+            return Err(FolderError::Damaged {
+                file: self.source.clone(),
+                problem: format!(
+                    "holds {} of the shard's {} rows (variant {} is the first missing)",
+                    self.count,
+                    self.shard_len(),
+                    self.expected()
+                ),
+            }
+            .into());
         }
         Ok(())
     }
