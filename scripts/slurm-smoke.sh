@@ -8,7 +8,7 @@
 # merges the shards and checks that the merged variants.csv is byte-identical to the
 # unsharded run. Every daemon is stopped at the end, whatever happens.
 #
-#   scripts/slurm-smoke.sh            # uses target/release/elevib (builds it if missing)
+#   scripts/slurm-smoke.sh            # uses cargo's release elevib (builds it if missing)
 #   ELEVIB=/path/to/elevib scripts/slurm-smoke.sh
 #   KEEP=1 scripts/slurm-smoke.sh     # keep the scratch folder (logs) afterwards
 set -euo pipefail
@@ -24,10 +24,15 @@ fail() {
 }
 
 [ "$(id -u)" = 0 ] || fail "run as root (it starts munged, slurmctld and slurmd)"
-ELEVIB=${ELEVIB:-$ROOT/target/release/elevib}
+if [ -z "${ELEVIB:-}" ]; then
+  # Where cargo builds (CARGO_TARGET_DIR or a configured target-dir move it off target/).
+  TARGET=$(cargo metadata --format-version 1 --no-deps | sed -n 's/.*"target_directory":"\([^"]*\)".*/\1/p')
+  ELEVIB=${TARGET:-$ROOT/target}/release/elevib
+fi
 if [ ! -x "$ELEVIB" ]; then
   log "building elevib"
   cargo build --release --quiet
+  [ -x "$ELEVIB" ] || fail "no executable at $ELEVIB after the build (set ELEVIB=/path/to/elevib)"
 fi
 if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null || ! command -v munged >/dev/null; then
   log "installing slurm-wlm and munge"

@@ -358,7 +358,7 @@ pub fn calibrate_with(
         }
         if !(u.min.is_finite() && u.max.is_finite() && u.min < u.max) {
             return Err(Error::Usage(format!(
-                "bounds of `{}`: need finite min < max, got {}..{}",
+                "bounds of `{}`: need finite min < max, got {:e}..{:e}",
                 u.key, u.min, u.max
             )));
         }

@@ -503,6 +503,31 @@ fn echoed_values_are_cut_short() {
         assert!(err.len() < 400, "{} bytes: {}", err.len(), &err[..200]);
         assert!(err.contains("characters)"), "{err}");
     }
+    // Extreme numbers are echoed in exponent form, not as 300 digits.
+    let tiny = elevib(&["simulate", "--set", "hoist_rope.diameter=4.9e-324"]);
+    let huge_bound = format!("car.load={digits}:1");
+    let bound = elevib(&["calibrate", "--unknown", &huge_bound]);
+    for o in [tiny, bound] {
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.len() < 400 && !err.contains("0000000000"), "{err}");
+    }
+}
+
+#[test]
+fn a_morris_design_too_large_names_its_trajectories() {
+    let d = tempfile::tempdir().unwrap();
+    let f = d.path().join("m.toml");
+    std::fs::write(
+        &f,
+        "name = \"m\"\nscenario = \"eccentric\"\n[design]\nmethod = \"morris\"\ntrajectories = 1000000000\nlevels = 4\n[[axis]]\nkey = \"car.load\"\nmin = 0.0\nmax = 1.0\n[[axis]]\nkey = \"run.speed\"\nmin = 1.0\nmax = 2.0\n",
+    )
+    .unwrap();
+    let o = elevib(&["sweep", f.to_str().unwrap(), "--dry-run"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("trajectories = 1000000000"), "{err}");
+    assert!(!err.contains("count"), "{err}");
 }
 
 #[test]

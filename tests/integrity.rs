@@ -1427,6 +1427,64 @@ fn readers_of_a_folder_refuse_edited_rows_and_take_its_lock() {
     assert!(elevib::view::SweepScan::read(&out).is_err());
 }
 
+/// 3 trajectories x 3 points = 9 short variants of a morris design.
+const MORRIS_SMALL: &str = r#"
+name = "mor"
+scenario = "eccentric"
+[set]
+"sim.duration" = 0.5
+"sim.settle" = 0.2
+"sim.dt" = 0.001
+[design]
+method = "morris"
+trajectories = 3
+levels = 4
+[sensitivity]
+metrics = ["acc_pp"]
+[[axis]]
+key = "car.load"
+min = 0.0
+max = 1.0
+[[axis]]
+key = "tension_sheave.mass"
+min = 1000.0
+max = 1500.0
+"#;
+
+#[test]
+fn sensitivity_refuses_edited_rows_takes_the_lock_and_finds_its_sweep_file_from_anywhere() {
+    let d = tempfile::tempdir().unwrap();
+    let work = d.path().join("work");
+    std::fs::create_dir(&work).unwrap();
+    write(&work, "m.toml", MORRIS_SMALL);
+    // The sweep file is given relative to `work`; the analysis runs from elsewhere.
+    let o = cmd(&["sweep", "m.toml", "--out", "r", "--quiet"])
+        .current_dir(&work)
+        .output()
+        .unwrap();
+    ok(&o);
+    let out = work.join("r");
+    let o = cmd(&["sensitivity", s(&out)])
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    ok(&o);
+    let lock = elevib::io::lock::DirLock::acquire(&out).unwrap();
+    err_with(
+        &elevib(&["sensitivity", s(&out)]),
+        &["in use by another elevib run"],
+    );
+    drop(lock);
+    edit_metric(&out, "acc_pp", 4);
+    err_with(
+        &cmd(&["sensitivity", s(&out)])
+            .current_dir(&work)
+            .output()
+            .unwrap(),
+        &["variants.csv line 2", "fails its check"],
+    );
+}
+
 #[test]
 fn force_removes_what_the_previous_run_wrote_and_a_killed_force_resumes() {
     let d = tempfile::tempdir().unwrap();

@@ -47,18 +47,25 @@ fn manifest(dir: &Path) -> Result<serde_json::Value, Error> {
 /// The sweep file of `dir`: `--sweep` if given, else the one its manifest names.
 pub fn load_spec(dir: &Path, sweep: Option<&Path>) -> Result<SweepSpec, Error> {
     let m = manifest(dir)?;
-    let path =
-        match sweep {
-            Some(p) => p.to_path_buf(),
-            None => PathBuf::from(m.get("sweep_file").and_then(|v| v.as_str()).ok_or_else(
-                || {
+    let path = match sweep {
+        Some(p) => p.to_path_buf(),
+        None => {
+            let named = m
+                .get("sweep_file")
+                .and_then(|v| v.as_str())
+                .ok_or_else(|| {
                     Error::Usage(format!(
                         "{}: manifest.json names no sweep_file; pass --sweep FILE",
                         dir.display()
                     ))
-                },
-            )?),
-        };
+                })?;
+            // Found from the folder too, so the analysis runs from any directory.
+            crate::sweep::results::Manifest::read(dir)
+                .ok()
+                .and_then(|v| v.sweep_path(dir))
+                .unwrap_or_else(|| PathBuf::from(named))
+        }
+    };
     if !path.exists() {
         return Err(Error::Usage(format!(
             "the sweep file {} (named in {}) is not found; pass --sweep FILE with the file that ran",
@@ -216,6 +223,10 @@ pub fn analyse_dir(
         }
     };
     check_folder(dir, spec)?;
+    // Every row verified (its check, and its values against the design) before any is
+    // analysed: an edited row must not move the indices.
+    let manifest = crate::sweep::results::Manifest::read(dir)?;
+    crate::sweep::results::for_each_row(dir, &manifest, Some(spec), |_, _| Ok(()))?;
     let settings = settings(spec, opts)?;
     if let Some(sc) = opts.scenario {
         if !spec.scenarios.contains(&sc) {

@@ -27,7 +27,10 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
         seed,
         sweep,
     };
-    let (report, _) = elevib::sensitivity::dir::analyse_dir(&dir, None, &opts)?;
+    // Under the folder's lock, the files it writes recorded in the manifest.
+    let report = elevib::sweep::results::manifest::writing_outputs(&dir, || {
+        elevib::sensitivity::dir::analyse_dir(&dir, None, &opts)
+    })?;
     for w in &report.design.warnings {
         errln!("warning: {w}");
     }

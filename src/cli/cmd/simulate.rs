@@ -130,7 +130,7 @@ fn check_verdict(verdict: &str, p: &Params) -> Result<()> {
         metric: "the EN 81 rope code check".into(),
         value: "NaN".into(),
         cause: format!(
-            "its D/d = 2 sheave.radius / hoist_rope.diameter is {} ({} m / {} m){cause}",
+            "its D/d = 2 sheave.radius / hoist_rope.diameter is {:e} ({:e} m / {:e} m){cause}",
             2.0 * p.sheave.radius / p.hoist_rope.diameter,
             p.sheave.radius,
             p.hoist_rope.diameter

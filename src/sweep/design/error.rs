@@ -61,6 +61,14 @@ pub enum DesignError {
     #[error("{method}: count = 0; count must be at least 1")]
     ZeroCount { method: &'static str },
     #[error(
+        "morris: trajectories = {trajectories} is too many for {axes} axes; at most {max} trajectories are supported"
+    )]
+    MorrisTooManyTrajectories {
+        trajectories: u64,
+        axes: usize,
+        max: u64,
+    },
+    #[error(
         "{method}: count = {count} is too large for {axes} axes; at most {max} points are supported"
     )]
     CountTooLarge {

@@ -129,9 +129,8 @@ pub fn point_count(axes: &[Axis], method: &Method) -> Result<u64, DesignError> {
             let per = k as u64 + 1;
             let max = MAX_MORRIS_POINTS / per;
             if trajectories as u64 > max {
-                return Err(DesignError::CountTooLarge {
-                    method: method.name(),
-                    count: trajectories as u64,
+                return Err(DesignError::MorrisTooManyTrajectories {
+                    trajectories: trajectories as u64,
                     axes: k,
                     max,
                 });
