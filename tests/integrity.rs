@@ -1486,6 +1486,33 @@ fn sensitivity_refuses_edited_rows_takes_the_lock_and_finds_its_sweep_file_from_
 }
 
 #[test]
+fn a_manifest_with_seventeen_digit_ranges_reads_back() {
+    // 0.00011497391529296791 is one the default JSON float parser reads one ulp off,
+    // which made the manifest's own check fail right after the sweep wrote it.
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        d.path(),
+        "r.toml",
+        r#"
+name = "r"
+scenario = "eccentric"
+[set]
+"sim.duration" = 0.5
+"sim.settle" = 0.2
+[[axis]]
+key = "sim.dt"
+values = [0.00011497391529296791, 0.0006226165460347109]
+"#,
+    );
+    let out = d.path().join("r");
+    let o = elevib(&["sweep", &f, "--out", s(&out), "--quiet"]);
+    ok(&o);
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    assert!(results::Manifest::read(&out).is_ok());
+    ok(&elevib(&["plot", s(&out)]));
+}
+
+#[test]
 fn force_removes_what_the_previous_run_wrote_and_a_killed_force_resumes() {
     let d = tempfile::tempdir().unwrap();
     // A morris sweep with its analysis and plots, then a grid run forced into its folder.
