@@ -223,10 +223,11 @@ pub fn analyse_dir(
         }
     };
     check_folder(dir, spec)?;
-    // Every row verified (its check, and its values against the design) before any is
-    // analysed: an edited row must not move the indices.
+    // Every row's check verified before any is analysed: an edited row must not move
+    // the indices. Its values against the design are the reader's to check (it says
+    // when the sweep file changed after the run).
     let manifest = crate::sweep::results::Manifest::read(dir)?;
-    crate::sweep::results::for_each_row(dir, &manifest, Some(spec), |_, _| Ok(()))?;
+    crate::sweep::results::for_each_row(dir, &manifest, None, |_, _| Ok(()))?;
     let settings = settings(spec, opts)?;
     if let Some(sc) = opts.scenario {
         if !spec.scenarios.contains(&sc) {

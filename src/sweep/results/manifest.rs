@@ -141,15 +141,14 @@ impl Manifest {
         self.parts.last().map(|p| &p.maker)
     }
 
-    /// The sweep file of this folder `dir`: relative to the folder where it was found
-    /// from there, else as the run was given it; the one whose bytes are the identity's
-    /// when several exist.
+    /// The sweep file of this folder `dir`: as the run was given it, else found from
+    /// the folder (so a command run from another directory finds it); the one whose
+    /// bytes are the identity's when both exist.
     pub fn sweep_path(&self, dir: &Path) -> Option<PathBuf> {
-        let mut found = Vec::new();
+        let mut found = vec![PathBuf::from(&self.sweep_file)];
         if let Some(rel) = &self.sweep_file_from_folder {
             found.push(dir.join(rel));
         }
-        found.push(PathBuf::from(&self.sweep_file));
         let same = |p: &PathBuf| {
             crate::io::read_input(p, "a sweep file")
                 .is_ok_and(|b| sha256_hex(&b) == self.identity.sweep_sha256)
