@@ -99,10 +99,10 @@ EOF
     -e 's/"(wall_s|variants_per_s|variant_steps_per_s)": [0-9.e+-]+/"\1": 0/' {} +
   find "$out" -name .elevib.lock -delete
   # A manifest names the scratch folder (the sweep file relative to the results folder,
-  # the shards merged) and its check covers those names.
+  # the shards merged) and the build (a hash of the sources), and its check covers them.
   find "$out" -name manifest.json -exec sed -i -E -e "s#$out#OUT#g" \
     -e 's#"sweep_file_from_folder": "[^"]*"#"sweep_file_from_folder": "F"#' \
-    -e 's#"check": "[0-9a-f]+"#"check": "C"#' {} +
+    -e 's#"build": "[^"]*"#"build": "B"#' -e 's#"check": "[0-9a-f]+"#"check": "C"#' {} +
   find "$out" -name index.html -exec sed -i -E \
     -e 's#<th>(wall time|variants/s|variant-steps/s)</th><td>[^<]*</td>#<th>\1</th><td>-</td>#' {} +
   find "$out" -name sensitivity.json -exec sed -i -E \
