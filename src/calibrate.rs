@@ -43,7 +43,8 @@ impl Unknown {
     pub fn parse(text: &str) -> Result<Unknown, Error> {
         let bad = || {
             Error::Usage(format!(
-                "malformed unknown `{text}`: expected key=min:max, e.g. hoistway.travel=20:200"
+                "malformed unknown `{}`: expected key=min:max, e.g. hoistway.travel=20:200",
+                crate::error::shown(text)
             ))
         };
         let (key, range) = text.split_once('=').ok_or_else(bad)?;
@@ -357,7 +358,7 @@ pub fn calibrate_with(
         }
         if !(u.min.is_finite() && u.max.is_finite() && u.min < u.max) {
             return Err(Error::Usage(format!(
-                "bounds of `{}`: need finite min < max, got {}..{}",
+                "bounds of `{}`: need finite min < max, got {:e}..{:e}",
                 u.key, u.min, u.max
             )));
         }

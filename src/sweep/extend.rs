@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use super::complete::read_final;
+use super::results::read::for_each_row;
 use super::journal::{self, batch_meta};
 use super::results::manifest::Manifest;
 use super::results::summary::read_summary;
@@ -59,7 +59,8 @@ pub fn extend(dir: &Path, grown: &SweepSpec) -> Result<(), Error> {
     let mut chunk = String::new();
     let (mut rows, mut seen) = (0usize, 0u64);
     // The folder's counts of integrated and copied rows go with its last record.
-    read_final(dir, &m, |line, _| {
+    // The rows of the design before it grew: checked against the manifest, not the design.
+    for_each_row(dir, &m, None, |line, _| {
         chunk.push_str(line);
         rows += 1;
         seen += 1;

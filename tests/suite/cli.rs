@@ -450,3 +450,95 @@ fn bench_names_the_cpu_and_reports_phases() {
         assert!(text.contains(&format!(" {phase} ")), "{phase} in {text}");
     }
 }
+
+/// Whether `text` holds a NaN or infinity as a word.
+fn has_non_finite(text: &str) -> bool {
+    text.split(|c: char| c.is_whitespace() || ",;:()[]{}=\"'".contains(c))
+        .map(|w| w.trim_matches(|c: char| c == '.' || c == '-' || c == '+'))
+        .any(|w| matches!(w.to_ascii_lowercase().as_str(), "nan" | "inf" | "infinity"))
+}
+
+#[test]
+fn no_nan_or_inf_is_printed_with_exit_0_and_the_error_names_the_key() {
+    for (set, key) in [
+        ("hoist_rope.diameter=4.9e-324", "hoist_rope.diameter"),
+        ("sheave.radius=1.797e308", "sheave.radius"),
+    ] {
+        for json in [false, true] {
+            let mut args = vec!["simulate", "--set", set];
+            if json {
+                args.push("--json");
+            }
+            let o = elevib(&args);
+            let out = String::from_utf8_lossy(&o.stdout).into_owned();
+            if o.status.success() {
+                assert!(!has_non_finite(&out), "{set}: exit 0 with {out}");
+            } else {
+                rejects(&args, &[key]);
+            }
+        }
+    }
+    // The step count that the stiff rubber asks for names the rubber.
+    rejects(
+        &["simulate", "--set", "machine.rubber_upper_c=1e10"],
+        &["steps", "machine.rubber_upper_c"],
+    );
+}
+
+#[test]
+fn echoed_values_are_cut_short() {
+    let digits = "9".repeat(300);
+    let long = "x".repeat(120_000);
+    for args in [
+        vec!["simulate", "--scenario", digits.as_str()],
+        vec!["simulate", "--scenario", long.as_str()],
+        vec!["simulate", "--set", long.as_str()],
+        vec!["simulate", "--set", &format!("car.load={digits}")],
+        vec!["calibrate", "--unknown", long.as_str()],
+    ] {
+        let o = elevib(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.len() < 400, "{} bytes: {}", err.len(), &err[..200]);
+        assert!(err.contains("characters)"), "{err}");
+    }
+    // Extreme numbers are echoed in exponent form, not as 300 digits.
+    let tiny = elevib(&["simulate", "--set", "hoist_rope.diameter=4.9e-324"]);
+    let huge_bound = format!("car.load={digits}:1");
+    let bound = elevib(&["calibrate", "--unknown", &huge_bound]);
+    for o in [tiny, bound] {
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.len() < 400 && !err.contains("0000000000"), "{err}");
+    }
+}
+
+#[test]
+fn a_morris_design_too_large_names_its_trajectories() {
+    let d = tempfile::tempdir().unwrap();
+    let f = d.path().join("m.toml");
+    std::fs::write(
+        &f,
+        "name = \"m\"\nscenario = \"eccentric\"\n[design]\nmethod = \"morris\"\ntrajectories = 1000000000\nlevels = 4\n[[axis]]\nkey = \"car.load\"\nmin = 0.0\nmax = 1.0\n[[axis]]\nkey = \"run.speed\"\nmin = 1.0\nmax = 2.0\n",
+    )
+    .unwrap();
+    let o = elevib(&["sweep", f.to_str().unwrap(), "--dry-run"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("trajectories = 1000000000"), "{err}");
+    assert!(!err.contains("count"), "{err}");
+}
+
+#[test]
+fn help_that_cannot_be_written_is_an_error() {
+    for args in [
+        &["--help"][..],
+        &["sweep", "--help"][..],
+        &["--version"][..],
+    ] {
+        let full = std::fs::File::create("/dev/full").unwrap();
+        let o = common::cmd(args).stdout(full).output().unwrap();
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+    }
+    assert!(elevib(&["--help"]).status.success());
+}

@@ -1,4 +1,5 @@
-//! `elevib plot`: the SVG plots and results page of a sweep folder.
+//! `elevib plot`: the SVG plots and results page of a sweep folder, written under the
+//! folder's lock and recorded in its manifest.
 
 use anyhow::Result;
 
@@ -16,10 +17,16 @@ pub fn run(a: PlotArgs) -> Result<()> {
     let options = elevib::view::PlotOptions {
         colour_by: color_by,
     };
-    let plots = elevib::view::plot_sweep_with(&dir, &options)?;
-    // A saltelli / morris folder also gets its tornado / bar charts.
-    let tornado = elevib::sensitivity::dir::plot_dir(&dir)?;
-    let index = elevib::view::write_page(&dir, &plots)?;
+    let (plots, tornado, index) = elevib::sweep::results::manifest::writing_outputs(&dir, || {
+        let plots = elevib::view::plot_sweep_with(&dir, &options)?;
+        // A saltelli / morris folder also gets its tornado / bar charts.
+        let tornado = elevib::sensitivity::dir::plot_dir(&dir)?;
+        let index = elevib::view::write_page(&dir, &plots)?;
+        let mut files: Vec<_> = plots.plots.iter().map(|p| p.path.clone()).collect();
+        files.extend(tornado.iter().cloned());
+        files.push(index.clone());
+        Ok(((plots, tornado, index), files))
+    })?;
     for p in &plots.plots {
         outln!("{}", p.path.display());
     }

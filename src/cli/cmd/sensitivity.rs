@@ -41,7 +41,10 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
         out: Some(out.clone()),
         convergence: None,
     };
-    let (report, _) = elevib::sensitivity::dir::analyse_dir(&dir, None, &opts)?;
+    // Under the folder's lock, the files it writes recorded in the manifest.
+    let report = elevib::sweep::results::manifest::writing_outputs(&dir, || {
+        elevib::sensitivity::dir::analyse_dir(&dir, None, &opts)
+    })?;
     // A folder with a results page gets it again, so the page shows this result, not the
     // last one (a failure leaves the analysis written and says so).
     if dir.join("index.html").is_file() {

@@ -8,7 +8,7 @@ use anyhow::Result;
 
 use super::sensitivity::print_sensitivity;
 use crate::cli::args::SweepArgs;
-use crate::cli::page::print_page;
+use crate::cli::page::{print_page, write_page};
 use crate::cli::plan::{backend_choice, gpu_options, set_threads};
 use crate::cli::progress::StderrReporter;
 use elevib::params::keys;
@@ -37,6 +37,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         kernel,
         gpu_batch,
         gpu_depth,
+        accept_build,
     } = a;
     set_threads(threads)?;
     let gpu = gpu_options(&kernel, gpu_batch, gpu_depth)?;
@@ -63,6 +64,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         yes,
         dedupe: !no_dedupe,
         gpu,
+        accept_build,
     };
     let mut rep = StderrReporter::new(&spec.name, quiet);
     let until = until_of(&spec, until_ci, until_budget)?;
@@ -81,7 +83,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         None => (elevib::sweep::run(&spec, &opts, &mut rep)?, None),
     };
     // The page is written before anything is printed, so a closed stdout cannot lose it.
-    let page = (summary.variants > 0).then(|| elevib::report::page::results_page(&out));
+    let page = (summary.variants > 0).then(|| write_page(&out));
     if summary.variants == 0 {
         outln!(
             "sweep {}: no variants in this shard -> {}",
@@ -115,10 +117,15 @@ pub fn run(a: SweepArgs) -> Result<()> {
         } else {
             let opts = elevib::sensitivity::dir::DirOptions::default();
             let spec = elevib::sweep::folder::as_found(&spec, &out)?;
-            let (report, _) = elevib::sensitivity::dir::analyse_dir(&out, Some(&spec), &opts)?;
+            let report = elevib::sweep::results::manifest::writing_outputs(&out, || {
+                elevib::sensitivity::dir::analyse_dir(&out, Some(&spec), &opts)
+            })?;
             // The page again, now with the sensitivity result beside the plots.
             if let Some(plots) = &plots {
-                if let Err(e) = elevib::view::write_page(&out, plots) {
+                let again = elevib::sweep::results::manifest::writing_outputs(&out, || {
+                    elevib::view::write_page(&out, plots).map(|index| ((), vec![index]))
+                });
+                if let Err(e) = again {
                     errln!("warning: no sensitivity on the results page: {e}");
                 }
             }
@@ -207,10 +214,11 @@ fn describe(
             outln!("    {} does not read {}", sc.name(), ignored.join(", "));
         }
     }
-    let e = elevib::budget::estimate_sweep(spec, shard);
+    let e = elevib::budget::estimate_sweep(spec, shard, !no_dedupe);
     outln!(
-        "  estimated work: {} of CPU time ({} to prepare and {} to integrate a variant)",
+        "  estimated work: {} of CPU time ({} to integrate a variant on average); bounds for the budgets: {} to prepare the largest model, {} for the longest variant",
         elevib::budget::show_seconds(e.total_s),
+        elevib::budget::show_seconds(e.mean_run_s),
         elevib::budget::show_seconds(e.prepare_s),
         elevib::budget::show_seconds(e.run_s)
     );

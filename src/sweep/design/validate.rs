@@ -222,9 +222,8 @@ fn morris_count(
     let per = units as u64 + 1;
     let max = MAX_MORRIS_POINTS / per;
     if trajectories as u64 > max {
-        return Err(DesignError::CountTooLarge {
-            method: method.name(),
-            count: trajectories as u64,
+        return Err(DesignError::MorrisTooManyTrajectories {
+            trajectories: trajectories as u64,
             axes: k,
             max,
         });
