@@ -537,7 +537,7 @@ fn help_that_cannot_be_written_is_an_error() {
         &["--version"][..],
     ] {
         let full = std::fs::File::create("/dev/full").unwrap();
-        let o = common::cmd(args).stdout(full).output().unwrap();
+        let o = crate::common::cmd(args).stdout(full).output().unwrap();
         assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
     }
     assert!(elevib(&["--help"]).status.success());
