@@ -1,17 +1,22 @@
 //! Analysing a finished sweep folder: find its sweep file (the manifest names it), refuse
-//! what cannot be analysed (not a saltelli / morris sweep, an unfinished run, one shard),
-//! read `variants.csv`, run the estimators per scenario and metric, and write
-//! `sensitivity.json`, `sensitivity.md` and `plots/sensitivity_*.svg`.
+//! what cannot be analysed (a method on a design it cannot read, an unfinished run, one
+//! shard), read `variants.csv`, run the methods per scenario and metric, compare them,
+//! and write `sensitivity.json`, `sensitivity.md` and `plots/sensitivity_*.svg` into the
+//! output folder (the sweep folder itself after a sweep; `elevib sensitivity` chooses
+//! its own, see the CLI).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::analyse::analyse;
+use super::analyse::{analyse_request, Request};
+use super::method::AnalysisMethod;
 use super::read;
-use super::result::{DesignInfo, Factor, Failure, MetricResult, Timing};
+use super::result::{Convergence, DesignInfo, Factor, Failure, GroupInfo, MetricResult, Timing};
 use super::settings::{check_metric, Settings};
+use super::summary::{summarise, Summary, FIX_BELOW};
 use crate::error::Error;
 use crate::excitation::Scenario;
+use crate::limits::Limit;
 use crate::sweep::design::{short, AxisValues, Method, Spacing};
 use crate::sweep::spec::SweepSpec;
 
@@ -30,6 +35,17 @@ pub struct DirOptions {
     pub seed: Option<u64>,
     /// The sweep file (default: the one the manifest names).
     pub sweep: Option<PathBuf>,
+    /// Methods (empty: the design's own, or the given-data ones for a sample).
+    pub methods: Vec<AnalysisMethod>,
+    /// Regional sensitivity against each of these limits.
+    pub limits: Vec<Limit>,
+    /// The threshold of "can be fixed" (default [`FIX_BELOW`]); giving it asks for the
+    /// comparison section even with one method.
+    pub fix_below: Option<f64>,
+    /// Where the report goes (default: the sweep folder).
+    pub out: Option<PathBuf>,
+    /// The stages of a sweep run until its intervals were narrow enough.
+    pub convergence: Option<Convergence>,
 }
 
 /// The manifest fields the analysis needs, read leniently (other fields may come and go).
@@ -66,7 +82,9 @@ pub fn load_spec(dir: &Path, sweep: Option<&Path>) -> Result<SweepSpec, Error> {
             dir.join("manifest.json").display()
         )));
     }
-    SweepSpec::load(&path)
+    // A folder that until_ci grew holds the rows of the doubled design.
+    let doublings = m.get("doublings").and_then(|d| d.as_u64()).unwrap_or(0);
+    SweepSpec::load(&path)?.doubled(u32::try_from(doublings).unwrap_or(u32::MAX))
 }
 
 /// Refuses folders that cannot be analysed as they are.
@@ -95,19 +113,7 @@ fn check_folder(dir: &Path, spec: &SweepSpec) -> Result<(), Error> {
             )));
         }
     }
-    not_sensitivity(dir, spec)
-}
-
-fn not_sensitivity(dir: &Path, spec: &SweepSpec) -> Result<(), Error> {
-    let method = spec.design.method();
-    if method.is_sensitivity() {
-        return Ok(());
-    }
-    Err(Error::Usage(format!(
-        "{} is a {} sweep, not a saltelli or morris one: Sobol indices and Morris screening need those designs' structure (set method = \"saltelli\" or \"morris\" in [design] and run the sweep again)",
-        dir.display(),
-        method.name()
-    )))
+    Ok(())
 }
 
 fn describe_axis(values: &AxisValues) -> String {
@@ -148,6 +154,24 @@ pub fn design_info(spec: &SweepSpec) -> DesignInfo {
         seed: 0,
         factors,
         warnings: d.warnings(),
+        interference: None,
+        resamples: None,
+        step: None,
+        groups: d
+            .groups()
+            .map(|g| {
+                (0..g.count())
+                    .map(|i| GroupInfo {
+                        name: g.names[i].clone(),
+                        factors: g
+                            .members(i)
+                            .iter()
+                            .map(|&f| d.keys()[f].to_string())
+                            .collect(),
+                    })
+                    .collect()
+            })
+            .unwrap_or_default(),
     };
     match *d.method() {
         Method::Saltelli {
@@ -171,7 +195,27 @@ pub fn design_info(spec: &SweepSpec) -> DesignInfo {
             info.candidates = candidates;
             info.seed = seed;
         }
-        _ => {}
+        Method::Fast {
+            n,
+            m,
+            resamples,
+            seed,
+        } => {
+            info.units = n as u64;
+            info.interference = Some(m);
+            info.resamples = Some(resamples);
+            info.seed = seed;
+        }
+        Method::FiniteDiff { count, step, seed } => {
+            info.units = count as u64;
+            info.step = Some(step);
+            info.seed = seed;
+        }
+        Method::Lhs { count, seed } | Method::Sobol { count, seed } => {
+            info.units = count as u64;
+            info.seed = seed;
+        }
+        Method::Ff | Method::Grid => info.units = d.len(),
     }
     info
 }
@@ -210,11 +254,18 @@ pub fn analyse_dir(
     let spec = match spec {
         Some(s) => s,
         None => {
-            // A grid folder is refused before anything else is asked of it.
             loaded = load_spec(dir, opts.sweep.as_deref())?;
             &loaded
         }
     };
+    let report = analyse_folder(dir, spec, opts)?;
+    let out = opts.out.clone().unwrap_or_else(|| dir.to_path_buf());
+    let files = write_report(&out, &report)?;
+    Ok((report, files))
+}
+
+/// The report of the sweep folder `dir` of `spec`, as `opts` asks (nothing written).
+pub fn analyse_folder(dir: &Path, spec: &SweepSpec, opts: &DirOptions) -> Result<Report, Error> {
     check_folder(dir, spec)?;
     let settings = settings(spec, opts)?;
     if let Some(sc) = opts.scenario {
@@ -230,7 +281,28 @@ pub fn analyse_dir(
             )));
         }
     }
-    let metrics = settings.metric_names();
+    if let Some(t) = opts.fix_below {
+        if !(t > 0.0 && t < 1.0) {
+            return Err(Error::Usage(format!(
+                "--fix-below {t}: use a share of the variance in (0, 1), e.g. 0.01"
+            )));
+        }
+    }
+    let mut request = Request {
+        methods: opts.methods.clone(),
+        limits: opts.limits.clone(),
+        keep_empty: !settings.metrics.is_empty(),
+        strict: !opts.metrics.is_empty() && !opts.methods.is_empty(),
+        limit_only: Vec::new(),
+    };
+    let methods = request.methods_for(&spec.design)?;
+    let mut metrics = settings.metric_names();
+    for l in &opts.limits {
+        if !metrics.contains(&l.metric) {
+            metrics.push(l.metric.clone());
+            request.limit_only.push(l.metric.clone());
+        }
+    }
     let t0 = Instant::now();
     let (samples, stats) =
         read::read_variants(&dir.join("variants.csv"), spec, &metrics, opts.scenario)?;
@@ -244,7 +316,7 @@ pub fn analyse_dir(
             id: *id,
             error: e.clone(),
         }));
-        for a in analyse(&spec.design, s, &settings)? {
+        for a in analyse_request(&spec.design, s, &settings, &request)? {
             let col = crate::metrics::Metrics::column(&a.output);
             results.push(MetricResult {
                 scenario: sc.name().into(),
@@ -255,7 +327,15 @@ pub fn analyse_dir(
             });
         }
     }
-    let report = Report {
+    refuse_if_nothing_analysed(dir, spec, &results)?;
+    let compared: Vec<AnalysisMethod> = methods
+        .iter()
+        .copied()
+        .filter(|m| *m != AnalysisMethod::Rsa)
+        .collect();
+    let summary = (compared.len() >= 2 || opts.fix_below.is_some())
+        .then(|| summary_of(&results, opts.fix_below.unwrap_or(FIX_BELOW)));
+    Ok(Report {
         sweep: spec.name.clone(),
         sweep_file: spec.source.display().to_string(),
         design: design_info(spec),
@@ -273,17 +353,68 @@ pub fn analyse_dir(
         missing_rows: stats.missing_rows,
         failures,
         results,
+        summary,
+        convergence: opts.convergence.clone(),
         timing: Timing {
             read_s,
             analyse_s: t1.elapsed().as_secs_f64(),
         },
-    };
-    let files = write_report(dir, &report)?;
-    Ok((report, files))
+    })
 }
 
-/// Writes sensitivity.json, sensitivity.md and the SVGs; returns the paths.
+/// A sample (grid, lhs, sobol) none of whose outputs the given-data methods could
+/// analyse: exit 2, saying what would work.
+fn refuse_if_nothing_analysed(
+    dir: &Path,
+    spec: &SweepSpec,
+    results: &[MetricResult],
+) -> Result<(), Error> {
+    let sample = matches!(
+        spec.design.method(),
+        Method::Grid | Method::Lhs { .. } | Method::Sobol { .. }
+    );
+    if !sample || results.iter().any(|r| r.analysis.indices.is_some()) {
+        return Ok(());
+    }
+    let why = results
+        .iter()
+        .find_map(|r| r.analysis.note.clone())
+        .unwrap_or_else(|| "no metric has values".into());
+    Err(Error::Usage(format!(
+        "{} is a {} sweep of {} points and no metric could be analysed ({why}); sweep a larger sample for the given-data methods (method = \"lhs\", count = 1000), or run a saltelli or morris sweep for Sobol indices or Morris screening",
+        dir.display(),
+        spec.design.method().name(),
+        spec.design.len()
+    )))
+}
+
+/// The comparison of the methods per (scenario, metric).
+fn summary_of(results: &[MetricResult], fix_below: f64) -> Summary {
+    let mut outputs = Vec::new();
+    let mut seen: Vec<(&str, &str)> = Vec::new();
+    for r in results {
+        let key = (r.scenario.as_str(), r.metric.as_str());
+        if seen.contains(&key) {
+            continue;
+        }
+        seen.push(key);
+        let group: Vec<(AnalysisMethod, &super::OutputAnalysis)> = results
+            .iter()
+            .filter(|o| (o.scenario.as_str(), o.metric.as_str()) == key)
+            .filter_map(|o| Some((o.analysis.method?, &o.analysis)))
+            .collect();
+        if let Some(s) = summarise(key.0, key.1, &group, fix_below) {
+            outputs.push(s);
+        }
+    }
+    Summary { fix_below, outputs }
+}
+
+/// Writes sensitivity.json, sensitivity.md and the SVGs into `dir` (made if need be);
+/// returns the paths.
 pub fn write_report(dir: &Path, report: &Report) -> Result<Vec<PathBuf>, Error> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
     let json = serde_json::to_string_pretty(report).map_err(|e| Error::Usage(e.to_string()))?;
     let jp = dir.join("sensitivity.json");
     crate::io::write_atomic(&jp, json.as_bytes())?;
@@ -294,15 +425,33 @@ pub fn write_report(dir: &Path, report: &Report) -> Result<Vec<PathBuf>, Error> 
     Ok(files)
 }
 
-/// For `elevib plot DIR`: the sensitivity SVGs of a saltelli / morris sweep folder, from
-/// its `sensitivity.json` (the analysis runs first, with the sweep file's settings, when
-/// there is none); nothing for other folders.
+/// For `elevib plot DIR`: the sensitivity SVGs of a sweep folder, from its
+/// `sensitivity.json` (for a sensitivity design the analysis runs first, with the sweep
+/// file's settings, when there is none), and from the report `elevib sensitivity` wrote
+/// into `DIR/sensitivity/`, if there is one.
 pub fn plot_dir(dir: &Path) -> Result<Vec<PathBuf>, Error> {
+    let mut files = own_plots(dir)?;
+    let sub = dir.join("sensitivity");
+    if sub.join("sensitivity.json").exists() {
+        files.extend(plots_of(&sub)?);
+    }
+    Ok(files)
+}
+
+/// The SVGs of the report in `dir`, if it has one.
+fn plots_of(dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let jp = dir.join("sensitivity.json");
-    if let Ok(text) = std::fs::read_to_string(&jp) {
-        let report: Report = serde_json::from_str(&text)
-            .map_err(|e| Error::Usage(format!("{}: {e}", jp.display())))?;
-        return super::plot::plot_report(dir, &report);
+    let text = std::fs::read_to_string(&jp)
+        .map_err(|e| Error::io(format!("reading {}", jp.display()), e))?;
+    let report: Report =
+        serde_json::from_str(&text).map_err(|e| Error::Usage(format!("{}: {e}", jp.display())))?;
+    super::plot::plot_report(dir, &report)
+}
+
+/// The SVGs of the sweep folder's own report, analysing a sensitivity design first.
+fn own_plots(dir: &Path) -> Result<Vec<PathBuf>, Error> {
+    if dir.join("sensitivity.json").exists() {
+        return plots_of(dir);
     }
     let Ok(spec) = load_spec(dir, None) else {
         return Ok(Vec::new());
