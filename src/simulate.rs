@@ -325,6 +325,15 @@ pub fn write_cycles(path: &std::path::Path, cycles: &[CountedCycle]) -> Result<(
     crate::io::write_atomic(path, out.as_bytes())
 }
 
+/// Columns of a time history CSV ([`write_history`]).
+pub const HISTORY_COLUMNS: usize = 3 + 4 + crate::excitation::INPUTS;
+
+/// About how many bytes [`write_history`] writes for `p` recording every `every`-th step
+/// (each cell a `{:e}` number of about 22 characters with its separator).
+pub fn history_bytes(p: &Prepared, every: u64) -> u64 {
+    (p.grid.integrated() / every.max(1) + 1) * HISTORY_COLUMNS as u64 * 23
+}
+
 /// Writes a time history as CSV (atomically).
 pub fn write_history(path: &std::path::Path, rows: &[HistoryRow]) -> Result<(), Error> {
     use crate::model::dofs::RopeSection;

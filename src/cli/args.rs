@@ -60,6 +60,8 @@ pub enum Command {
     Sensitivity(SensitivityArgs),
     /// List every parameter key with its unit, current value and valid range.
     Params(ParamsListArgs),
+    /// Filter, sort and pick designs from a sweep's rows: --where, --sort, --top, --pareto; a table with units, csv or json (streamed).
+    Query(QueryArgs),
 }
 
 #[derive(Args)]
@@ -106,6 +108,13 @@ pub struct SimulateArgs {
     /// of its ride report marked.
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
+    /// Rerun one variant of a sweep results folder exactly as the sweep ran it (its sweep
+    /// file's [base] and [set], its design point and scenario) and compare with its row.
+    #[arg(long, value_name = "DIR", requires = "id")]
+    pub from: Option<PathBuf>,
+    /// With --from: the variant's id (the `id` column of DIR/variants.csv).
+    #[arg(long, value_name = "N", requires = "from")]
+    pub id: Option<u64>,
 }
 
 #[derive(Args)]
@@ -160,6 +169,12 @@ pub struct SweepArgs {
     /// GPU: batches in flight (default 2; 1: no overlap of host and device work).
     #[arg(long, value_name = "N")]
     pub gpu_depth: Option<usize>,
+    /// A limit every design must meet, e.g. --limit "acc_wk_max_pp<=0.25" (repeatable; added to the sweep file's [limits] and the built-in EN 81 rope check).
+    #[arg(long = "limit", value_name = "METRIC<=VALUE")]
+    pub limits: Vec<String>,
+    /// What picks the best passing design: METRIC (minimised), "min METRIC" or "max METRIC" (over the sweep file's objective; default: the first limit's metric).
+    #[arg(long, value_name = "[min|max] METRIC")]
+    pub objective: Option<String>,
 }
 
 #[derive(Args)]
@@ -290,6 +305,33 @@ pub struct CalibrateArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Args)]
+pub struct QueryArgs {
+    /// A sweep results folder, e.g. results/paper.
+    pub dir: PathBuf,
+    /// Keep rows where COLUMN OP VALUE holds, e.g. "safety_factor_min >= 12" or "scenario == rail" (OP: <=, >=, <, >, ==, !=; repeatable, all must hold).
+    #[arg(long = "where", value_name = "CONDITION")]
+    pub conditions: Vec<String>,
+    /// Order by a column: KEY (smallest first) or KEY:desc.
+    #[arg(long, value_name = "KEY[:asc|:desc]")]
+    pub sort: Option<String>,
+    /// Only the first N rows (with --sort: the N best, kept in a bounded heap).
+    #[arg(long, value_name = "N")]
+    pub top: Option<usize>,
+    /// The non-dominated rows of two metrics, smaller better (add :max where larger is better), e.g. acc_wk_max_pp,safety_factor_min:max.
+    #[arg(long, value_name = "A,B")]
+    pub pareto: Option<String>,
+    /// The columns to print, e.g. id,car.load,acc_wk_max_pp (default: a table shows the id, swept keys, scenario, the columns the query names and three headline metrics; csv and json every column).
+    #[arg(long, value_name = "A,B,...", value_delimiter = ',')]
+    pub columns: Option<Vec<String>>,
+    /// table (with units), csv or json.
+    #[arg(long, default_value = "table", value_name = "table|csv|json")]
+    pub format: String,
+    /// Include rows of variants that failed to run (left out by default).
+    #[arg(long)]
+    pub failed: bool,
 }
 
 #[derive(Args)]

@@ -17,5 +17,6 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Plot(a) => cmd::plot::run(a),
         Command::Sensitivity(a) => cmd::sensitivity::run(a),
         Command::Params(a) => cmd::params::run(a),
+        Command::Query(a) => cmd::query::run(a),
     }
 }

@@ -5,7 +5,8 @@
 //! [`pipeline`], each distinct computation once ([`dedupe`]), into the [`journal`];
 //! [`complete`] turns the journal into the final files), reporting through
 //! [`progress`]. [`extend`] grows a complete folder to its doubled design (`until_ci`).
-//! [`merge`] joins the shards of one sweep, [`dry_run`] describes one, and
+//! [`merge`] joins the shards of one sweep, [`dry_run`] describes one, [`rerun`]
+//! rebuilds one variant of a folder, and
 //! [`results`] owns every file a folder holds. Nothing here prints.
 
 pub mod batches;
@@ -22,6 +23,7 @@ pub mod merge;
 pub mod options;
 pub mod pipeline;
 pub mod progress;
+pub mod rerun;
 pub mod results;
 pub mod run;
 pub mod shard;

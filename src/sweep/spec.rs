@@ -78,6 +78,10 @@ pub struct SweepSpec {
     pub until: Option<Until>,
     /// How often the design was doubled from the sweep file's (see [`SweepSpec::doubled`]).
     pub doublings: u32,
+    /// `[limits]`: what a design must meet (they judge the rows; they do not change them).
+    pub limits: Vec<crate::limits::Limit>,
+    /// `objective`: what picks the best passing design.
+    pub objective: Option<crate::decisions::Objective>,
 }
 
 /// Run a sweep, double its design and resume until every followed interval is narrower
@@ -100,6 +104,8 @@ const TOP_KEYS: &[&str] = &[
     "design",
     "axis",
     "sensitivity",
+    "limits",
+    "objective",
 ];
 const AXIS_KEYS: &[&str] = &[
     "key", "values", "min", "max", "steps", "spacing", "dist", "mean", "sd", "median", "sigma",
@@ -670,6 +676,27 @@ impl SweepSpec {
             Some(toml::Value::Table(t)) => parse_sensitivity(t)?,
             Some(_) => return Err(usage(format!("{origin}: [sensitivity] must be a table"))),
         };
+        let limits = match table.get("limits") {
+            None => Vec::new(),
+            Some(toml::Value::Table(t)) => crate::decisions::parse_limits_table(t, &origin)?,
+            Some(_) => {
+                return Err(usage(format!(
+                    "{origin}: [limits] must be a table, e.g. acc_wk_max_pp = {{ max = 0.25 }}"
+                )))
+            }
+        };
+        let objective = match table.get("objective") {
+            None => None,
+            Some(toml::Value::String(s)) => Some(
+                crate::decisions::Objective::parse(s)
+                    .map_err(|e| usage(format!("{origin}: {e}")))?,
+            ),
+            Some(other) => {
+                return Err(usage(format!(
+                    "{origin}: objective = {other} must be a string, e.g. \"min stress_max_mpa\""
+                )))
+            }
+        };
         let identity = Identity::new(hash.clone(), includes, &base);
         Ok(SweepSpec {
             name,
@@ -683,6 +710,8 @@ impl SweepSpec {
             identity,
             until,
             doublings: 0,
+            limits,
+            objective,
         })
     }
 

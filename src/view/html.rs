@@ -19,21 +19,10 @@ pub fn escape(s: &str) -> String {
     out
 }
 
-/// A number for a table: 4 significant digits, scientific outside 1e-3..1e5.
+/// A number for a table: 4 significant digits, scientific outside 1e-3..1e5 (the
+/// terminal's format, so the page and the summary print the same digits).
 pub(super) fn num(x: f64) -> String {
-    if !x.is_finite() {
-        return "-".into();
-    }
-    if x == 0.0 {
-        return "0".into();
-    }
-    let a = x.abs();
-    if (1e-3..1e5).contains(&a) {
-        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
-        format!("{x:.decimals$}")
-    } else {
-        format!("{x:.3e}")
-    }
+    crate::decisions::text::num(x)
 }
 
 pub(super) fn num_of(v: &Value) -> String {

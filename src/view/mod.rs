@@ -20,6 +20,7 @@
 //! [`crate::chart`]), `html` (text and numbers in HTML), `page` (`index.html`).
 
 mod columns;
+mod decisions;
 mod envelope;
 mod html;
 mod page;

@@ -7,6 +7,7 @@ pub mod merge;
 pub mod modes;
 pub mod params;
 pub mod plot;
+pub mod query;
 pub mod reproduce;
 pub mod sensitivity;
 pub mod simulate;

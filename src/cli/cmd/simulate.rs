@@ -9,6 +9,9 @@ use crate::cli::args::{scenario_arg, SimulateArgs};
 use elevib::excitation::Scenario;
 use elevib::Params;
 
+/// A time history CSV larger than this gets a warning that says how to shrink it.
+const LARGE_OUT_BYTES: u64 = 100_000_000;
+
 pub fn run(a: SimulateArgs) -> Result<()> {
     let SimulateArgs {
         params,
@@ -18,10 +21,95 @@ pub fn run(a: SimulateArgs) -> Result<()> {
         cycles,
         yes,
         plot,
+        from,
+        id,
     } = a;
+    if let (Some(dir), Some(id)) = (from, id) {
+        if params.config.is_some() || !params.sets.is_empty() || scenario.is_some() {
+            return Err(elevib::Error::Usage(
+                "--from rebuilds the variant as its sweep ran it (sweep file, design point, scenario): drop --config, --set and --scenario".into(),
+            )
+            .into());
+        }
+        return from_folder(&dir, id, json, out, cycles, yes, plot);
+    }
     let p = params.resolve()?;
     let scenario = scenario_arg(scenario.as_deref())?;
-    simulate(&p, scenario, json, out, cycles, yes, plot)
+    let mut echo = vec![match &params.config {
+        Some(c) => format!("overrides: --config {}", c.display()),
+        None => "overrides: none (the paper preset)".to_string(),
+    }];
+    echo.extend(params.sets.iter().map(|s| format!("  --set {s}")));
+    if let Some(s) = &scenario {
+        echo.push(format!("  --scenario {}", s.name()));
+    }
+    let echo_on_stdout = !json;
+    say(&echo, echo_on_stdout)?;
+    simulate(&p, scenario, json, out, cycles, yes, plot)?;
+    Ok(())
+}
+
+/// Lines for people: on stdout beside the metrics, on stderr when stdout is JSON.
+fn say(lines: &[String], stdout: bool) -> Result<()> {
+    for l in lines {
+        if stdout {
+            outln!("{l}");
+        } else {
+            errln!("{l}");
+        }
+    }
+    Ok(())
+}
+
+/// `simulate --from DIR --id N`: the variant rebuilt from its folder, run, and its row
+/// compared with the folder's.
+fn from_folder(
+    dir: &std::path::Path,
+    id: u64,
+    json: bool,
+    out: Option<PathBuf>,
+    cycles: Option<PathBuf>,
+    yes: bool,
+    plot: Option<PathBuf>,
+) -> Result<()> {
+    let r = elevib::sweep::rerun::Rerun::of(dir, id)?;
+    say(&r.overrides(), !json)?;
+    let metrics = simulate(&r.params, Some(r.scenario), json, out, cycles, yes, plot)?;
+    let now = r.row_of(&metrics);
+    let rows = dir.join("variants.csv");
+    let verdict = match &r.row {
+        None => vec![format!(
+            "row: {} holds no row of variant {id} (another shard's?); this run's row:\n{now}",
+            rows.display()
+        )],
+        Some(_) => {
+            let d = r.differences(&now);
+            if d.is_empty() {
+                vec![format!(
+                    "row: reproduces the row of variant {id} in {} bit for bit",
+                    rows.display()
+                )]
+            } else {
+                let gpu = if r.manifest.backend.starts_with("gpu") {
+                    " (the folder ran on the GPU; the CPU agrees within the README's tolerances)"
+                } else {
+                    ""
+                };
+                let mut v = vec![format!(
+                    "row: differs from the row of variant {id} in {} in {} columns{gpu}:",
+                    rows.display(),
+                    d.len()
+                )];
+                v.extend(
+                    d.iter()
+                        .map(|(c, a, b)| format!("  {c}: {a} in the folder, {b} now")),
+                );
+                v
+            }
+        }
+    };
+    say(&verdict, !json)?;
+    Ok(())
 }
 
 fn simulate(
@@ -32,17 +120,12 @@ fn simulate(
     cycles: Option<PathBuf>,
     yes: bool,
     plot: Option<PathBuf>,
-) -> Result<()> {
+) -> Result<elevib::metrics::Metrics> {
     let plan = elevib::simulate::with_scenario(p, scenario);
     if !yes {
         elevib::budget::check_prepare(&plan)?;
     }
     let travel = scenario == Some(Scenario::Travel);
-    if plot.is_some() && !travel {
-        return Err(
-            elevib::Error::Usage("--plot draws a trip: it needs --scenario travel".into()).into(),
-        );
-    }
     let (metrics, travel) = if travel {
         if cycles.is_some() {
             return Err(elevib::Error::Usage(
@@ -64,7 +147,14 @@ fn simulate(
         (r.metrics.clone(), Some(r))
     } else {
         (
-            simulate_fixed(&plan, out.as_deref(), cycles.as_deref(), yes)?,
+            simulate_fixed(
+                &plan,
+                scenario,
+                out.as_deref(),
+                cycles.as_deref(),
+                plot.as_deref(),
+                yes,
+            )?,
             None,
         )
     };
@@ -75,7 +165,7 @@ fn simulate(
             "{}",
             serde_json::to_string(&metrics).context("serialising metrics")?
         );
-        return Ok(());
+        return Ok(metrics);
     }
     print_metrics(&metrics, scenario)?;
     if let Some(r) = &travel {
@@ -95,7 +185,7 @@ fn simulate(
     for path in [out, cycles, plot].into_iter().flatten() {
         errln!("wrote {}", path.display());
     }
-    Ok(())
+    Ok(metrics)
 }
 
 /// The trip's ISO 18738-1 ride report, as a ride-quality analyser prints it.
@@ -141,21 +231,42 @@ fn print_ride(r: &elevib::travel::RideReport, profile_cruise: Option<(f64, f64)>
 
 fn simulate_fixed(
     plan: &Params,
+    scenario: Option<Scenario>,
     out: Option<&std::path::Path>,
     cycles: Option<&std::path::Path>,
+    plot: Option<&std::path::Path>,
     yes: bool,
 ) -> Result<elevib::metrics::Metrics> {
     let prepared = elevib::simulate::Prepared::new(plan)?;
     if !yes {
         elevib::budget::check_run(&prepared)?;
     }
-    if out.is_none() && cycles.is_none() {
+    if out.is_none() && cycles.is_none() && plot.is_none() {
         return Ok(prepared.run());
     }
-    let every = out.map(|_| plan.sim.output_every as u64);
+    let every = plan.sim.output_every as u64;
+    if let Some(path) = out {
+        let bytes = elevib::simulate::history_bytes(&prepared, every);
+        if bytes > LARGE_OUT_BYTES {
+            errln!(
+                "warning: --out {} will be about {:.0} MB ({} steps of {:.3e} s, every {every} recorded); raise sim.output_every to shrink it, e.g. --set sim.output_every={} for about {:.0} MB",
+                path.display(),
+                bytes as f64 / 1e6,
+                prepared.grid.integrated(),
+                prepared.grid.dt,
+                every * (bytes / LARGE_OUT_BYTES + 1) * 10,
+                bytes as f64 / 1e6 / ((bytes / LARGE_OUT_BYTES + 1) * 10) as f64
+            );
+        }
+    }
+    let every = (out.is_some() || plot.is_some()).then_some(every);
     let (m, rows, counted) = prepared.run_inspected(every, cycles.is_some());
     if let Some(path) = out {
         elevib::simulate::write_history(path, &rows)?;
+    }
+    if let Some(path) = plot {
+        let title = scenario.map_or("enabled inputs", |s| s.name());
+        elevib::history::write_history_plot(path, &rows, title)?;
     }
     if let Some(path) = cycles {
         elevib::simulate::write_cycles(path, &counted)?;

@@ -37,6 +37,8 @@ pub fn run(a: SweepArgs) -> Result<()> {
         kernel,
         gpu_batch,
         gpu_depth,
+        limits,
+        objective,
     } = a;
     set_threads(threads)?;
     let gpu = gpu_options(&kernel, gpu_batch, gpu_depth)?;
@@ -47,6 +49,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let shard = shard.as_deref().map(Shard::parse).transpose()?;
     let backend = backend_choice(&backend)?;
     let keys_with_units = keys_with_units(&spec);
+    let criteria = criteria_of(&spec, &limits, objective.as_deref())?;
     if dry_run {
         return describe(&spec, shard, no_dedupe, &keys_with_units);
     }
@@ -72,7 +75,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         )
         .into());
     }
-    let (summary, report) = match until {
+    let (mut summary, report) = match until {
         Some(u) => {
             let analysis = elevib::sensitivity::dir::DirOptions::default();
             let r = elevib::sensitivity::until::run_until(&spec, u, &opts, &analysis, &mut rep)?;
@@ -80,6 +83,10 @@ pub fn run(a: SweepArgs) -> Result<()> {
         }
         None => (elevib::sweep::run(&spec, &opts, &mut rep)?, None),
     };
+    if summary.variants > 0 {
+        summary.decisions = Some(elevib::decisions::judge_dir(&out, &criteria)?);
+        elevib::sweep::results::write_summary(&out, &summary)?;
+    }
     // The page is written before anything is printed, so a closed stdout cannot lose it.
     let page = (summary.variants > 0).then(|| elevib::report::page::results_page(&out));
     if summary.variants == 0 {
@@ -116,6 +123,29 @@ pub fn run(a: SweepArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The limits and objective the rows are judged by: the sweep file's, the command line's
+/// and the built-in rope check (parsed before anything runs).
+fn criteria_of(
+    spec: &SweepSpec,
+    limits: &[String],
+    objective: Option<&str>,
+) -> Result<elevib::decisions::Criteria> {
+    let cli = limits
+        .iter()
+        .map(|t| elevib::limits::Limit::parse(t))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(elevib::Error::from)?;
+    let objective = match objective {
+        Some(o) => Some(elevib::decisions::Objective::parse(o)?),
+        None => spec.objective.clone(),
+    };
+    Ok(elevib::decisions::Criteria::new(
+        &spec.limits,
+        &cli,
+        objective,
+    ))
 }
 
 /// The run-until-sure settings in force: the command line's over the design's.
@@ -210,8 +240,8 @@ fn describe(
     Ok(())
 }
 
-/// The summary of a finished sweep: counts, rate, the swept keys and the envelopes of the
-/// main metrics.
+/// The summary of a finished sweep: counts, rate, the swept keys, the verdicts against
+/// the limits and the worst and best variant of the headline metrics in words.
 fn print_summary(summary: &Summary, keys_with_units: &str, out: &Path) -> Result<()> {
     let r = &summary.run;
     // No rate where nothing was integrated (every variant failed before stepping).
@@ -236,32 +266,9 @@ fn print_summary(summary: &Summary, keys_with_units: &str, out: &Path) -> Result
         out.display()
     );
     outln!("  swept: {keys_with_units}");
-    for name in [
-        "acc_pp",
-        "acc_peak",
-        "stress_max_mpa",
-        "stress_min_mpa",
-        "safety_factor_min",
-        "safety_factor_code",
-        "fatigue_damage",
-    ] {
-        if let Some(e) = summary.metrics.get(name) {
-            // Damage spans many decades.
-            let num = |v: f64| {
-                if v != 0.0 && !(1e-3..1e6).contains(&v.abs()) {
-                    format!("{v:>10.3e}")
-                } else {
-                    format!("{v:>10.4}")
-                }
-            };
-            let unit = if e.unit.is_empty() { "-" } else { &e.unit };
-            outln!(
-                "  {name:<18} min {} (id {:>6})   max {} (id {:>6})   {unit}",
-                num(e.min),
-                e.min_id,
-                num(e.max),
-                e.max_id
-            );
+    if let Some(d) = &summary.decisions {
+        for line in d.verdict_lines().iter().chain(&d.extreme_lines()) {
+            outln!("  {line}");
         }
     }
     Ok(())

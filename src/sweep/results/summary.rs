@@ -117,6 +117,10 @@ pub struct Summary {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub first_error: Option<FirstError>,
     pub run: RunInfo,
+    /// The rows judged against the sweep's limits (written by `elevib sweep` once the
+    /// rows are complete; absent in a summary rebuilt from rows alone).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decisions: Option<crate::decisions::Decisions>,
     pub metrics: BTreeMap<String, Envelope>,
     /// axis key -> scenario -> points along the axis.
     pub axes: BTreeMap<String, BTreeMap<String, Vec<AxisPoint>>>,

@@ -336,6 +336,7 @@ impl SummaryBuilder {
             copied,
             first_error: self.first_error.clone(),
             run,
+            decisions: None,
             metrics,
             axes,
         }
