@@ -20,6 +20,15 @@
 //! steps = 11                             # or values = [0, 0.5, 1]; spacing = "log"
 //! ```
 //!
+//! Limits judge the rows without changing them (see [`crate::decisions::criteria`]):
+//!
+//! ```toml
+//! objective = "min stress_max_mpa"       # picks the best passing design
+//! [limits]
+//! acc_wk_max_pp = { max = 0.25 }
+//! safety_factor_min = { min = 12 }
+//! ```
+//!
 //! Sensitivity designs (see [`super::design`] for the row order):
 //!
 //! ```toml

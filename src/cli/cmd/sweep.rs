@@ -51,7 +51,15 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let keys_with_units = keys_with_units(&spec);
     let criteria = criteria_of(&spec, &limits, objective.as_deref())?;
     if dry_run {
-        return describe(&spec, shard, no_dedupe, &keys_with_units);
+        describe(&spec, shard, no_dedupe, &keys_with_units)?;
+        let limits: Vec<String> = criteria
+            .limits
+            .iter()
+            .map(|c| format!("{} ({})", c.limit, c.source.label()))
+            .collect();
+        outln!("  limits: {}", limits.join("; "));
+        outln!("  best design by: {}", criteria.objective);
+        return Ok(());
     }
     let out = match out {
         Some(o) => o,
