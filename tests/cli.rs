@@ -412,17 +412,18 @@ fn simulate_travel_prints_the_ride_report_and_writes_plot_and_documented_csv() {
     assert_eq!(written.lines().next(), Some(header.as_str()));
     let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"));
     assert!(readme.unwrap().contains(&header), "README lacks `{header}`");
-    // A plot is a trip's.
-    rejects(
-        &[
-            "simulate",
-            "--scenario",
-            "eccentric",
-            "--plot",
-            svg.to_str().unwrap(),
-        ],
-        &["--plot", "--scenario travel"],
-    );
+    // A fixed-position run's plot is its time history (acceleration with its Wk
+    // weighting, stress per section, inputs), no longer refused.
+    let o = elevib(&[
+        "simulate",
+        "--scenario",
+        "eccentric",
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let plot = std::fs::read_to_string(&svg).unwrap();
+    assert!(plot.contains("Wk-weighted") && plot.contains("hoist_car"));
 }
 
 /// `elevib bench` names the CPU (so figures from different machines are not compared

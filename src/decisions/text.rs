@@ -175,17 +175,16 @@ impl Decisions {
             }
             let unit = if e.unit.is_empty() { "-" } else { &e.unit };
             out.push(format!(
-                "    {:<width$} worst {:>10} {}",
+                "    {:<width$} worst {:>10}  best {:>10}  {unit}",
                 e.metric,
                 num(e.worst.value),
-                design_text(&self.keys, &e.worst)
+                num(e.best.value)
             ));
             out.push(format!(
-                "    {:<width$} best  {:>10} {}",
-                format!("({unit})"),
-                num(e.best.value),
-                design_text(&self.keys, &e.best)
+                "      worst: {}",
+                design_text(&self.keys, &e.worst)
             ));
+            out.push(format!("      best:  {}", design_text(&self.keys, &e.best)));
         }
         out
     }

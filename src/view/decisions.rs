@@ -100,7 +100,7 @@ fn design_cell(keys: &[String], d: &Design) -> String {
 
 fn extremes(h: &mut String, d: &Decisions, columns: &Columns) {
     h.push_str(
-        "<h2 id=\"envelopes\">Worst and best designs</h2>\n<p class=\"note\">For every metric, \
+        "<h2 id=\"worst-best\">Worst and best designs</h2>\n<p class=\"note\">For every metric, \
          the variant at its worst end (the largest value; the smallest for safety factors, \
          lives and the smallest rope stress) and at its best, with its scenario and swept \
          values (the <code>id</code> column of <code>variants.csv</code>; rerun one with \

@@ -114,6 +114,7 @@ pub fn write_page(dir: &Path, plots: &SweepPlots) -> Result<PathBuf, Error> {
     facts(&mut h, &summary, &manifest);
     failures(&mut h, dir, &summary);
     super::decisions::section(&mut h, dir, &summary, &columns);
+    envelopes(&mut h, &summary, &columns);
     plots_section(&mut h, plots);
     axes(&mut h, &summary, &columns);
     columns_section(&mut h, dir, &columns);
@@ -222,6 +223,45 @@ fn failures(h: &mut String, dir: &Path, s: &Value) {
                 escape(rec.get(ec).unwrap_or(""))
             );
         }
+    }
+    h.push_str("</table>\n");
+}
+
+fn envelopes(h: &mut String, s: &Value, columns: &Columns) {
+    let Some(metrics) = s.get("metrics").and_then(Value::as_object) else {
+        return;
+    };
+    h.push_str(
+        "<h2>Envelopes</h2>\n<p class=\"note\">Every metric's smallest and largest value over \
+         the successful variants and the variant ids (<code>id</code> column of \
+         <code>variants.csv</code>) where they occur.</p>\n<table>\n<tr><th>metric</th>\
+         <th>unit</th><th>min</th><th>id of min</th><th>max</th><th>id of max</th>\
+         <th>variants</th><th>meaning</th></tr>\n",
+    );
+    for (name, e) in metrics {
+        let info = columns.get(name);
+        let unit = e
+            .get("unit")
+            .and_then(Value::as_str)
+            .map(str::to_string)
+            .or_else(|| info.as_ref().map(|c| c.unit.clone()))
+            .unwrap_or_default();
+        let meaning = info.map(|c| c.meaning).unwrap_or_default();
+        let cell = |k: &str| e.get(k).map_or("-".into(), num_of);
+        let id = |k: &str| text_of(e.get(k));
+        let _ = writeln!(
+            h,
+            "<tr><td><code>{}</code></td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
+             <td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{}</td></tr>",
+            escape(name),
+            unit_cell(&unit),
+            cell("min"),
+            id("min_id"),
+            cell("max"),
+            id("max_id"),
+            id("count"),
+            escape(&meaning)
+        );
     }
     h.push_str("</table>\n");
 }
