@@ -26,6 +26,7 @@
 //! `sensitivity` (the page's sensitivity section), `page` (`index.html`).
 
 mod columns;
+mod decisions;
 mod draw;
 mod envelope;
 mod grid;

@@ -134,6 +134,11 @@ const SECTIONS: &[Section] = &[
         write: |p, h| p.failures(h),
     },
     Section {
+        id: "decisions",
+        title: "",
+        write: |p, h| super::decisions::section(h, p.dir, &p.summary, &p.columns),
+    },
+    Section {
         id: "envelopes",
         title: "Envelopes",
         write: |p, h| p.envelopes(h),
@@ -207,7 +212,10 @@ pub fn write_page(dir: &Path, plots: &SweepPlots) -> Result<PathBuf, Error> {
         let mut body = String::new();
         (s.write)(&page, &mut body);
         if !body.is_empty() {
-            let _ = writeln!(h, "<h2 id=\"{}\">{}</h2>", s.id, s.title);
+            // A section without a title writes its own headings.
+            if !s.title.is_empty() {
+                let _ = writeln!(h, "<h2 id=\"{}\">{}</h2>", s.id, s.title);
+            }
             h.push_str(&body);
         }
     }

@@ -10,6 +10,7 @@ mod architecture;
 mod browser;
 mod cli;
 mod complex_modes;
+mod decisions;
 mod gpu;
 mod integrity;
 mod model;
