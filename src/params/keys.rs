@@ -3,8 +3,8 @@
 //! columns all go through this table, so a key is spelled in exactly one place.
 
 use super::{
-    A95Rank, BrakeReading, Direction, Initial, Lowpass, MeanCorrection, ModalCut, Params, PulseShape,
-    Residue,
+    A95Rank, BrakeReading, Direction, Initial, Lowpass, MeanCorrection, ModalCut, Params,
+    PulseShape, Residue,
 };
 use crate::error::ParamError;
 

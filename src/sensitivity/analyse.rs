@@ -6,11 +6,11 @@
 use super::indices::OutputAnalysis;
 use super::method::AnalysisMethod;
 use super::samples::Samples;
-use crate::sweep::analysis::Settings;
 use super::tables::{self, design_values, Output};
 use super::{morris, sobol};
 use crate::error::Error;
 use crate::limits::Limit;
+use crate::sweep::analysis::Settings;
 use crate::sweep::design::Design;
 
 /// What to analyse, beside the resampling settings.

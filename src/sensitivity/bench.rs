@@ -16,9 +16,9 @@ use super::analyse::analyse;
 use super::dir::{analyse_dir, DirOptions};
 use super::estimators::bench::EstimatorTime;
 use super::samples::evaluate;
-use crate::sweep::analysis::Settings;
 use crate::error::Error;
 use crate::metrics::Metrics;
+use crate::sweep::analysis::Settings;
 use crate::sweep::design::{Axis, Design, Method, Spacing};
 
 /// Figures of the estimator benchmark.

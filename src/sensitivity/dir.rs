@@ -12,11 +12,11 @@ use super::analyse::{analyse_request, Request};
 use super::method::AnalysisMethod;
 use super::read;
 use super::result::{Convergence, DesignInfo, Factor, Failure, GroupInfo, MetricResult, Timing};
-use crate::sweep::analysis::{check_metric, Settings};
 use super::summary::{summarise, Summary, FIX_BELOW};
 use crate::error::Error;
 use crate::excitation::Scenario;
 use crate::limits::Limit;
+use crate::sweep::analysis::{check_metric, Settings};
 use crate::sweep::design::{short, AxisValues, Method, Spacing};
 use crate::sweep::spec::SweepSpec;
 

@@ -43,6 +43,7 @@ pub mod summary;
 pub mod tables;
 pub mod until;
 
+pub use crate::sweep::analysis::{check_metric, default_metrics, Settings, MAX_BOOTSTRAP};
 pub use analyse::{analyse, analyse_request, Request};
 pub use bootstrap::{bootstrap_terms, quantile, resample_counts, weighted_means};
 pub use indices::{
@@ -51,7 +52,6 @@ pub use indices::{
 };
 pub use method::AnalysisMethod;
 pub use samples::{evaluate, Samples, FAILURES_SHOWN};
-pub use crate::sweep::analysis::{check_metric, default_metrics, Settings, MAX_BOOTSTRAP};
 
 #[cfg(test)]
 mod tests;

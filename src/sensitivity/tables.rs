@@ -16,9 +16,9 @@ use super::indices::{
 };
 use super::method::AnalysisMethod;
 use super::samples::Samples;
-use crate::sweep::analysis::Settings;
 use crate::error::Error;
 use crate::limits::Limit;
+use crate::sweep::analysis::Settings;
 use crate::sweep::design::Design;
 
 /// The design's values of every point, row-major (`points x factors`): what the

@@ -5,9 +5,9 @@
 
 use std::path::Path;
 
-use super::results::read::for_each_row;
 use super::journal::{self, batch_meta};
 use super::results::manifest::Manifest;
+use super::results::read::for_each_row;
 use super::results::summary::read_summary;
 use super::spec::SweepSpec;
 use crate::error::Error;

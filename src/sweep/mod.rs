@@ -16,6 +16,7 @@ pub mod dedupe;
 pub mod design;
 pub mod dry_run;
 pub mod engine;
+pub mod estimate;
 pub mod extend;
 pub mod folder;
 pub mod identity;

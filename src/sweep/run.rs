@@ -73,8 +73,8 @@ pub fn run_with(
         _ => spec,
     };
     if !opts.yes {
-        crate::budget::check_sweep_size(spec.len())?;
-        crate::budget::check_sweep(spec, opts.shard, opts.dedupe)?;
+        super::estimate::check_sweep_size(spec.len())?;
+        super::estimate::check_sweep(spec, opts.shard, opts.dedupe)?;
     }
     let dir = &opts.out;
     let existed = dir.exists();

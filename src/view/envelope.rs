@@ -1,11 +1,13 @@
 //! The envelope of a metric along one swept key, in bounded memory: exact per distinct
 //! value up to [`MAX_ENVELOPE_POINTS`], else per bin of the axis range.
 
+use crate::sweep::results::axis_bins;
+
 /// At most this many distinct axis values get their own envelope point; more are binned
-/// (the summary's `MAX_AXIS_POINTS` rule).
-pub const MAX_ENVELOPE_POINTS: usize = 64;
+/// (the one binning rule, the summary's: [`axis_bins`]).
+pub const MAX_ENVELOPE_POINTS: usize = axis_bins::MAX_AXIS_POINTS;
 /// Bins over the axis range of an axis with more distinct values.
-pub const ENVELOPE_BINS: usize = 20;
+pub const ENVELOPE_BINS: usize = axis_bins::AXIS_BINS;
 
 /// Vertices of a line, in drawing order.
 pub type Polyline = Vec<(f64, f64)>;
@@ -92,13 +94,7 @@ impl EnvelopeAcc {
     }
 
     fn bin_of(&self, x: f64) -> usize {
-        let [lo, hi] = self.range;
-        if hi > lo {
-            // `as usize` saturates: below the range is bin 0.
-            (((x - lo) / (hi - lo) * ENVELOPE_BINS as f64) as usize).min(ENVELOPE_BINS - 1)
-        } else {
-            0
-        }
+        axis_bins::bin_of(x, self.range)
     }
 
     /// Adds a point (both coordinates finite; the caller skips others).

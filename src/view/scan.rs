@@ -7,8 +7,8 @@
 
 use std::path::{Path, PathBuf};
 
-use super::grid::GridAcc;
 use super::envelope::EnvelopeAcc;
+use super::grid::GridAcc;
 use super::sample::{scatter, Sample};
 use crate::chart::PALETTE;
 use crate::error::Error;

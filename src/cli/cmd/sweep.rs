@@ -252,7 +252,7 @@ fn describe(
             outln!("    {} does not read {}", sc.name(), ignored.join(", "));
         }
     }
-    let e = elevib::budget::estimate_sweep(spec, shard, !no_dedupe);
+    let e = elevib::sweep::estimate::estimate_sweep(spec, shard, !no_dedupe);
     outln!(
         "  estimated work: {} of CPU time ({} to integrate a variant on average); bounds for the budgets: {} to prepare the largest model, {} for the longest variant",
         elevib::budget::show_seconds(e.total_s),
