@@ -237,12 +237,13 @@ fn morris_sweep_resumes_and_shards_like_any_sweep() {
 #[test]
 fn a_failed_variant_excludes_its_base_point_and_is_reported() {
     let d = tempfile::tempdir().unwrap();
-    // hoistway.position beyond the travel makes a rope length negative: those variants fail.
+    // hoistway.position beyond the travel (100 m) is refused by the model: those variants
+    // fail (positions 50..150: about half the design).
     let text = SALTELLI
         .replace("scenarios = [\"eccentric\", \"braking\"]", "scenario = \"eccentric\"")
         .replace(
             "[[axis]]\nkey = \"car.load\"",
-            "[[axis]]\nkey = \"hoistway.position\"\nmin = 50.0\nmax = 104.0\n[[axis]]\nkey = \"car.load\"",
+            "[[axis]]\nkey = \"hoistway.position\"\nmin = 50.0\nmax = 150.0\n[[axis]]\nkey = \"car.load\"",
         );
     let f = write(d.path(), "f.toml", &text);
     let out = d.path().join("r");
