@@ -45,6 +45,13 @@ pub enum Command {
     /// One forced-response run: metrics of the cabin acceleration and rope stress.
     Simulate(SimulateArgs),
     /// Run a sweep file: thousands of variants, results in results/<name>/ (open its index.html).
+    ///
+    /// A sweep file is TOML: `name`; `scenario` or `scenarios`; `[base]` (`preset = "paper"` or
+    /// `config = "FILE.toml"`); `[set]` (fixed overrides of any key); `[design]` (`method` =
+    /// grid, lhs, sobol, saltelli, morris, fast, finite_diff or ff, with `count`, `seed`, ...);
+    /// `[[axis]]` tables (`key`, then `values = [...]`, or `min`, `max`, `steps` and
+    /// `spacing = "log"`, or a `dist`); optional `[limits]`, `objective` and `[sensitivity]`.
+    /// The README's "Writing a sweep file" has a minimal complete example.
     Sweep(SweepArgs),
     /// Merge the shard folders of one sweep (checks they come from the same file and cover every id once).
     Merge(MergeArgs),
@@ -125,7 +132,7 @@ pub struct SweepArgs {
     /// Results folder (default: results/<name>, or results/<name>/shard-K-of-N).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// auto: a hardware GPU if there is one, else the CPU; gpu: any adapter (lavapipe too); cpu.
+    /// auto: a hardware GPU when a probe on the sweep's first variant shows it faster than the CPU, else the CPU; gpu: any adapter (lavapipe too); cpu.
     #[arg(long, default_value = "auto", value_name = "auto|gpu|cpu")]
     pub backend: String,
     /// Overwrite an existing results folder.
