@@ -458,28 +458,28 @@ fn a_synthetic_results_folder_is_analysed_into_its_own_output_folder() {
     let sweep = d.path().join("s.toml");
     std::fs::write(
         &sweep,
-        "name = \"synthetic\"\nscenario = \"eccentric\"\n[design]\nmethod = \"lhs\"\ncount = 600\nseed = 4\n[[axis]]\nkey = \"car.load\"\nmin = 0.0\nmax = 1.0\n[[axis]]\nkey = \"run.speed\"\nmin = 2.0\nmax = 6.0\n[[axis]]\nkey = \"hoistway.position\"\nmin = 10.0\nmax = 90.0\n",
+        "name = \"synthetic\"\nscenario = \"eccentric\"\n[set]\n\"sim.duration\" = 0.05\n\"sim.settle\" = 0.0\n[design]\nmethod = \"lhs\"\ncount = 600\nseed = 4\n[[axis]]\nkey = \"car.load\"\nmin = 0.0\nmax = 1.0\n[[axis]]\nkey = \"run.speed\"\nmin = 2.0\nmax = 6.0\n[[axis]]\nkey = \"hoistway.position\"\nmin = 10.0\nmax = 90.0\n",
     )
     .unwrap();
     let spec = crate::sweep::spec::SweepSpec::load(&sweep).unwrap();
+    // A real (short) run of the design makes a verified folder; its rows are then
+    // rewritten with a known output and fresh checks, as a sweep would write them.
     let dir = d.path().join("results");
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(
-        dir.join("manifest.json"),
-        format!(
-            "{{\"sweep_file\": {:?}, \"complete\": true, \"shard\": null, \"keys\": [\"car.load\", \"run.speed\", \"hoistway.position\"]}}",
-            sweep.display().to_string()
-        ),
+    crate::sweep::run_on(
+        &spec,
+        &crate::sweep::SweepOptions::new(&dir),
+        crate::sweep::Engine::Cpu,
+        "cpu".into(),
+        &mut crate::sweep::Silent,
     )
     .unwrap();
+    let manifest = crate::sweep::results::Manifest::read(&dir).unwrap();
     let names: Vec<&str> = crate::metrics::Metrics::names().collect();
-    let mut csv = format!(
-        "id,car.load,run.speed,hoistway.position,scenario,{},error\n",
-        names.join(",")
-    );
+    let mut csv = crate::sweep::results::header_line(&manifest.keys);
     for id in 0..spec.design.len() {
         let x = spec.design.point(id).unwrap();
-        // Load matters most, speed (squared) less, position not at all.
+        // Load matters most, speed (squared) less, position not at all; the other
+        // metrics have no value.
         let y = 300.0 + 100.0 * x[0] + 2.0 * x[1] * x[1];
         let cells: Vec<String> = names
             .iter()
@@ -491,13 +491,15 @@ fn a_synthetic_results_folder_is_analysed_into_its_own_output_folder() {
                 }
             })
             .collect();
-        csv.push_str(&format!(
-            "{id},{},{},{},eccentric,{},\n",
+        let body = format!(
+            "{id},{},{},{},eccentric,{},",
             x[0],
             x[1],
             x[2],
             cells.join(",")
-        ));
+        );
+        let check = crate::sweep::results::row_check(&manifest.identity.sha256, &body);
+        csv.push_str(&format!("{body},{check}\n"));
     }
     std::fs::write(dir.join("variants.csv"), csv).unwrap();
     let out = dir.join("sensitivity");

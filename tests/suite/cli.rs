@@ -479,9 +479,15 @@ fn no_nan_or_inf_is_printed_with_exit_0_and_the_error_names_the_key() {
             }
         }
     }
-    // The step count that the stiff rubber asks for names the rubber.
+    // The step count that the stiff rubber asks for (every mode stepped) names the rubber.
     rejects(
-        &["simulate", "--set", "machine.rubber_upper_c=1e10"],
+        &[
+            "simulate",
+            "--set",
+            "sim.f_cut=none",
+            "--set",
+            "machine.rubber_upper_c=1e10",
+        ],
         &["steps", "machine.rubber_upper_c"],
     );
 }

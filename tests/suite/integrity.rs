@@ -1667,11 +1667,11 @@ fn inputs_that_are_devices_fifos_or_too_large_are_refused() {
 fn a_sweep_alternating_short_and_long_variants_needs_yes() {
     let d = tempfile::tempdir().unwrap();
     // 500 loads x 2 durations, the duration varying fastest: ids alternate between a
-    // 0.01 s and a 140 s variant.
+    // 0.01 s and a 140 s variant of the untruncated model (every mode stepped).
     let f = write(
         d.path(),
         "alt.toml",
-        "name = \"alt\"\nscenario = \"eccentric\"\n[set]\n\"hoistway.segments\" = 30\n\
+        "name = \"alt\"\nscenario = \"eccentric\"\n[set]\n\"hoistway.segments\" = 30\n\"sim.f_cut\" = \"none\"\n\
          \"sim.settle\" = 0.005\n[[axis]]\nkey = \"car.load\"\nmin = 0.0\nmax = 1.0\n\
          steps = 500\n[[axis]]\nkey = \"sim.duration\"\nvalues = [0.01, 140.0]\n",
     );

@@ -167,7 +167,7 @@ fn saltelli_sweep_analyses_itself_and_is_the_same_on_one_or_two_threads() {
         "no sensitivity section"
     );
     assert!(page.contains("plots/sensitivity_safety_factor_min.svg"));
-    assert!(page.contains("href=\"sensitivity.md\""));
+    assert!(page.contains("href=\"sensitivity/sensitivity.md\""));
     // elevib plot draws the tornado too.
     std::fs::remove_dir_all(c.join("plots")).unwrap();
     let o = elevib(&["plot", c.to_str().unwrap()]);

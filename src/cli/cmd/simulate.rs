@@ -44,10 +44,18 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     if let Some(s) = &scenario {
         echo.push(format!("  --scenario {}", s.name()));
     }
-    let echo_on_stdout = !json;
+    // Stdout is for people unless it carries JSON or a file streamed to `-`.
+    let echo_on_stdout = !json && !streams_to_stdout(&[&out, &cycles, &plot]);
     say(&echo, echo_on_stdout)?;
     simulate(&p, scenario, json, out, cycles, yes, plot)?;
     Ok(())
+}
+
+/// Whether any of these output files is `-`, standard output.
+fn streams_to_stdout(files: &[&Option<PathBuf>]) -> bool {
+    files
+        .iter()
+        .any(|f| f.as_deref() == Some(std::path::Path::new("-")))
 }
 
 /// Lines for people: on stdout beside the metrics, on stderr when stdout is JSON.
@@ -74,7 +82,10 @@ fn from_folder(
     plot: Option<PathBuf>,
 ) -> Result<()> {
     let r = elevib::sweep::rerun::Rerun::of(dir, id)?;
-    say(&r.overrides(), !json)?;
+    say(
+        &r.overrides(),
+        !json && !streams_to_stdout(&[&out, &cycles, &plot]),
+    )?;
     let metrics = simulate(&r.params, Some(r.scenario), json, out, cycles, yes, plot)?;
     let now = r.row_of(&metrics);
     let rows = dir.join("variants.csv");
