@@ -1416,10 +1416,26 @@ fn readers_of_a_folder_refuse_edited_rows_and_take_its_lock() {
     );
     drop(lock);
     ok(&elevib(&["plot", s(&out)]));
+    ok(&elevib(&[
+        "query",
+        s(&out),
+        "--top",
+        "3",
+        "--sort",
+        "stress_max_mpa",
+    ]));
     edit_metric(&out, "stress_max_mpa", 7);
     err_with(
         &elevib(&["plot", s(&out)]),
         &["variants.csv line 2", "fails its check"],
+    );
+    // query verifies the rows before it prints any.
+    let q = elevib(&["query", s(&out), "--top", "3", "--sort", "stress_max_mpa"]);
+    err_with(&q, &["variants.csv line 2", "fails its check"]);
+    assert!(
+        q.stdout.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&q.stdout)
     );
     // The library's readers refuse the same file.
     assert!(results::read_rows(&out).is_err());

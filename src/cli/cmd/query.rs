@@ -40,6 +40,17 @@ pub fn run(a: QueryArgs) -> Result<()> {
         pareto,
         failed,
     };
+    // A results folder's rows are verified against its manifest before any is printed, so
+    // an edited row is refused, never shown; a bare CSV is read as it is, and said to be.
+    if dir.join("manifest.json").exists() {
+        let m = elevib::sweep::results::Manifest::read(&dir)?;
+        elevib::sweep::results::for_each_row(&dir, &m, None, |_, _| Ok(()))?;
+    } else {
+        errln!(
+            "warning: {} has no manifest.json: its rows are read unverified",
+            dir.display()
+        );
+    }
     let stdout = std::io::BufWriter::new(std::io::stdout().lock());
     // The header callback makes the printer, the row callback uses it.
     let printer: RefCell<Option<Printer<_>>> = RefCell::new(None);
