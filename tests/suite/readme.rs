@@ -1,9 +1,9 @@
 //! The README as a new user reads it: every command of its set-up and tour blocks runs
 //! (parsed from README.md, so the two cannot drift apart) and the sweep files say what
-//! the project holds. Commands run through `sh` from a scratch folder that holds copies
-//! of `sweeps/` (shrunk to a few variants) and the committed `results/paper/`, with the
-//! built `elevib` first on PATH; each must exit 0 and write only inside its output
-//! folder under `results/`, never into the committed `results/paper/`.
+//! the project holds. Commands run through `sh` from a scratch folder that holds what a
+//! clone holds (`git ls-files`, committed results included; `sweeps/` shrunk to a few
+//! variants), with the built `elevib` first on PATH, twice in a row; each must exit 0 and
+//! write only inside its output folder under `results/`, never into committed results.
 
 #![cfg(unix)]
 
@@ -109,19 +109,6 @@ fn shrink_sweep(text: &str) -> String {
     toml::to_string(&t).expect("serialise the sweep file")
 }
 
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let p = e.path();
-        if p.is_dir() {
-            copy_dir(&p, &to.join(e.file_name()));
-        } else {
-            std::fs::copy(&p, to.join(e.file_name())).unwrap();
-        }
-    }
-}
-
 /// Every file under `dir` (relative path -> content).
 fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
     fn walk(base: &Path, d: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
@@ -166,6 +153,20 @@ fn every_readme_command_runs_and_writes_only_under_results() {
     let cmds = readme_commands();
     let scratch = tempfile::tempdir().unwrap();
     let dir = scratch.path();
+    // What a clone holds (committed results included), then the sweep files shrunk.
+    let listed = Command::new("git")
+        .args(["ls-files", "-z"])
+        .current_dir(root())
+        .output()
+        .expect("git ls-files");
+    for rel in listed.stdout.split(|&b| b == 0).filter(|r| !r.is_empty()) {
+        let rel = Path::new(std::str::from_utf8(rel).expect("a UTF-8 path"));
+        if let Some(parent) = rel.parent() {
+            std::fs::create_dir_all(dir.join(parent)).unwrap();
+        }
+        // A file deleted in the working tree but not yet in the index is not copied.
+        let _ = std::fs::copy(root().join(rel), dir.join(rel));
+    }
     std::fs::create_dir_all(dir.join("sweeps")).unwrap();
     for e in std::fs::read_dir(root().join("sweeps")).unwrap() {
         let p = e.unwrap().path();
@@ -178,7 +179,7 @@ fn every_readme_command_runs_and_writes_only_under_results() {
         };
         std::fs::write(dir.join("sweeps").join(name), body).unwrap();
     }
-    copy_dir(&root().join("results/paper"), &dir.join("results/paper"));
+
     let bin_dir = Path::new(env!("CARGO_BIN_EXE_elevib")).parent().unwrap();
     let path = format!(
         "{}:{}",
@@ -187,7 +188,8 @@ fn every_readme_command_runs_and_writes_only_under_results() {
     );
     let mut before = snapshot(dir);
     let started = std::time::Instant::now();
-    for cmd in &cmds {
+    // The tour twice in a row, as a user who runs it again.
+    for cmd in cmds.iter().chain(&cmds) {
         let run = small(cmd);
         let t = std::time::Instant::now();
         let o = Command::new("sh")
@@ -214,8 +216,10 @@ fn every_readme_command_runs_and_writes_only_under_results() {
         let allowed = named_outputs(cmd);
         for p in &changed {
             assert!(
-                p.starts_with("results") && !p.starts_with("results/paper"),
-                "`{cmd}` wrote {} (outside results/, or into the committed results/paper/)",
+                p.starts_with("results")
+                    && !p.starts_with("results/paper")
+                    && !p.starts_with("results/studies"),
+                "`{cmd}` wrote {} (outside results/, or into committed results)",
                 p.display()
             );
             if let Some(a) = &allowed {
