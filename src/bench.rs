@@ -359,10 +359,10 @@ fn write_rows(
     params: &[Result<Params, VariantError>],
     results: &[Result<crate::metrics::Metrics, VariantError>],
 ) -> Result<(), Error> {
-    use crate::sweep::results::rows::{header_line, push_result};
+    use crate::sweep::results::rows::{header_line, push_result, MetricSet};
     use std::io::Write;
     let keys = ["car.load", "run.speed", "excitation.eccentric.eccentricity"].map(String::from);
-    let mut text = header_line(&keys);
+    let mut text = header_line(&keys, MetricSet::NoRide);
     for (id, (p, r)) in params.iter().zip(results).enumerate() {
         let values = match p {
             Ok(p) => [p.car.load, p.run.speed, p.excitation.eccentric.eccentricity],
@@ -371,6 +371,7 @@ fn write_rows(
         push_result(
             &mut text,
             "bench",
+            MetricSet::NoRide,
             id as u64,
             &values,
             Scenario::Eccentric,

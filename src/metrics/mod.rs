@@ -17,5 +17,5 @@ pub mod signal;
 
 pub use accumulator::{Accumulator, WindowSpec};
 pub use fold::{StressFold, WindowFigures};
-pub use schema::{Column, Metrics, SectionStress};
+pub use schema::{Column, Metrics, SectionStress, RIDE_COUNT};
 pub use signal::PP_HYSTERESIS;

@@ -66,7 +66,7 @@ pub struct Metrics {
 }
 
 /// Number of `ride_*` columns, the last ones of [`Metrics::COLUMNS`].
-const RIDE_COUNT: usize = 9;
+pub const RIDE_COUNT: usize = 9;
 
 /// The ride report's scalar columns, in [`Metrics::COLUMNS`] order (`None` off a trip).
 fn ride_values(r: Option<&RideReport>) -> [Option<f64>; RIDE_COUNT] {

@@ -308,7 +308,7 @@ pub fn analyse_folder(dir: &Path, spec: &SweepSpec, opts: &DirOptions) -> Result
         limit_only: Vec::new(),
     };
     let methods = request.methods_for(&spec.design)?;
-    let mut metrics = settings.metric_names();
+    let mut metrics = settings.metric_names(spec.metric_set());
     for l in &opts.limits {
         if !metrics.contains(&l.metric) {
             metrics.push(l.metric.clone());

@@ -56,7 +56,13 @@ pub fn read_variants(
         .collect::<Result<Vec<_>, _>>()?;
     let metric_cols = metrics
         .iter()
-        .map(|m| need(m, "the sweep ran before this metric existed: run it again"))
+        .map(|m| {
+            if crate::metrics::Metrics::is_ride_column(m) && spec.metric_set().count() < crate::metrics::Metrics::COUNT {
+                need(m, "the ride report's columns are written only by a sweep with the travel scenario")
+            } else {
+                need(m, "the sweep ran before this metric existed: run it again")
+            }
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let design = &spec.design;
     let points = usize::try_from(design.len())

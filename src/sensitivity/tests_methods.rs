@@ -474,8 +474,8 @@ fn a_synthetic_results_folder_is_analysed_into_its_own_output_folder() {
     )
     .unwrap();
     let manifest = crate::sweep::results::Manifest::read(&dir).unwrap();
-    let names: Vec<&str> = crate::metrics::Metrics::names().collect();
-    let mut csv = crate::sweep::results::header_line(&manifest.keys);
+    let names: Vec<&str> = manifest.metric_set().names().collect();
+    let mut csv = crate::sweep::results::header_line(&manifest.keys, manifest.metric_set());
     for id in 0..spec.design.len() {
         let x = spec.design.point(id).unwrap();
         // Load matters most, speed (squared) less, position not at all; the other

@@ -188,7 +188,7 @@ fn history(
     analysis: &DirOptions,
 ) -> Result<Vec<ConvergenceStep>, Error> {
     let settings = settings(spec, analysis)?;
-    let metrics = settings.metric_names();
+    let metrics = settings.metric_names(spec.metric_set());
     let (samples, _) = read_variants(&dir.join("variants.csv"), spec, &metrics, analysis.scenario)?;
     let request = Request {
         keep_empty: false,

@@ -4,6 +4,7 @@
 
 use crate::error::Error;
 use crate::metrics::{Column, Metrics};
+use crate::sweep::results::MetricSet;
 
 /// How an analysis is run: which metrics, how many bootstrap resamples, which level.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,10 +54,14 @@ impl Settings {
         Ok(())
     }
 
-    /// The metric names to analyse (the default list when none was given).
-    pub fn metric_names(&self) -> Vec<String> {
+    /// The metric names to analyse: the ones given, or the default list of those a
+    /// results file of `set` has.
+    pub fn metric_names(&self, set: MetricSet) -> Vec<String> {
         if self.metrics.is_empty() {
-            default_metrics()
+            let present: Vec<&str> = set.names().collect();
+            let mut m = default_metrics();
+            m.retain(|n| present.contains(&n.as_str()));
+            m
         } else {
             self.metrics.clone()
         }

@@ -159,10 +159,11 @@ impl InFlight {
             self.recent.push(finished, self.depth);
         }
         text.clear();
+        let set = spec.metric_set();
         for ((&id, pt), r) in ids.iter().zip(&points).zip(&ev.results) {
             let (vals, sc) = pt.clone().unwrap_or((Vec::new(), spec.scenarios[0]));
             let r = r.as_ref().map_err(|e| e as &dyn std::fmt::Display);
-            push_result(text, &spec.identity.sha256, id, &vals, sc, r);
+            push_result(text, &spec.identity.sha256, set, id, &vals, sc, r);
         }
         Written {
             rows: ev.results.len(),

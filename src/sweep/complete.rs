@@ -28,7 +28,7 @@ pub fn finish_folder(
     run: RunInfo,
 ) -> Result<Summary, Error> {
     let mut out = crate::io::AtomicFile::create(&dir.join("variants.csv"))?;
-    out.write(header_line(&manifest.keys).as_bytes())?;
+    out.write(header_line(&manifest.keys, manifest.metric_set()).as_bytes())?;
     let mut builder = SummaryBuilder::new(&manifest.sweep, &manifest.keys, &manifest.axis_ranges);
     let totals = read_journal(dir, manifest, Some(spec), false, |line, row| {
         builder.add(row);
@@ -44,7 +44,7 @@ pub fn finish_folder(
     }
     out.commit()?;
     let summary = builder.finish(totals.computed, totals.copied, run);
-    write_columns(dir, &manifest.keys)?;
+    write_columns(dir, &manifest.keys, manifest.metric_set())?;
     write_summary(dir, &summary)?;
     let dt = builder.range_of("dt");
     manifest.dt_min = dt.map(|d| d.0);
@@ -110,13 +110,13 @@ pub fn verify_complete(
             s
         }
     };
-    if columns(&manifest.keys)
+    if columns(&manifest.keys, manifest.metric_set())
         != std::fs::read_to_string(dir.join("columns.json"))
             .ok()
             .and_then(|t| serde_json::from_str(&t).ok())
             .unwrap_or(Columns { columns: vec![] })
     {
-        write_columns(dir, &manifest.keys)?;
+        write_columns(dir, &manifest.keys, manifest.metric_set())?;
     }
     let _ = std::fs::remove_file(dir.join(JOURNAL));
     rep.note(&format!(

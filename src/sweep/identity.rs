@@ -12,7 +12,7 @@ use crate::params::Params;
 
 /// The format of the results files (bump on any change of the row, journal or manifest
 /// format; it is part of the sweep identity).
-pub const RESULTS_FORMAT: u32 = 2;
+pub const RESULTS_FORMAT: u32 = 3;
 
 /// The environment variable that replaces this binary's build id (for tests that play
 /// another build).

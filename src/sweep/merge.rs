@@ -108,7 +108,7 @@ fn merge_into(
         ..RunInfo::none()
     };
     let summary = builder.finish(computed, copied, run);
-    write_columns(out, &first.keys)?;
+    write_columns(out, &first.keys, first.metric_set())?;
     write_summary(out, &summary)?;
     let dt = builder.range_of("dt");
     m.dt_min = dt.map(|d| d.0);
@@ -350,7 +350,7 @@ fn stream(
 ) -> Result<SummaryBuilder, Error> {
     let n = inputs.len() as u64;
     let mut file = crate::io::AtomicFile::create(&out.join("variants.csv"))?;
-    file.write(header_line(&first.keys).as_bytes())?;
+    file.write(header_line(&first.keys, first.metric_set()).as_bytes())?;
     let mut builder = SummaryBuilder::new(&first.sweep, &first.keys, &first.axis_ranges);
     for id in 0..first.variants_total {
         let inp = &mut inputs[(id % n) as usize];

@@ -162,6 +162,7 @@ impl Rerun {
         push_result(
             &mut s,
             &self.manifest.identity.sha256,
+            self.manifest.metric_set(),
             self.id,
             &self.values,
             self.scenario,
@@ -179,7 +180,7 @@ impl Rerun {
         if there == now {
             return Vec::new();
         }
-        let header = super::results::rows::header(&self.spec.keys());
+        let header = super::results::rows::header(&self.spec.keys(), self.manifest.metric_set());
         let a: Vec<&str> = there.split(',').collect();
         let b: Vec<&str> = now.split(',').collect();
         header

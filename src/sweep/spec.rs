@@ -764,6 +764,11 @@ impl SweepSpec {
         self.design.keys().into_iter().map(str::to_string).collect()
     }
 
+    /// The metric columns of this sweep's rows (the ride report's only with a trip).
+    pub fn metric_set(&self) -> crate::sweep::results::MetricSet {
+        crate::sweep::results::MetricSet::of(&self.scenarios)
+    }
+
     /// Variant `id`: its axis values and scenario. Scenario varies fastest.
     pub fn point(&self, id: u64) -> Option<(Vec<f64>, Scenario)> {
         let ns = self.scenarios.len() as u64;

@@ -66,7 +66,7 @@ impl Columns {
         if let Some(c) = self.from_file.iter().find(|c| c.name == name) {
             return Some(c.clone());
         }
-        crate::sweep::results::columns(&[name.to_string()])
+        crate::sweep::results::columns(&[name.to_string()], crate::sweep::results::MetricSet::All)
             .columns
             .into_iter()
             .find(|c| c.name == name && !c.meaning.is_empty())
@@ -175,7 +175,10 @@ mod tests {
         assert_eq!(c.get("check").unwrap().meaning, "CHECK-MEANING");
         // Without a file, the same words a sweep writes.
         let none = Columns::read(&dir.path().join("missing"));
-        let written = crate::sweep::results::columns(&["car.load".into()]);
+        let written = crate::sweep::results::columns(
+            &["car.load".into()],
+            crate::sweep::results::MetricSet::All,
+        );
         for w in written.columns {
             assert_eq!(none.get(&w.name).map(|c| c.meaning), Some(w.meaning));
         }

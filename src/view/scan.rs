@@ -321,7 +321,7 @@ impl SweepScan {
                 dir.display()
             )));
         }
-        let names: Vec<&str> = Metrics::names().collect();
+        let names: Vec<&str> = m.metric_set().names().collect();
         let first_metric = 1 + m.keys.len() + 1;
         let metrics: Vec<(usize, &'static str)> = SWEEP_METRICS
             .iter()
@@ -345,7 +345,7 @@ impl SweepScan {
                 false,
             ),
         };
-        let header: Vec<String> = header_line(&m.keys)
+        let header: Vec<String> = header_line(&m.keys, m.metric_set())
             .trim_end()
             .split(',')
             .map(str::to_string)

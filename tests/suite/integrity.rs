@@ -198,6 +198,7 @@ fn duplicate_foreign_and_edited_rows_in_the_journal_are_refused_by_name() {
     results::push_row(
         &mut row,
         &m.identity.sha256,
+        m.metric_set(),
         999_999,
         &[1.0, 0.001],
         elevib::excitation::Scenario::Eccentric,

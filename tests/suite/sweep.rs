@@ -27,10 +27,19 @@ fn results_files_have_the_documented_shape() {
     );
     assert!(header.ends_with(
         "safety_factor_min,safety_factor_code,safety_factor_required,rope_code_ok,fatigue_damage,\
-         fatigue_life_events,fatigue_damage_rate,fatigue_life_hours,dt,steps,ride_acc_max,\
-         ride_dec_max,ride_jerk_max,ride_cruise_start_s,ride_cruise_end_s,ride_cruise_wk_max_pp,\
-         ride_cruise_wk_a95_pp,ride_trip_wk_max_pp,ride_trip_wk_a95_pp,error,check"
+         fatigue_life_events,fatigue_damage_rate,fatigue_life_hours,dt,steps,error,check"
     ));
+    // No trip in the sweep: no ride_* columns (they would be empty in every row), and
+    // columns.json lists exactly the header's columns.
+    assert!(!header.contains("ride_"), "{header}");
+    let cols: serde_json::Value = serde_json::from_str(&read(&out.join("columns.json"))).unwrap();
+    let names: Vec<&str> = cols["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names.join(","), header);
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 12);
     for (i, r) in rows.iter().enumerate() {
@@ -561,6 +570,13 @@ fn a_travel_sweep_runs_its_trips_on_the_cpu_and_fills_the_ride_columns() {
     assert_eq!((s.variants, s.failed), (6, 0));
     // Only the three eccentric runs reached the (GPU stand-in) engine.
     assert_eq!(taken.get(), 3);
+    // A trip in the sweep: the header carries the ride columns, the last metrics.
+    let csv = std::fs::read_to_string(out.join("variants.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.ends_with("ride_trip_wk_max_pp,ride_trip_wk_a95_pp,error,check"),
+        "{header}"
+    );
     let rows = elevib::sweep::results::read_rows(&out).unwrap();
     let ride: Vec<usize> = Metrics::names()
         .enumerate()

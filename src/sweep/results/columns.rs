@@ -4,6 +4,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use super::rows::MetricSet;
 use crate::error::Error;
 use crate::metrics::Metrics;
 
@@ -24,8 +25,8 @@ pub struct Columns {
     pub columns: Vec<ColumnInfo>,
 }
 
-/// The columns of a sweep with these swept keys.
-pub fn columns(keys: &[String]) -> Columns {
+/// The columns of a sweep with these swept keys and metric columns.
+pub fn columns(keys: &[String], set: MetricSet) -> Columns {
     let c = |name: &str, unit: &str, meaning: &str, kind: &str| ColumnInfo {
         name: name.into(),
         unit: unit.into(),
@@ -53,7 +54,7 @@ pub fn columns(keys: &[String]) -> Columns {
         "the excitation switched on: eccentric, braking, rail or combined",
         "scenario",
     ));
-    for m in Metrics::COLUMNS {
+    for m in &Metrics::COLUMNS[..set.count()] {
         v.push(c(m.name, m.unit, m.meaning, "metric"));
     }
     v.push(c(
@@ -71,8 +72,8 @@ pub fn columns(keys: &[String]) -> Columns {
     Columns { columns: v }
 }
 
-pub fn write_columns(dir: &Path, keys: &[String]) -> Result<(), Error> {
-    let text =
-        serde_json::to_string_pretty(&columns(keys)).map_err(|e| Error::Usage(e.to_string()))?;
+pub fn write_columns(dir: &Path, keys: &[String], set: MetricSet) -> Result<(), Error> {
+    let text = serde_json::to_string_pretty(&columns(keys, set))
+        .map_err(|e| Error::Usage(e.to_string()))?;
     crate::io::write_atomic(&dir.join("columns.json"), text.as_bytes())
 }

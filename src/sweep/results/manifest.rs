@@ -7,9 +7,10 @@ use std::path::{Component, Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::rows::CHECK_HEX;
+use super::rows::{MetricSet, CHECK_HEX};
 use super::verify::RowVerifier;
 use crate::error::{Error, FolderError};
+use crate::excitation::Scenario;
 use crate::io::hash::sha256_hex;
 use crate::sweep::identity::{Identity, Maker, Part, RESULTS_FORMAT};
 use crate::sweep::shard::Shard;
@@ -116,6 +117,13 @@ pub fn relative_to(path: &Path, dir: &Path) -> Option<String> {
 }
 
 impl Manifest {
+    /// The metric columns of the folder's rows: a results format before 3 kept every
+    /// column; since, the ride report's only where a trip is among the scenarios.
+    pub fn metric_set(&self) -> MetricSet {
+        let trip = self.scenarios.iter().any(|s| s == Scenario::Travel.name());
+        MetricSet::with_trip(trip || self.identity.results_format < 3)
+    }
+
     fn computed_check(&self) -> Result<String, Error> {
         let mut m = self.clone();
         m.check = String::new();
@@ -137,6 +145,7 @@ impl Manifest {
         RowVerifier::new(
             &self.identity,
             self.keys.len(),
+            self.metric_set(),
             self.variants_total,
             self.shard,
             source,

@@ -20,7 +20,9 @@ pub use axis_bins::{AXIS_BINS, MAX_AXIS_POINTS};
 pub use columns::{columns, write_columns, ColumnInfo, Columns};
 pub use manifest::Manifest;
 pub use read::{for_each_row, read_rows, Row, VerifiedRows};
-pub use rows::{header, header_line, parse_row, push_result, push_row, row_check, ParsedRow};
+pub use rows::{
+    header, header_line, parse_row, push_result, push_row, row_check, MetricSet, ParsedRow,
+};
 pub use summary::{
     read_summary, write_summary, AcceleratorCounts, AxisEnvelope, AxisPoint, Envelope, FirstError,
     RunInfo, Summary,

@@ -70,7 +70,7 @@ impl<'a> VerifiedRows<'a> {
             v: manifest.row_verifier(path.display().to_string(), design),
             path,
         };
-        if !rows.read_line()? || rows.line != header_line(&manifest.keys) {
+        if !rows.read_line()? || rows.line != header_line(&manifest.keys, manifest.metric_set()) {
             return Err(FolderError::Damaged {
                 file: rows.path.display().to_string(),
                 problem: format!(

@@ -3,7 +3,7 @@
 //! values and scenario are the design's at its id. Names duplicates, ids outside the
 //! design or the shard, gaps, edited rows and rows that are no design point.
 
-use super::rows::{parse, ParsedRow};
+use super::rows::{parse, MetricSet, ParsedRow};
 use crate::error::{Error, FolderError, RowProblem};
 use crate::sweep::identity::Identity;
 use crate::sweep::shard::Shard;
@@ -15,6 +15,7 @@ use crate::sweep::spec::SweepSpec;
 pub struct RowVerifier<'a> {
     identity: String,
     nkeys: usize,
+    set: MetricSet,
     total: u64,
     shard: Shard,
     design: Option<&'a SweepSpec>,
@@ -30,6 +31,7 @@ impl<'a> RowVerifier<'a> {
     pub fn new(
         identity: &Identity,
         nkeys: usize,
+        set: MetricSet,
         total: u64,
         shard: Option<Shard>,
         source: String,
@@ -37,6 +39,7 @@ impl<'a> RowVerifier<'a> {
         RowVerifier {
             identity: identity.sha256.clone(),
             nkeys,
+            set,
             total,
             shard: Shard::of(shard),
             design: None,
@@ -105,7 +108,8 @@ impl<'a> RowVerifier<'a> {
 
     /// Verifies the next row (`line` without its newline; `line_no` 1-based in its file).
     pub fn verify<'l>(&mut self, line: &'l str, line_no: u64) -> Result<ParsedRow<'l>, Error> {
-        let row = parse(line, self.nkeys, &self.identity).map_err(|p| self.refuse(line_no, p))?;
+        let row = parse(line, self.nkeys, self.set, &self.identity)
+            .map_err(|p| self.refuse(line_no, p))?;
         let id = row.id;
         let want = self.expected();
         let shard = self.shard;
@@ -169,6 +173,7 @@ mod tests {
             push_row(
                 &mut s,
                 &id.sha256,
+                MetricSet::All,
                 i,
                 &[1.0],
                 Scenario::Eccentric,
@@ -176,7 +181,7 @@ mod tests {
             );
             s.trim_end().to_string()
         };
-        let mut v = RowVerifier::new(&id, 1, 10, Shard::new(2, 3), "f".into());
+        let mut v = RowVerifier::new(&id, 1, MetricSet::All, 10, Shard::new(2, 3), "f".into());
         assert_eq!(v.shard_len(), 3); // ids 1, 4, 7
         v.verify(&row(1), 2).unwrap();
         let msg = |r: Result<ParsedRow<'_>, Error>| r.unwrap_err().to_string();
