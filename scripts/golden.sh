@@ -96,7 +96,7 @@ EOF
   rm -rf "$work"
   # Blank what depends on the clock or the scratch folder.
   find "$out" -name summary.json -exec sed -i -E \
-    -e 's/"(wall_s|variants_per_s|variant_steps_per_s)": [0-9.e+-]+/"\1": 0/' {} +
+    -e 's/"(wall_s|variants_per_s|variant_steps_per_s|cpu_s|estimated_cpu_s)": [0-9.e+-]+/"\1": 0/' {} +
   find "$out" -name .elevib.lock -delete
   # A manifest names the scratch folder (the sweep file relative to the results folder,
   # the shards merged) and the build (a hash of the sources), and its check covers them.
@@ -113,7 +113,8 @@ EOF
       -e 's/[0-9.e+]+ variants\/s/R variants\/s/g' \
       -e 's/[0-9.e+]+ variant-steps\/s/R variant-steps\/s/g' \
       -e 's/ETA [0-9]+ s/ETA T s/g' \
-      -e 's/[0-9.]+ s of CPU/T s of CPU/g' "$f"
+      -e 's/[0-9.]+ s of CPU/T s of CPU/g' \
+      -e 's/CPU time: [0-9.]+ (s|ms|min|h)( \(estimated [0-9.]+ (s|ms|min|h)\))?/CPU time: T/' "$f"
   done
   find "$out" -type f \( -name '*.stdout' -o -name report.md \) -exec sed -i -E \
     -e 's/Run time [0-9.]+ s\./Run time T s./' -e 's/\(([0-9.]+) s\)$/(T s)/' \

@@ -3,10 +3,12 @@
 //! lock of a results folder ([`lock`]), the crash-proof framed journal a sweep appends to
 //! ([`journal`]), the crash injection that tests their recovery ([`failpoint`]), hex
 //! hashes ([`hash`]), Matrix Market matrices ([`mtx`]), the column descriptions beside a
-//! time-history CSV ([`columns`]) and bounded reading of input files ([`input`]).
+//! time-history CSV ([`columns`]), bounded reading of input files ([`input`]) and the
+//! process's CPU time ([`cpu_time`]).
 
 pub mod atomic;
 pub mod columns;
+pub mod cpu_time;
 pub mod failpoint;
 pub mod fresh;
 pub mod hash;

@@ -4,6 +4,7 @@
 //! shared through the dedupe cache and appended to the journal as one record, progress
 //! reported after each. One batch of rows is in memory at a time.
 
+use crate::io::cpu_time::process_cpu_seconds;
 use std::collections::{HashMap, HashSet, VecDeque};
 use std::time::Instant;
 
@@ -45,6 +46,8 @@ pub struct Ran {
     /// Where the variants of an accelerated run were integrated (`None` on the CPU).
     pub counts: Option<AcceleratorCounts>,
     pub wall_s: f64,
+    /// CPU time of the batches (see [`RunInfo::cpu_s`]).
+    pub cpu_s: Option<f64>,
 }
 
 impl Ran {
@@ -63,6 +66,8 @@ impl Ran {
             wall_s: self.wall_s,
             variants_per_s: per_s(self.fresh as f64),
             variant_steps_per_s: per_s(self.steps),
+            cpu_s: self.cpu_s,
+            estimated_cpu_s: None,
             accelerator: self.counts,
         }
     }
@@ -184,6 +189,7 @@ pub fn run(
     rep: &mut dyn Reporter,
 ) -> Result<Ran, Error> {
     let start = Instant::now();
+    let cpu_start = process_cpu_seconds();
     let cpu_batch = (b.threads * BATCH_PER_THREAD).max(BATCH_PER_THREAD);
     let (batch, depth, accelerated) = match &*engine {
         Engine::Accelerated(a) => (
@@ -275,5 +281,6 @@ pub fn run(
         steps,
         counts: accelerated.then_some(counts),
         wall_s: start.elapsed().as_secs_f64(),
+        cpu_s: cpu_start.and_then(|a| Some(process_cpu_seconds()? - a)),
     })
 }

@@ -72,15 +72,17 @@ pub fn run_with(
         }
         _ => spec,
     };
-    if !opts.yes {
+    let estimate = if opts.yes {
+        None
+    } else {
         super::estimate::check_sweep_size(spec.len())?;
-        super::estimate::check_sweep(spec, opts.shard, opts.dedupe)?;
-    }
+        Some(super::estimate::check_sweep(spec, opts.shard, opts.dedupe)?.total_s)
+    };
     let dir = &opts.out;
     let existed = dir.exists();
     std::fs::create_dir_all(dir)
         .map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
-    let result = run_locked(spec, opts, engine, rep);
+    let result = run_locked(spec, opts, engine, estimate, rep);
     if result.is_err() && !existed {
         // Only an empty folder goes: one the run wrote into stays for --resume.
         let _ = std::fs::remove_dir(dir);
@@ -132,10 +134,13 @@ fn backend_for(opts: &SweepOptions, m: &Manifest, rows: u64) -> BackendChoice {
     }
 }
 
+/// `estimate`: the estimated CPU seconds of the whole shard (said in the summary of a
+/// run that starts it, beside the CPU time it took).
 fn run_locked(
     spec: &SweepSpec,
     opts: &SweepOptions,
     engine: Option<(Engine, String)>,
+    estimate: Option<f64>,
     rep: &mut dyn Reporter,
 ) -> Result<Summary, Error> {
     let dir = &opts.out;
@@ -209,7 +214,10 @@ fn run_locked(
         sample: sample.as_ref(),
     };
     let ran = batches::run(&work, &mut engine, journal, rep)?;
-    let run = ran.info(engine.name(&backend_name), threads);
+    let mut run = ran.info(engine.name(&backend_name), threads);
+    if totals.rows == 0 {
+        run.estimated_cpu_s = estimate;
+    }
     manifest.backend = run.backend.clone();
     finish_folder(dir, &mut manifest, spec, run)
 }

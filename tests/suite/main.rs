@@ -11,6 +11,7 @@ mod browser;
 mod cli;
 mod complex_modes;
 mod decisions;
+mod estimate;
 mod gpu;
 mod integrity;
 mod model;

@@ -291,6 +291,15 @@ fn print_summary(summary: &Summary, keys_with_units: &str, out: &Path) -> Result
         r.threads,
         out.display()
     );
+    if let Some(cpu) = r.cpu_s {
+        let estimated = r.estimated_cpu_s.map_or(String::new(), |e| {
+            format!(" (estimated {})", elevib::budget::show_seconds(e))
+        });
+        outln!(
+            "  CPU time: {}{estimated}",
+            elevib::budget::show_seconds(cpu)
+        );
+    }
     outln!("  swept: {keys_with_units}");
     if let Some(d) = &summary.decisions {
         for line in d.verdict_lines().iter().chain(&d.extreme_lines()) {

@@ -49,6 +49,13 @@ pub struct RunInfo {
     pub wall_s: f64,
     pub variants_per_s: f64,
     pub variant_steps_per_s: f64,
+    /// CPU time (user + system, every thread) of this process's batches, and what the
+    /// sweep's estimate said the whole sweep (or shard) would take: how far to trust
+    /// `--dry-run` and the budget on this machine.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cpu_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimated_cpu_s: Option<f64>,
     /// Where the variants of an accelerated (GPU) run were integrated; absent for a CPU
     /// run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -85,6 +92,8 @@ impl RunInfo {
             wall_s: 0.0,
             variants_per_s: 0.0,
             variant_steps_per_s: 0.0,
+            cpu_s: None,
+            estimated_cpu_s: None,
             accelerator: None,
         }
     }

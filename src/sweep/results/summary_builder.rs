@@ -390,6 +390,8 @@ mod tests {
                 wall_s: 0.0,
                 variants_per_s: 0.0,
                 variant_steps_per_s: 0.0,
+                cpu_s: None,
+                estimated_cpu_s: None,
                 accelerator: None,
             },
         );
