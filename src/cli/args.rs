@@ -209,6 +209,12 @@ pub struct MergeArgs {
     /// design every row is checked against.
     #[arg(long, value_name = "FILE.toml")]
     pub sweep: Option<PathBuf>,
+    /// A limit every design must meet, as for `elevib sweep` (repeatable; added to the sweep file's [limits] and the built-in EN 81 rope check).
+    #[arg(long = "limit", value_name = "METRIC<=VALUE")]
+    pub limits: Vec<String>,
+    /// What picks the best passing design, as for `elevib sweep` (over the sweep file's objective).
+    #[arg(long, value_name = "[min|max] METRIC")]
+    pub objective: Option<String>,
 }
 
 #[derive(Args)]

@@ -32,6 +32,10 @@ pub struct MergeOptions {
     /// The sweep file (default: the one the shards' manifests name), whose design every
     /// row is checked against.
     pub sweep: Option<PathBuf>,
+    /// Limits beside the sweep file's `[limits]` and the built-in rope check, and an
+    /// objective over the file's: what `summary.json`'s decisions judge the rows by.
+    pub limits: Vec<crate::limits::Limit>,
+    pub objective: Option<crate::decisions::Objective>,
 }
 
 fn refuse(problem: String) -> Error {
@@ -50,7 +54,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, opts: &MergeOptions) -> Result<Summar
     let spec = design_of(dirs, &manifests[0], opts.sweep.as_deref())?;
     let existed = out.exists();
     let r = claim_out(out, dirs, &manifests[0], opts.force).and_then(|mut lock| {
-        let r = merge_into(dirs, &manifests, &by_shard, parts, &spec, out);
+        let r = merge_into(dirs, &manifests, &by_shard, parts, &spec, opts, out);
         match &r {
             Ok(_) => lock.keep(),
             // A refusal (a bad row) leaves nothing of the merge behind; a kill leaves
@@ -73,6 +77,7 @@ fn merge_into(
     by_shard: &BTreeMap<u64, usize>,
     parts: Vec<Part>,
     spec: &SweepSpec,
+    opts: &MergeOptions,
     out: &Path,
 ) -> Result<Summary, Error> {
     let first = &manifests[0];
@@ -107,7 +112,10 @@ fn merge_into(
         backend: "merged".into(),
         ..RunInfo::none()
     };
-    let summary = builder.finish(computed, copied, run);
+    let mut summary = builder.finish(computed, copied, run);
+    let objective = opts.objective.clone().or_else(|| spec.objective.clone());
+    let criteria = crate::decisions::Criteria::new(&spec.limits, &opts.limits, objective);
+    summary.decisions = Some(crate::decisions::judge_dir(out, &criteria)?);
     write_columns(out, &first.keys, first.metric_set())?;
     write_summary(out, &summary)?;
     let dt = builder.range_of("dt");

@@ -215,11 +215,37 @@ fn shards_merge_into_the_full_sweep() {
     let mut args = vec!["merge"];
     args.extend(shards.iter().map(String::as_str));
     args.extend(["--out", merged.to_str().unwrap()]);
-    ok(&elevib(&args));
+    let o = elevib(&args);
+    ok(&o);
     assert_eq!(
         read(&merged.join("variants.csv")),
         read(&full.join("variants.csv"))
     );
+    // The merged summary judges the rows as the whole sweep's does, and says so.
+    let decisions = |dir: &std::path::Path| {
+        let s: serde_json::Value = serde_json::from_str(&read(&dir.join("summary.json"))).unwrap();
+        s["decisions"].clone()
+    };
+    assert!(
+        decisions(&merged)["limits"].is_array(),
+        "{}",
+        decisions(&merged)
+    );
+    assert_eq!(decisions(&merged), decisions(&full));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("pass"));
+    // --limit on merge adds a limit as on sweep.
+    let limited = d.path().join("limited");
+    let mut args = vec!["merge"];
+    args.extend(shards.iter().map(String::as_str));
+    args.extend([
+        "--out",
+        limited.to_str().unwrap(),
+        "--limit",
+        "acc_peak<=0.1",
+    ]);
+    ok(&elevib(&args));
+    let limits = decisions(&limited)["limits"].to_string();
+    assert!(limits.contains("acc_peak"), "{limits}");
 
     // A gap: two of three shards.
     let gap = d.path().join("gap");

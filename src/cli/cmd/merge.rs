@@ -12,11 +12,24 @@ pub fn run(a: MergeArgs) -> Result<()> {
         force,
         accept_build,
         sweep,
+        limits,
+        objective,
     } = a;
+    let limits = limits
+        .iter()
+        .map(|t| elevib::limits::Limit::parse(t))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(elevib::Error::from)?;
+    let objective = objective
+        .as_deref()
+        .map(elevib::decisions::Objective::parse)
+        .transpose()?;
     let opts = elevib::sweep::MergeOptions {
         force,
         accept_build,
         sweep,
+        limits,
+        objective,
     };
     let s = elevib::sweep::merge(&dirs, &out, &opts)?;
     outln!(
@@ -26,5 +39,10 @@ pub fn run(a: MergeArgs) -> Result<()> {
         s.failed,
         out.display()
     );
+    if let Some(d) = &s.decisions {
+        for line in d.verdict_lines().iter().chain(&d.extreme_lines()) {
+            outln!("  {line}");
+        }
+    }
     results_page(&out)
 }
