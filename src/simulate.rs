@@ -336,10 +336,17 @@ pub fn write_cycles(path: &std::path::Path, cycles: &[CountedCycle]) -> Result<(
 /// Columns of a time history CSV ([`write_history`]).
 pub const HISTORY_COLUMNS: usize = 3 + 4 + crate::excitation::INPUTS;
 
-/// About how many bytes [`write_history`] writes for `p` recording every `every`-th step
-/// (each cell a `{:e}` number of about 22 characters with its separator).
+/// About how many bytes [`write_history`] writes for `p` recording every `every`-th step:
+/// each cell a `{:e}` number of about 21 characters with its separator, the inputs the
+/// scenario leaves off `0e0` (4).
 pub fn history_bytes(p: &Prepared, every: u64) -> u64 {
-    (p.grid.integrated() / every.max(1) + 1) * HISTORY_COLUMNS as u64 * 23
+    let off = crate::excitation::Excitation::new(&p.params)
+        .active()
+        .iter()
+        .filter(|a| !**a)
+        .count() as u64;
+    let row = (HISTORY_COLUMNS as u64 - off) * 21 + off * 4;
+    (p.grid.integrated() / every.max(1) + 1) * row
 }
 
 /// The columns of a time-history CSV: name, unit, meaning.

@@ -194,6 +194,17 @@ fn plan(p: &Params, opts: &TravelOptions) -> Result<Profile, Error> {
     Profile::new((z1 - z0).abs(), p.run.speed, p.run.accel, p.run.jerk)
 }
 
+/// The steps a trip integrates, its step and about how many bytes its time-history CSV
+/// (every `opts.record_every`-th step) takes, before any work: what `--out` warns by.
+pub fn history_size(p: &Params, opts: &TravelOptions) -> Result<(u64, f64, u64), Error> {
+    let profile = plan(p, opts)?;
+    let h = trip_step(p, profile.peak_speed);
+    let steps = ((profile.duration + opts.tail) / h).ceil() as u64;
+    let rows = steps / (opts.record_every as u64).max(1) + 1;
+    // `{:e}` of an f64 is at most 24 characters and usually about 20, plus the comma.
+    Ok((steps, h, rows * travel_history_header().len() as u64 * 21))
+}
+
 /// Simulates a trip (see the module docs for the method and its assumptions).
 pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelResult, Error> {
     let profile = plan(p, opts)?;

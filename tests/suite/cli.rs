@@ -1,6 +1,6 @@
 //! The real executable: outputs, exports and the exit code 2 + message for bad input.
 
-use crate::common::{elevib, stderr};
+use crate::common::{elevib, ok, stderr};
 
 /// Exit code 2, no panic, and every `needle` in the message.
 fn rejects(args: &[&str], needles: &[&str]) {
@@ -548,4 +548,45 @@ fn help_that_cannot_be_written_is_an_error() {
         assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
     }
     assert!(elevib(&["--help"]).status.success());
+}
+
+/// `--out` warns before it writes a time history of more than 100 MB, on a fixed car
+/// position and on a trip, naming the key that shrinks it; the size it announces is the
+/// size written (within 15 %), and a file under 100 MB gets no warning.
+#[test]
+fn simulate_out_warns_before_a_large_file_with_the_size_it_writes() {
+    let d = tempfile::tempdir().unwrap();
+    let announced = |e: &str| -> f64 {
+        let s = e.split("will be about ").nth(1).expect(e);
+        s.split(" MB").next().unwrap().parse().unwrap()
+    };
+    for (scenario, dt) in [("eccentric", "1.2e-5"), ("travel", "3.5e-5")] {
+        let path = d.path().join(format!("{scenario}.csv"));
+        let mut args = vec!["simulate", "--scenario", scenario, "--set"];
+        let set = format!("sim.dt={dt}");
+        args.push(&set);
+        if scenario != "travel" {
+            args.extend(["--set", "sim.duration=10"]);
+        }
+        args.extend(["--out", path.to_str().unwrap()]);
+        let o = elevib(&args);
+        ok(&o);
+        let e = stderr(&o);
+        assert!(
+            e.contains("warning: --out") && e.contains("sim.output_every="),
+            "{e}"
+        );
+        let written = std::fs::metadata(&path).unwrap().len() as f64 / 1e6;
+        let said = announced(&e);
+        assert!(written > 100.0, "{scenario}: {written} MB");
+        assert!(
+            (said / written - 1.0).abs() < 0.15,
+            "{scenario}: said {said} MB, wrote {written} MB"
+        );
+        std::fs::remove_file(&path).unwrap();
+        // Every 20th step: no warning.
+        let o = elevib(&[&args[..], &["--set", "sim.output_every=20"]].concat());
+        ok(&o);
+        assert!(!stderr(&o).contains("warning: --out"), "{}", stderr(&o));
+    }
 }

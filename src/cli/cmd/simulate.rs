@@ -150,6 +150,10 @@ fn simulate(
             record_every: plan.sim.output_every,
             ..Default::default()
         };
+        if let Some(path) = &out {
+            let (steps, dt, bytes) = elevib::travel::history_size(&plan, &opts)?;
+            warn_large_out(path, bytes, steps, dt, opts.record_every as u64);
+        }
         let r = elevib::travel::simulate_travel_with(&plan, &opts)?;
         if let Some(path) = &out {
             elevib::travel::write_travel_history(path, &r.history)?;
@@ -279,6 +283,22 @@ fn print_ride(r: &elevib::travel::RideReport, profile_cruise: Option<(f64, f64)>
     Ok(())
 }
 
+/// Warns before a time-history file of more than [`LARGE_OUT_BYTES`] is written, saying
+/// which key shrinks it and by how much.
+fn warn_large_out(path: &std::path::Path, bytes: u64, steps: u64, dt: f64, every: u64) {
+    if bytes <= LARGE_OUT_BYTES {
+        return;
+    }
+    let factor = (bytes / LARGE_OUT_BYTES + 1) * 10;
+    errln!(
+        "warning: --out {} will be about {:.0} MB ({steps} steps of {dt:.3e} s, every {every} recorded); raise sim.output_every to shrink it, e.g. --set sim.output_every={} for about {:.0} MB",
+        path.display(),
+        bytes as f64 / 1e6,
+        every * factor,
+        bytes as f64 / 1e6 / factor as f64
+    );
+}
+
 fn simulate_fixed(
     plan: &Params,
     scenario: Option<Scenario>,
@@ -297,17 +317,13 @@ fn simulate_fixed(
     let every = plan.sim.output_every as u64;
     if let Some(path) = out {
         let bytes = elevib::simulate::history_bytes(&prepared, every);
-        if bytes > LARGE_OUT_BYTES {
-            errln!(
-                "warning: --out {} will be about {:.0} MB ({} steps of {:.3e} s, every {every} recorded); raise sim.output_every to shrink it, e.g. --set sim.output_every={} for about {:.0} MB",
-                path.display(),
-                bytes as f64 / 1e6,
-                prepared.grid.integrated(),
-                prepared.grid.dt,
-                every * (bytes / LARGE_OUT_BYTES + 1) * 10,
-                bytes as f64 / 1e6 / ((bytes / LARGE_OUT_BYTES + 1) * 10) as f64
-            );
-        }
+        warn_large_out(
+            path,
+            bytes,
+            prepared.grid.integrated(),
+            prepared.grid.dt,
+            every,
+        );
     }
     let every = (out.is_some() || plot.is_some()).then_some(every);
     let (m, rows, counted) = prepared.run_inspected(every, cycles.is_some());
