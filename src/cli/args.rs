@@ -369,6 +369,12 @@ pub struct PlotArgs {
     /// else a colour bar); default: the first other swept key the scenario reads.
     #[arg(long = "color-by", value_name = "KEY")]
     pub color_by: Option<String>,
+    /// Judge the rows again with this limit too (repeatable; beside the sweep file's [limits] and the built-in EN 81 rope check): summary.json's decisions and the page say the new verdicts.
+    #[arg(long = "limit", value_name = "METRIC<=VALUE")]
+    pub limits: Vec<String>,
+    /// What picks the best passing design when judging again (over the sweep file's objective).
+    #[arg(long, value_name = "[min|max] METRIC")]
+    pub objective: Option<String>,
 }
 
 #[derive(Args)]

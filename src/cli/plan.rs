@@ -72,3 +72,25 @@ pub fn backend_choice(s: &str) -> Result<elevib::backend::BackendChoice, elevib:
         ))
     })
 }
+
+/// `--limit` (repeatable) and `--objective` as the library takes them (usage errors name
+/// the text and what is valid).
+pub fn limits_and_objective(
+    limits: &[String],
+    objective: Option<&str>,
+) -> Result<
+    (
+        Vec<elevib::limits::Limit>,
+        Option<elevib::decisions::Objective>,
+    ),
+    elevib::Error,
+> {
+    let limits = limits
+        .iter()
+        .map(|t| elevib::limits::Limit::parse(t))
+        .collect::<Result<Vec<_>, _>>()?;
+    let objective = objective
+        .map(elevib::decisions::Objective::parse)
+        .transpose()?;
+    Ok((limits, objective))
+}

@@ -21,6 +21,7 @@ pub mod extend;
 pub mod folder;
 pub mod identity;
 pub mod journal;
+pub mod judge;
 pub mod merge;
 pub mod options;
 pub mod pipeline;

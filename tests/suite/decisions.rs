@@ -127,6 +127,40 @@ fn limits_are_counted_like_a_direct_count_of_the_csv() {
 }
 
 #[test]
+fn plot_with_a_limit_judges_the_folder_again() {
+    let d = tempfile::tempdir().unwrap();
+    let out = swept(d.path(), ALL_SCENARIOS, &[]);
+    let o = elevib(&[
+        "plot",
+        out.to_str().unwrap(),
+        "--limit",
+        "stress_max_mpa<=380",
+        "--objective",
+        "max safety_factor_min",
+    ]);
+    ok(&o);
+    let summary: serde_json::Value =
+        serde_json::from_str(&crate::common::read(&out.join("summary.json"))).unwrap();
+    let dec = &summary["decisions"];
+    let limits = dec["limits"].as_array().unwrap();
+    // The file's two, the command line's, the built-in.
+    assert_eq!(limits.len(), 4, "{dec}");
+    assert_eq!(limits[2]["metric"], "stress_max_mpa");
+    let (h, rows) = csv_rows(&out);
+    let c = col(&h, "stress_max_mpa");
+    let direct = rows
+        .iter()
+        .filter(|r| num(r, c).is_some_and(|v| v <= 380.0))
+        .count() as u64;
+    assert_eq!(limits[2]["pass"].as_u64(), Some(direct));
+    assert_eq!(dec["objective"]["metric"], "safety_factor_min");
+    let page = crate::common::read(&out.join("index.html"));
+    assert!(page.contains("stress_max_mpa &lt;= 380 MPa"));
+    // The rows themselves are untouched and still verify.
+    ok(&elevib(&["query", out.to_str().unwrap(), "--top", "1"]));
+}
+
+#[test]
 fn bad_limits_name_the_key_the_value_and_what_is_valid() {
     let d = tempfile::tempdir().unwrap();
     let bad = ALL_SCENARIOS.replace("{ min = 4.5 }", "{ least = 4.5 }");

@@ -15,15 +15,8 @@ pub fn run(a: MergeArgs) -> Result<()> {
         limits,
         objective,
     } = a;
-    let limits = limits
-        .iter()
-        .map(|t| elevib::limits::Limit::parse(t))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(elevib::Error::from)?;
-    let objective = objective
-        .as_deref()
-        .map(elevib::decisions::Objective::parse)
-        .transpose()?;
+    let (limits, objective) =
+        crate::cli::plan::limits_and_objective(&limits, objective.as_deref())?;
     let opts = elevib::sweep::MergeOptions {
         force,
         accept_build,

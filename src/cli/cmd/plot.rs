@@ -6,7 +6,12 @@ use anyhow::Result;
 use crate::cli::args::PlotArgs;
 
 pub fn run(a: PlotArgs) -> Result<()> {
-    let PlotArgs { dir, color_by } = a;
+    let PlotArgs {
+        dir,
+        color_by,
+        limits,
+        objective,
+    } = a;
     if !dir.join("variants.csv").is_file() {
         return Err(elevib::Error::Usage(format!(
             "{} holds no variants.csv: give a sweep results folder",
@@ -17,7 +22,22 @@ pub fn run(a: PlotArgs) -> Result<()> {
     let options = elevib::view::PlotOptions {
         colour_by: color_by,
     };
+    let (limits, objective) =
+        crate::cli::plan::limits_and_objective(&limits, objective.as_deref())?;
+    let rejudge = !limits.is_empty() || objective.is_some();
     let (plots, tornado, index) = elevib::sweep::results::manifest::writing_outputs(&dir, || {
+        if rejudge {
+            let (d, found) = elevib::sweep::judge::judge_again(&dir, &limits, objective.clone())?;
+            if !found {
+                errln!(
+                    "warning: the sweep file of {} is not found: its [limits] are left out",
+                    dir.display()
+                );
+            }
+            for line in d.verdict_lines() {
+                errln!("  {line}");
+            }
+        }
         let plots = elevib::view::plot_sweep_with(&dir, &options)?;
         // A saltelli / morris folder also gets its tornado / bar charts.
         let tornado = elevib::sensitivity::dir::plot_dir(&dir)?;

@@ -157,15 +157,8 @@ fn criteria_of(
     limits: &[String],
     objective: Option<&str>,
 ) -> Result<elevib::decisions::Criteria> {
-    let cli = limits
-        .iter()
-        .map(|t| elevib::limits::Limit::parse(t))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(elevib::Error::from)?;
-    let objective = match objective {
-        Some(o) => Some(elevib::decisions::Objective::parse(o)?),
-        None => spec.objective.clone(),
-    };
+    let (cli, objective) = crate::cli::plan::limits_and_objective(limits, objective)?;
+    let objective = objective.or_else(|| spec.objective.clone());
     Ok(elevib::decisions::Criteria::new(
         &spec.limits,
         &cli,
