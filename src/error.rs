@@ -47,6 +47,8 @@ pub enum ParamError {
     },
     #[error("malformed TOML in {origin}: {message}")]
     Toml { origin: String, message: String },
+    #[error("{origin} is a sweep file (it has `{key}`), not a parameter file: run it with `elevib sweep {origin}`; --config takes parameter keys (`elevib params` lists them)")]
+    SweepFileAsConfig { origin: String, key: String },
     #[error("malformed override `{}`: expected key=value, e.g. car.load=0.5", shown(.text))]
     MalformedSet { text: String },
     #[error("unknown preset `{}`; valid presets: {valid}", shown(.name))]

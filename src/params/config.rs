@@ -68,6 +68,16 @@ pub fn apply_table(p: &mut Params, table: &toml::Table, skip: &[&str]) -> Result
 /// `origin` (the file) in front.
 pub fn apply_toml_str(p: &mut Params, text: &str, origin: &str) -> Result<(), ParamError> {
     let table = parse_toml(text, origin)?;
+    // A sweep file given as a config: say so rather than suggest a parameter for `axis`.
+    if let Some(k) = ["axis", "design", "scenarios"]
+        .into_iter()
+        .find(|k| table.contains_key(*k))
+    {
+        return Err(ParamError::SweepFileAsConfig {
+            origin: origin.to_string(),
+            key: k.to_string(),
+        });
+    }
     apply_table(p, &table, &[]).map_err(|e| ParamError::InFile {
         origin: origin.to_string(),
         inner: Box::new(e),

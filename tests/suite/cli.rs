@@ -590,3 +590,30 @@ fn simulate_out_warns_before_a_large_file_with_the_size_it_writes() {
         assert!(!stderr(&o).contains("warning: --out"), "{}", stderr(&o));
     }
 }
+
+/// A sweep file given to `--config` is named as one (not a parameter `axis` misspelt), and
+/// `simulate` echoes the overrides it ran with.
+#[test]
+fn a_sweep_file_as_config_is_named_and_overrides_are_echoed() {
+    let sweep = concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/design-space.toml");
+    rejects(
+        &["simulate", "--config", sweep],
+        &["is a sweep file", "`axis`", "elevib sweep"],
+    );
+    let o = elevib(&["simulate", "--set", "car.load=0.5", "--scenario", "rail"]);
+    ok(&o);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.starts_with(
+            "overrides of the paper preset:\n  --set car.load=0.5\n  --scenario rail\n"
+        ),
+        "{text}"
+    );
+    let o = elevib(&["simulate", "--scenario", "rail", "--json"]);
+    ok(&o);
+    assert!(
+        stderr(&o).contains("overrides of the paper preset:"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -38,7 +38,10 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     let scenario = scenario_arg(scenario.as_deref())?;
     let mut echo = vec![match &params.config {
         Some(c) => format!("overrides: --config {}", c.display()),
-        None => "overrides: none (the paper preset)".to_string(),
+        None if params.sets.is_empty() && scenario.is_none() => {
+            "overrides: none (the paper preset)".to_string()
+        }
+        None => "overrides of the paper preset:".to_string(),
     }];
     echo.extend(params.sets.iter().map(|s| format!("  --set {s}")));
     if let Some(s) = &scenario {
