@@ -103,9 +103,19 @@ pub fn show_bytes(b: f64) -> String {
     }
 }
 
-/// The memory an allocation sized by a user's number may take: half the machine's
-/// physical memory (`MemTotal`), or 4 GB where that cannot be read.
+/// The environment variable that sets [`memory_budget`] in bytes (a shared node's share).
+pub const MEMORY_BUDGET_VAR: &str = "ELEVIB_MEMORY_BUDGET";
+
+/// The memory an allocation sized by a user's number may take: [`MEMORY_BUDGET_VAR`]
+/// when set to a number of bytes, else half the machine's physical memory (`MemTotal`),
+/// or 4 GB where that cannot be read.
 pub fn memory_budget() -> u64 {
+    if let Some(b) = std::env::var(MEMORY_BUDGET_VAR)
+        .ok()
+        .and_then(|v| v.trim().parse::<u64>().ok())
+    {
+        return b;
+    }
     let total = std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| {
         t.lines()
             .find_map(|l| l.strip_prefix("MemTotal:"))

@@ -1680,6 +1680,42 @@ fn inputs_that_are_devices_fifos_or_too_large_are_refused() {
     err_with(&o, &["--variants 100000000", "memory"]);
 }
 
+/// The tables a design holds (the LHS permutations, the Morris trajectories and the
+/// candidates' distances) are checked against the memory budget before they are made.
+#[test]
+fn design_tables_are_checked_against_the_memory_budget() {
+    let d = tempfile::tempdir().unwrap();
+    let axes = "[[axis]]\nkey = \"car.load\"\nmin = 0.0\nmax = 1.0\n[[axis]]\nkey = \"run.speed\"\nmin = 1.0\nmax = 2.0\n";
+    let lhs = write(
+        d.path(),
+        "lhs.toml",
+        &format!("name = \"l\"\nscenario = \"eccentric\"\n[design]\nmethod = \"lhs\"\ncount = 1000000\nseed = 1\n{axes}"),
+    );
+    let morris = write(
+        d.path(),
+        "morris.toml",
+        &format!("name = \"m\"\nscenario = \"eccentric\"\n[design]\nmethod = \"morris\"\ntrajectories = 10\noptimise = 3000\nlevels = 4\n{axes}"),
+    );
+    let with_budget = |file: &str, budget: &str| {
+        crate::common::cmd(&["sweep", file, "--dry-run"])
+            .env(elevib::budget::MEMORY_BUDGET_VAR, budget)
+            .output()
+            .unwrap()
+    };
+    // 8 MB of permutations; 73 MB of candidate points and distances: over a 4 MB budget.
+    err_with(
+        &with_budget(&lhs, "4000000"),
+        &["count = 1000000 x 2 axes", "8 MB", "ELEVIB_MEMORY_BUDGET"],
+    );
+    err_with(
+        &with_budget(&morris, "4000000"),
+        &["optimise = 3000", "73 MB", "lower optimise"],
+    );
+    // Within a budget that holds them, the same files are designs.
+    ok(&with_budget(&lhs, "100000000"));
+    ok(&with_budget(&morris, "100000000"));
+}
+
 #[test]
 fn a_sweep_alternating_short_and_long_variants_needs_yes() {
     let d = tempfile::tempdir().unwrap();

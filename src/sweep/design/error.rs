@@ -3,6 +3,14 @@
 /// Why a set of axes and a method do not make a design.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DesignError {
+    #[error("{method}: {what} takes about {needed} of memory, over the {budget} a design may take (half the machine's memory, or ELEVIB_MEMORY_BUDGET); {advice}")]
+    OverMemory {
+        method: &'static str,
+        what: String,
+        needed: String,
+        budget: String,
+        advice: String,
+    },
     #[error("the design has no axes; add at least one axis to sweep")]
     NoAxes,
     #[error("axis #{index} has an empty key; every axis needs a non-empty, unique key")]

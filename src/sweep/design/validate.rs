@@ -47,6 +47,13 @@ pub(super) fn point_count_grouped(
                     max: MAX_LHS_CELLS / dims,
                 });
             }
+            // The permutation table: one u32 per point and axis.
+            within_memory(
+                method.name(),
+                || format!("the permutation table of count = {count} x {dims} axes"),
+                count * dims * 4,
+                "lower count, or use method = \"sobol\" (no table)",
+            )?;
             Ok(count)
         }
         Method::Sobol { count, .. } => {
@@ -228,6 +235,27 @@ fn morris_count(
             max,
         });
     }
+    // Each trajectory held: start levels, directions, order and ranks per factor.
+    let each = 25 * k as u64 + 128;
+    within_memory(
+        method.name(),
+        || format!("the list of trajectories = {trajectories} over {k} factors"),
+        (trajectories as u64).saturating_mul(each),
+        "lower trajectories",
+    )?;
+    if let Some(m) = candidates {
+        // Every candidate's points and the m x m table of their distances.
+        let m64 = m as u64;
+        let bytes = m64
+            .saturating_mul(per * k as u64 * 8 + 24 + each)
+            .saturating_add(m64.saturating_mul(m64).saturating_mul(8));
+        within_memory(
+            method.name(),
+            || format!("choosing among optimise = {m} candidates (their m x m distances)"),
+            bytes,
+            "lower optimise (SALib's optimal trajectories choose among a few hundred to a few thousand)",
+        )?;
+    }
     if let Some(m) = candidates {
         if m < trajectories {
             return Err(DesignError::MorrisCandidates {
@@ -247,6 +275,26 @@ fn morris_count(
         }
     }
     Ok(trajectories as u64 * per)
+}
+
+/// Refuses a design whose table of `bytes` is over [`crate::budget::memory_budget`].
+fn within_memory(
+    method: &'static str,
+    what: impl FnOnce() -> String,
+    bytes: u64,
+    advice: &str,
+) -> Result<(), DesignError> {
+    let budget = crate::budget::memory_budget();
+    if bytes <= budget {
+        return Ok(());
+    }
+    Err(DesignError::OverMemory {
+        method,
+        what: what(),
+        needed: crate::budget::show_bytes(bytes as f64),
+        budget: crate::budget::show_bytes(budget as f64),
+        advice: advice.to_string(),
+    })
 }
 
 /// Most points of a finite-difference design.
