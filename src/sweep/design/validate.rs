@@ -244,19 +244,6 @@ fn morris_count(
         "lower trajectories",
     )?;
     if let Some(m) = candidates {
-        // Every candidate's points and the m x m table of their distances.
-        let m64 = m as u64;
-        let bytes = m64
-            .saturating_mul(per * k as u64 * 8 + 24 + each)
-            .saturating_add(m64.saturating_mul(m64).saturating_mul(8));
-        within_memory(
-            method.name(),
-            || format!("choosing among optimise = {m} candidates (their m x m distances)"),
-            bytes,
-            "lower optimise (SALib's optimal trajectories choose among a few hundred to a few thousand)",
-        )?;
-    }
-    if let Some(m) = candidates {
         if m < trajectories {
             return Err(DesignError::MorrisCandidates {
                 candidates: m,
@@ -273,6 +260,17 @@ fn morris_count(
                 max: MAX_MORRIS_OPTIMISE_WORK,
             });
         }
+        // Every candidate's points and the m x m table of their distances.
+        let m64 = m as u64;
+        let bytes = m64
+            .saturating_mul(per * k as u64 * 8 + 24 + each)
+            .saturating_add(m64.saturating_mul(m64).saturating_mul(8));
+        within_memory(
+            method.name(),
+            || format!("choosing among optimise = {m} candidates (their m x m distances)"),
+            bytes,
+            "lower optimise (SALib's optimal trajectories choose among a few hundred to a few thousand)",
+        )?;
     }
     Ok(trajectories as u64 * per)
 }
