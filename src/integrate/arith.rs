@@ -1,11 +1,11 @@
 //! Where the two kernels differ: a * b + c fused (one rounding, AVX2 + FMA) or not
-//! ([`Madd`], [`Fused`], [`Plain`]).
+//! ([`Madd`], [`Fused`], [`Plain`]), in either lane scalar.
 
-use super::lanes::Group;
+use super::lanes::Lane;
 
 /// a * b + c, fused or not: where the two kernels differ.
 pub(super) trait Madd {
-    fn madd(a: f64, b: f64, c: f64) -> f64;
+    fn madd<T: Lane>(a: T, b: T, c: T) -> T;
 }
 
 /// One rounding (`mul_add` becomes one vfmadd inside `run_fma`; outside a function
@@ -14,8 +14,8 @@ pub(super) struct Fused;
 
 impl Madd for Fused {
     #[inline(always)]
-    fn madd(a: f64, b: f64, c: f64) -> f64 {
-        a.mul_add(b, c)
+    fn madd<T: Lane>(a: T, b: T, c: T) -> T {
+        a.fused(b, c)
     }
 }
 
@@ -23,18 +23,17 @@ pub(super) struct Plain;
 
 impl Madd for Plain {
     #[inline(always)]
-    fn madd(a: f64, b: f64, c: f64) -> f64 {
+    fn madd<T: Lane>(a: T, b: T, c: T) -> T {
         a * b + c
     }
 }
 
 /// a * b + c lane by lane.
 #[inline(always)]
-pub(super) fn madd4<A: Madd>(a: &Group, b: &Group, c: &Group) -> Group {
-    [
-        A::madd(a[0], b[0], c[0]),
-        A::madd(a[1], b[1], c[1]),
-        A::madd(a[2], b[2], c[2]),
-        A::madd(a[3], b[3], c[3]),
-    ]
+pub(super) fn madd_lanes<A: Madd, T: Lane>(a: &T::Group, b: &T::Group, c: &T::Group) -> T::Group {
+    let mut out = T::Group::default();
+    for l in 0..T::LANES {
+        out[l] = A::madd(a[l], b[l], c[l]);
+    }
+    out
 }

@@ -1,13 +1,14 @@
 //! The step loop ([`run`], [`run_kernel`]; the body is `run_body`): a chunk of steps of
 //! the state recursion, then the chunk's outputs for the observer, the eccentric phase by
 //! rotations anchored every [`ANCHOR`] steps, input jumps taken exactly where they fall;
-//! and what a worker keeps across variants ([`Scratch`]).
+//! in either lane scalar ([`Precision`]: one loop, generic over it); and what a worker
+//! keeps across variants ([`Scratch`]).
 
 use super::arith::{Fused, Plain};
 use super::jumps::take_jumps;
-use super::lanes::{carry, Group, Lanes, Line, CHUNK};
+use super::lanes::{carry, Lane, Lanes, Line, Precision, Views, CHUNK};
 use super::observer::{Observer, Rows, SteadyOutputs};
-use super::product::{Product, Wanted};
+use super::product::{Product, Simd, Wanted};
 use super::recursion::{advance, Forcing};
 use super::steady::steady_state;
 use crate::excitation::{Excitation, Jumps, INPUTS};
@@ -21,8 +22,9 @@ pub struct Scratch {
     zim: Vec<f64>,
     /// Outputs of one chunk of steps, [step][cz stride].
     y: Vec<f64>,
-    /// The slots in lane order and their output rows (see [`Lanes`]).
-    lanes: Lanes,
+    /// The slots in lane order and their output rows (see [`Lanes`]), in f64 and, for a
+    /// run in f32, rounded.
+    lanes: Views,
     /// The states of one chunk of steps, group by group (see [`Lanes`]), two groups to
     /// a [`Line`].
     x: Vec<Line>,
@@ -105,26 +107,54 @@ pub fn run_kernel<O: Observer>(
     scratch: &mut Scratch,
     obs: &mut O,
 ) -> Result<(), BadPacking> {
+    run_precision(kernel, Precision::F64, packed, scratch, obs)
+}
+
+/// [`run_kernel`] in a chosen lane scalar.
+pub fn run_precision<O: Observer>(
+    kernel: Kernel,
+    precision: Precision,
+    packed: &[f64],
+    scratch: &mut Scratch,
+    obs: &mut O,
+) -> Result<(), BadPacking> {
+    match precision {
+        Precision::F64 => run_in::<f64, O>(kernel, packed, scratch, obs),
+        Precision::F32 => run_in::<f32, O>(kernel, packed, scratch, obs),
+    }
+}
+
+fn run_in<T: Simd, O: Observer>(
+    kernel: Kernel,
+    packed: &[f64],
+    scratch: &mut Scratch,
+    obs: &mut O,
+) -> Result<(), BadPacking> {
     let layout = Layout::from_header(packed).ok_or(BadPacking)?;
     #[cfg(target_arch = "x86_64")]
     {
         if kernel == Kernel::Fma && kernel.available() {
             // SAFETY: the CPU supports the features the function was compiled for.
-            unsafe { run_fma(packed, layout, scratch, obs) };
+            unsafe { run_fma::<T, O>(packed, layout, scratch, obs) };
             return Ok(());
         }
     }
     let _ = kernel;
-    run_body::<Plain, O>(packed, layout, scratch, obs);
+    run_body::<Plain, T, O>(packed, layout, scratch, obs);
     Ok(())
 }
 
-/// The loop compiled with AVX2 + FMA (4-wide lanes, fused multiply-add). AVX-512 is not
-/// enabled: this loop runs slower with it (1.7x on Zen 4).
+/// The loop compiled with AVX2 + FMA (4-wide f64 or 8-wide f32 lanes, fused
+/// multiply-add). AVX-512 is not enabled: this loop runs slower with it (1.7x on Zen 4).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn run_fma<O: Observer>(packed: &[f64], layout: Layout, scratch: &mut Scratch, obs: &mut O) {
-    run_body::<Fused, O>(packed, layout, scratch, obs)
+unsafe fn run_fma<T: Simd, O: Observer>(
+    packed: &[f64],
+    layout: Layout,
+    scratch: &mut Scratch,
+    obs: &mut O,
+) {
+    run_body::<Fused, T, O>(packed, layout, scratch, obs)
 }
 
 /// Rotates (cos, sin) of the eccentric phase by fixed angles: two sin/cos per step would
@@ -202,13 +232,13 @@ const ANCHOR: u64 = 64 * CHUNK as u64;
 /// What turns a chunk of buffered states into outputs for the observer. A method, not a
 /// closure: a closure would not inherit `run_fma`'s target features (its `mul_add`
 /// would become a library call).
-struct Chunk<'a> {
-    lanes: &'a Lanes,
+struct Chunk<'a, T: Lane> {
+    lanes: &'a Lanes<T>,
     outputs: usize,
     dt: f64,
 }
 
-impl Chunk<'_> {
+impl<T: Simd> Chunk<'_, T> {
     /// The outputs of the `n` buffered steps ending at `last`, handed to `obs` in order.
     /// Before the observer needs them (an accumulator before the window) only the
     /// accelerations are computed.
@@ -218,7 +248,7 @@ impl Chunk<'_> {
         &self,
         n: usize,
         last: u64,
-        x: &[Group],
+        x: &[T::Group],
         uc: &[[f64; INPUTS]],
         yc: &mut [f64],
         obs: &mut O,
@@ -232,7 +262,7 @@ impl Chunk<'_> {
             stresses: obs.needs_all_outputs(last),
             frame: obs.needs_frame(),
         };
-        A::chunk_outputs(self.lanes, x, uc, (want, n), yc);
+        A::chunk_outputs::<T>(self.lanes, x, uc, (want, n), yc);
         let rows = Rows::new(&yc[..n * stride], stride, o);
         obs.observe_chunk(last + 1 - n as u64, self.dt, rows, &uc[..n]);
     }
@@ -246,9 +276,16 @@ impl Chunk<'_> {
 /// rotations, the jump cursor, the chunk's fill counters `n` / `done`, the carried
 /// inputs) lives in locals, in registers, across the whole run; split, it would travel
 /// through a struct or a dozen `&mut` parameters on the per-step path. Inlined into
-/// `run_fma`, all of it is compiled with AVX2 + FMA.
+/// `run_fma`, all of it is compiled with AVX2 + FMA. Generic over the lane scalar `T`:
+/// the f64 view (`wide`) converts the modal state in and out, the `T` view (`lanes`)
+/// steps it.
 #[inline(always)]
-fn run_body<A: Product, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch, obs: &mut O) {
+fn run_body<A: Product, T: Simd, O: Observer>(
+    d: &[f64],
+    l: Layout,
+    scratch: &mut Scratch,
+    obs: &mut O,
+) {
     let (s, o) = (l.slots, l.outputs);
     let dt = d[h::DT];
     let steps = d[h::STEPS] as u64;
@@ -258,12 +295,12 @@ fn run_body<A: Product, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch
     scratch.amp.resize(o, C64::new(0.0, 0.0));
     scratch.dy.clear();
     scratch.dy.resize(o, 0.0);
-    scratch.lanes.pack(d, l);
-    let x_len = scratch.lanes.groups() * (CHUNK + 1);
+    scratch.lanes.prepare::<T>(d, l);
+    let x_len = T::view(&scratch.lanes).groups() * (CHUNK + 1);
     scratch.x.clear();
     scratch.x.resize(x_len.div_ceil(2), Line::default());
     scratch.y.clear();
-    scratch.y.resize(CHUNK * scratch.lanes.ystride, 0.0);
+    scratch.y.resize(CHUNK * scratch.lanes.wide.ystride, 0.0);
     scratch.u.clear();
     scratch.u.resize(CHUNK, [0.0; INPUTS]);
     scratch.f.clear();
@@ -274,10 +311,10 @@ fn run_body<A: Product, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch
         .turns
         .extend((0..=2 * CHUNK).map(|m| Phasor::at(m as f64 * half)));
     start(d, first, s, scratch, obs);
-    let lanes = &scratch.lanes;
+    let (wide, lanes) = (&scratch.lanes.wide, T::view(&scratch.lanes));
     let zre = &mut scratch.zre[..s];
     let zim = &mut scratch.zim[..s];
-    let x: &mut [Group] = &mut bytemuck::cast_slice_mut(&mut scratch.x[..])[..x_len];
+    let x: &mut [T::Group] = &mut bytemuck::cast_slice_mut(&mut scratch.x[..])[..x_len];
     let (yc, uc) = (&mut scratch.y[..], &mut scratch.u[..]);
     let fc = &mut scratch.f[..];
     let dy = &mut scratch.dy[..o];
@@ -319,7 +356,7 @@ fn run_body<A: Product, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch
     // and read back scalar by scalar: a copy of a freshly built array would load it
     // 4-wide from four 8-byte stores, which the CPU cannot forward (a stall per step).
     let mut u_carry = signals(t_start, ph, &jumps);
-    lanes.put(x, 0, zre, zim, &u_carry);
+    wide.put::<T>(x, 0, zre, zim, &u_carry);
     // Steps 0..n of the chunk have their inputs; the states up to `done` are computed.
     let (mut n, mut done) = (0, 0);
     // Without braking and rail inputs there are no jumps, and the eccentric input (the
@@ -355,7 +392,7 @@ fn run_body<A: Product, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch
                 break;
             }
             from += CHUNK as u64;
-            advance::<A>(lanes, x, (0, CHUNK), fc);
+            advance::<A, T>(lanes, x, (0, CHUNK), fc);
             chunk.flush::<A, O>(CHUNK, from, x, uc, yc, obs);
             carry(x, CHUNK, 0);
             u_carry = uc[CHUNK - 1];
@@ -380,29 +417,29 @@ fn run_body<A: Product, O: Observer>(d: &[f64], l: Layout, scratch: &mut Scratch
         }
         if jumps.next_time() <= t1 {
             // The observer hears of the jump after the steps before it and before this one.
-            advance::<A>(lanes, x, (done, n + 1), fc);
+            advance::<A, T>(lanes, x, (done, n + 1), fc);
             chunk.flush::<A, O>(n, step - 1, x, uc, yc, obs);
             carry(x, n + 1, 1);
             // The state after the step, with the input continued across the jump (what
             // the recursion's shift used), corrected by the jump, then shifted by the
             // input after it.
-            lanes.get(x, 1, zre, zim, &uc[n]);
+            wide.get::<T>(x, 1, zre, zim, &uc[n]);
             (n, done) = (0, 1);
             take_jumps(d, l, &exc, &mut jumps, (step, t1, dt), zre, zim, dy, obs);
             uc[0] = signals(t1, ph_1, &jumps);
-            lanes.put(x, 1, zre, zim, &uc[0]);
+            wide.put::<T>(x, 1, zre, zim, &uc[0]);
         }
         n += 1;
         if n == CHUNK {
-            advance::<A>(lanes, x, (done, n), fc);
+            advance::<A, T>(lanes, x, (done, n), fc);
             chunk.flush::<A, O>(n, step, x, uc, yc, obs);
             carry(x, CHUNK, 0);
             u_carry = uc[CHUNK - 1];
             (n, done) = (0, 0);
         }
     }
-    advance::<A>(lanes, x, (done, n), fc);
+    advance::<A, T>(lanes, x, (done, n), fc);
     chunk.flush::<A, O>(n, steps, x, uc, yc, obs);
     let u_end = if n == 0 { u_carry } else { uc[n - 1] };
-    lanes.get(x, n, zre, zim, &u_end);
+    wide.get::<T>(x, n, zre, zim, &u_end);
 }

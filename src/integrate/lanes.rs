@@ -1,6 +1,8 @@
 //! The step loop's view of one variant ([`Lanes`]): slots in lane order (complex pairs
 //! as two rows, real slots as one), the shifted state's step coefficients, the output
-//! weights by block, the chunk buffer's geometry ([`CHUNK`], [`Line`]).
+//! weights by block, the chunk buffer's geometry ([`CHUNK`], [`Line`]); and the lane
+//! scalar ([`Lane`]: f64 four to a vector, f32 eight, the f32 view rounded once from the
+//! f64 one, [`Views`]).
 
 use crate::excitation::{Excitation, INPUTS};
 use crate::reduced::complex_modes::C64;
@@ -14,41 +16,172 @@ pub(super) const CHUNK: usize = 48;
 /// Outputs of one register block of the stresses (four per segment, so no padding).
 pub(super) const QUAD: usize = 4;
 
-/// Slots per lane group: one 4-wide vector of the state recursion.
-pub(super) const LANES: usize = 4;
-/// A lane group's state at one step.
-pub(super) type Group = [f64; LANES];
+/// The scalar of the state recursion and the output product: f64 (four lanes to an AVX2
+/// vector) or f32 (eight). The coefficients are computed in f64 and rounded once per
+/// variant ([`Views::prepare`]); the inputs, the feedthrough and the outputs the
+/// observer reads stay f64.
+pub(super) trait Lane:
+    Copy
+    + Default
+    + std::fmt::Debug
+    + std::ops::Add<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + 'static
+{
+    /// Rows per lane group: one AVX2 vector.
+    const LANES: usize;
+    /// A lane group's state at one step (two to a [`Line`]).
+    type Group: Copy
+        + Default
+        + std::fmt::Debug
+        + bytemuck::Pod
+        + std::ops::Index<usize, Output = Self>
+        + std::ops::IndexMut<usize>;
+    fn from_f64(x: f64) -> Self;
+    fn to_f64(self) -> f64;
+    /// a * b + c with one rounding.
+    fn fused(self, b: Self, c: Self) -> Self;
+    /// The group with each pair of lanes (0, 1), (2, 3).. swapped.
+    fn swap_pairs(g: &Self::Group) -> Self::Group;
+    /// The lanes' sum, in the order the AVX2 reductions of the product add them.
+    fn sum(g: &Self::Group) -> Self;
+    /// This scalar's view of the variant.
+    fn view(v: &Views) -> &Lanes<Self>;
+}
+
+impl Lane for f64 {
+    const LANES: usize = 4;
+    type Group = [f64; 4];
+    #[inline(always)]
+    fn from_f64(x: f64) -> f64 {
+        x
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn fused(self, b: f64, c: f64) -> f64 {
+        self.mul_add(b, c)
+    }
+    #[inline(always)]
+    fn swap_pairs(g: &[f64; 4]) -> [f64; 4] {
+        [g[1], g[0], g[3], g[2]]
+    }
+    #[inline(always)]
+    fn sum(a: &[f64; 4]) -> f64 {
+        (a[0] + a[1]) + (a[2] + a[3])
+    }
+    fn view(v: &Views) -> &Lanes<f64> {
+        &v.wide
+    }
+}
+
+impl Lane for f32 {
+    const LANES: usize = 8;
+    type Group = [f32; 8];
+    #[inline(always)]
+    fn from_f64(x: f64) -> f32 {
+        x as f32
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+    #[inline(always)]
+    fn fused(self, b: f32, c: f32) -> f32 {
+        self.mul_add(b, c)
+    }
+    #[inline(always)]
+    fn swap_pairs(g: &[f32; 8]) -> [f32; 8] {
+        [g[1], g[0], g[3], g[2], g[5], g[4], g[7], g[6]]
+    }
+    #[inline(always)]
+    fn sum(a: &[f32; 8]) -> f32 {
+        ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
+    }
+    fn view(v: &Views) -> &Lanes<f32> {
+        &v.narrow
+    }
+}
+
+/// Which scalar the step loop runs in: f64, or f32 for screening (eight lanes to an AVX2
+/// vector; held to the GPU path's tolerances).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Precision {
+    #[default]
+    F64,
+    F32,
+}
+
+impl Precision {
+    pub const NAMES: &'static str = "f64 or f32";
+
+    pub fn parse(s: &str) -> Option<Precision> {
+        match s {
+            "f64" => Some(Precision::F64),
+            "f32" => Some(Precision::F32),
+            _ => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F64 => "f64",
+            Precision::F32 => "f32",
+        }
+    }
+}
+
+/// A variant's lane views: the f64 one ([`Lanes::pack`]; its shift A1 also converts the
+/// f32 state), and the f32 one rounded from it where the run is in f32.
+#[derive(Debug, Default, Clone)]
+pub(super) struct Views {
+    pub(super) wide: Lanes<f64>,
+    pub(super) narrow: Lanes<f32>,
+}
+
+impl Views {
+    /// Packs the variant `d` for a run in `T`.
+    pub(super) fn prepare<T: Lane>(&mut self, d: &[f64], l: Layout) {
+        self.wide.pack(d, l);
+        if T::LANES != f64::LANES {
+            self.narrow.round_from(&self.wide);
+        }
+    }
+}
 
 /// Two lane groups on one cache line: the chunk buffer's storage ([`Scratch::x`]). A
 /// `Vec<Group>` is aligned to 16 bytes only, so every other 4-wide load or store of a
 /// group straddled two lines (an extra load or store each, in the product's and the
-/// recursion's inner loops).
+/// recursion's inner loops). Both groups' sizes are 32 bytes (`[f64; 4]`, `[f32; 8]`).
 #[derive(Debug, Default, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C, align(64))]
-pub(super) struct Line([Group; 2]);
+pub(super) struct Line([f64; 8]);
 
 /// The weights of one output block on one lane group ([`Lanes::w`]), cache-line aligned
 /// for the same reason as [`Line`].
 #[derive(Debug, Default, Clone, Copy)]
 #[repr(C, align(64))]
-pub(super) struct Weights([Group; QUAD]);
+pub(super) struct Weights<G>([G; QUAD]);
 
-impl std::ops::Deref for Weights {
-    type Target = [Group; QUAD];
-    fn deref(&self) -> &[Group; QUAD] {
+impl<G> std::ops::Deref for Weights<G> {
+    type Target = [G; QUAD];
+    fn deref(&self) -> &[G; QUAD] {
         &self.0
     }
 }
 
-impl std::ops::DerefMut for Weights {
-    fn deref_mut(&mut self) -> &mut [Group; QUAD] {
+impl<G> std::ops::DerefMut for Weights<G> {
+    fn deref_mut(&mut self) -> &mut [G; QUAD] {
         &mut self.0
     }
 }
 
-/// The step loop's view of one variant, rebuilt per variant in the worker's scratch.
+/// The step loop's view of one variant in the lane scalar `T`, rebuilt per variant in the
+/// worker's scratch.
 ///
-/// The state is held in rows of real numbers, [`LANES`] rows to a group: first the
+/// The state is held in rows of real numbers, [`Lane::LANES`] rows to a group: first the
 /// complex slots, each as two adjacent rows (real part on an even row, imaginary part on
 /// the odd one after it), then the real slots (a real eigenvalue's state stays real: its
 /// P, lambda and input weights have zero imaginary parts), one row each; the last group
@@ -71,7 +204,7 @@ impl std::ops::DerefMut for Weights {
 /// product reads them as whole vectors, [`STEP_BLOCK`] steps of a group from one place:
 /// the state is never copied between the two.
 #[derive(Debug, Default, Clone)]
-pub(super) struct Lanes {
+pub(super) struct Lanes<T: Lane> {
     /// Slot of each entry: the complex slots (entry e on rows 2 e, 2 e + 1), then the
     /// real ones (entry e on row e + complex).
     pub(super) order: Vec<usize>,
@@ -80,13 +213,14 @@ pub(super) struct Lanes {
     pub(super) pair_groups: usize,
     pub(super) groups: usize,
     /// What one step of each group needs (see [`StepCoef`]).
-    pub(super) coef: Vec<StepCoef>,
+    pub(super) coef: Vec<StepCoef<T::Group>>,
     /// Per group and input, A1 of each row (the real part's on a real-part row, the
     /// imaginary part's on an imaginary-part row): the shift between the modal state and
-    /// the rows.
-    pub(super) a1: Vec<[Group; INPUTS]>,
+    /// the rows (the f64 view's only: the f32 state converts through it).
+    pub(super) a1: Vec<[T::Group; INPUTS]>,
     /// The feedthrough of the shifted state, D + Re(cz A1): per active input (in input
-    /// order) a row of `ystride` outputs, zero on the pad outputs.
+    /// order) a row of `ystride` outputs, zero on the pad outputs. f64 in both views:
+    /// it is added to the f64 outputs.
     pub(super) d: Vec<f64>,
     /// Stress quads (the output blocks after the accelerations' one).
     pub(super) stress_quads: usize,
@@ -96,10 +230,10 @@ pub(super) struct Lanes {
     /// Active inputs, in input order.
     pub(super) inputs: Vec<usize>,
     /// Output weights by block and group: `w[b * groups + g][k]` is the weight on each
-    /// row of group g of output k of block b (see [`Lanes::block_of`]; zero on pad rows
+    /// row of group g of output k of block b (see [`block_of`]; zero on pad rows
     /// and pad outputs); y = sum over rows of w x, w = cz_re on a real-part or real
     /// slot's row and -cz_im on an imaginary-part row.
-    pub(super) w: Vec<Weights>,
+    pub(super) w: Vec<Weights<T::Group>>,
 }
 
 /// What one step of a lane group needs, row by row: `p` = [pa, pb], and per active input
@@ -110,9 +244,9 @@ pub(super) struct Lanes {
 /// out per pass; cache-line aligned for the reason given at [`Line`].
 #[derive(Debug, Default, Clone, Copy)]
 #[repr(C, align(64))]
-pub(super) struct StepCoef {
-    pub(super) p: [Group; 2],
-    pub(super) a: [[Group; 2]; INPUTS],
+pub(super) struct StepCoef<G> {
+    pub(super) p: [G; 2],
+    pub(super) a: [[G; 2]; INPUTS],
 }
 
 /// Which part of a slot's state a row holds.
@@ -123,7 +257,7 @@ pub(super) enum Row {
     Real,
 }
 
-impl Lanes {
+impl<T: Lane> Lanes<T> {
     pub(super) fn groups(&self) -> usize {
         self.groups
     }
@@ -143,27 +277,12 @@ impl Lanes {
 
     /// Where row r of step t lies in the chunk buffer: (group entry, lane).
     pub(super) fn at(r: usize, t: usize) -> (usize, usize) {
-        ((r / LANES) * (CHUNK + 1) + t, r % LANES)
+        ((r / T::LANES) * (CHUNK + 1) + t, r % T::LANES)
     }
 
-    /// The output block of output `k` and its place in it: block 0 holds the
-    /// accelerations (outputs before `OUT_STRESS`), block 1 + q the stresses
-    /// `OUT_STRESS + 4 q..`.
-    fn block_of(k: usize) -> (usize, usize) {
-        match k.checked_sub(OUT_STRESS) {
-            None => (0, k),
-            Some(s) => (1 + s / QUAD, s % QUAD),
-        }
-    }
+}
 
-    /// The first output of block b.
-    pub(super) fn block_start(b: usize) -> usize {
-        match b {
-            0 => 0,
-            _ => OUT_STRESS + (b - 1) * QUAD,
-        }
-    }
-
+impl Lanes<f64> {
     /// Builds the lane view of the packed variant `d`.
     pub(super) fn pack(&mut self, d: &[f64], l: Layout) {
         let (s, stride) = (l.slots, l.cz_stride());
@@ -173,8 +292,8 @@ impl Lanes {
         let c = self.order.len();
         self.order.extend((0..s).filter(|j| !complex(j)));
         self.complex = c;
-        self.pair_groups = (2 * c).div_ceil(LANES);
-        self.groups = (s + c).div_ceil(LANES);
+        self.pair_groups = (2 * c).div_ceil(f64::LANES);
+        self.groups = (s + c).div_ceil(f64::LANES);
         let active = Excitation::from_header(d).active();
         self.inputs.clear();
         self.inputs.extend((0..INPUTS).filter(|&i| active[i]));
@@ -182,7 +301,7 @@ impl Lanes {
         let o = l.outputs;
         self.stress_quads = o.saturating_sub(OUT_STRESS).div_ceil(QUAD);
         let blocks = 1 + self.stress_quads;
-        self.ystride = stride.max(Lanes::block_start(blocks).next_multiple_of(QUAD));
+        self.ystride = stride.max(block_start(blocks).next_multiple_of(QUAD));
         let ys = self.ystride;
         let mut coef = std::mem::take(&mut self.coef);
         let mut a1 = std::mem::take(&mut self.a1);
@@ -190,11 +309,11 @@ impl Lanes {
         coef.clear();
         coef.resize(groups, StepCoef::default());
         a1.clear();
-        a1.resize(groups, [[0.0; LANES]; INPUTS]);
+        a1.resize(groups, [[0.0; 4]; INPUTS]);
         w.clear();
         w.resize(blocks * groups, Weights::default());
         for (r, j, part) in self.rows() {
-            let (g, lane) = (r / LANES, r % LANES);
+            let (g, lane) = (r / f64::LANES, r % f64::LANES);
             let cg = &mut coef[g];
             cg.p[0][lane] = d[l.p_re() + j];
             cg.p[1][lane] = match part {
@@ -217,7 +336,7 @@ impl Lanes {
                 a[lane] = part_of(weight(Weight::End, i));
             }
             for k in 0..o {
-                let (b, kk) = Lanes::block_of(k);
+                let (b, kk) = block_of(k);
                 let at = j * stride + k;
                 w[b * groups + g][kk][lane] = match part {
                     Row::Im => -d[l.cz_im() + at],
@@ -232,11 +351,11 @@ impl Lanes {
         dd.resize(self.inputs.len() * ys, 0.0);
         for (di, &i) in dd.chunks_exact_mut(ys).zip(&self.inputs) {
             for (k, dk) in di[..o].iter_mut().enumerate() {
-                let (b, kk) = Lanes::block_of(k);
+                let (b, kk) = block_of(k);
                 *dk = d[l.d() + i * o + k];
                 for (g, a) in a1.iter().enumerate() {
                     let wg = &w[b * groups + g][kk];
-                    *dk += (0..LANES).map(|r| wg[r] * a[i][r]).sum::<f64>();
+                    *dk += (0..f64::LANES).map(|r| wg[r] * a[i][r]).sum::<f64>();
                 }
             }
         }
@@ -247,34 +366,34 @@ impl Lanes {
     }
 
     /// Copies a modal state (original slot order), at a time with inputs `u`, into step t
-    /// of the chunk buffer `x`, shifted (see [`Lanes`]).
-    pub(super) fn put(
+    /// of the chunk buffer `x` of a run in `T`, shifted (see [`Lanes`]) and rounded.
+    pub(super) fn put<T: Lane>(
         &self,
-        x: &mut [Group],
+        x: &mut [T::Group],
         t: usize,
         zre: &[f64],
         zim: &[f64],
         u: &[f64; INPUTS],
     ) {
         for (r, j, part) in self.rows() {
-            let (at, lane) = Lanes::at(r, t);
+            let (at, lane) = Lanes::<T>::at(r, t);
             let z = if part == Row::Im { zim[j] } else { zre[j] };
-            x[at][lane] = z - self.shift(r, u);
+            x[at][lane] = T::from_f64(z - self.shift(r, u));
         }
     }
 
     /// The inverse of [`Lanes::put`] (a real slot's imaginary part is zero).
-    pub(super) fn get(
+    pub(super) fn get<T: Lane>(
         &self,
-        x: &[Group],
+        x: &[T::Group],
         t: usize,
         zre: &mut [f64],
         zim: &mut [f64],
         u: &[f64; INPUTS],
     ) {
         for (r, j, part) in self.rows() {
-            let (at, lane) = Lanes::at(r, t);
-            let z = x[at][lane] + self.shift(r, u);
+            let (at, lane) = Lanes::<T>::at(r, t);
+            let z = x[at][lane].to_f64() + self.shift(r, u);
             match part {
                 Row::Im => zim[j] = z,
                 Row::Re => zre[j] = z,
@@ -288,7 +407,7 @@ impl Lanes {
 
     /// A1 u on row r.
     pub(super) fn shift(&self, r: usize, u: &[f64; INPUTS]) -> f64 {
-        let (g, lane) = (r / LANES, r % LANES);
+        let (g, lane) = (r / f64::LANES, r % f64::LANES);
         self.inputs
             .iter()
             .map(|&i| self.a1[g][i][lane] * u[i])
@@ -296,8 +415,68 @@ impl Lanes {
     }
 }
 
+impl Lanes<f32> {
+    /// The f32 view of the f64 view `wide`: the same rows, eight to a group, every
+    /// coefficient rounded once (the feedthrough stays f64).
+    pub(super) fn round_from(&mut self, wide: &Lanes<f64>) {
+        self.order.clone_from(&wide.order);
+        self.inputs.clone_from(&wide.inputs);
+        self.d.clone_from(&wide.d);
+        self.complex = wide.complex;
+        self.stress_quads = wide.stress_quads;
+        self.ystride = wide.ystride;
+        let c = wide.complex;
+        self.pair_groups = (2 * c).div_ceil(f32::LANES);
+        self.groups = (wide.order.len() + c).div_ceil(f32::LANES);
+        let (groups, blocks) = (self.groups, 1 + self.stress_quads);
+        self.a1.clear();
+        self.coef.clear();
+        self.coef.resize(groups, StepCoef::default());
+        self.w.clear();
+        self.w.resize(blocks * groups, Weights::default());
+        let (wg, ng) = (wide.groups, groups);
+        for (r, _, _) in wide.rows() {
+            let (g, lane) = (r / f32::LANES, r % f32::LANES);
+            let (gw, lw) = (r / f64::LANES, r % f64::LANES);
+            let (to, from) = (&mut self.coef[g], &wide.coef[gw]);
+            for (p, q) in to.p.iter_mut().zip(&from.p) {
+                p[lane] = q[lw] as f32;
+            }
+            for (a, b) in to.a.iter_mut().zip(&from.a) {
+                for (p, q) in a.iter_mut().zip(b) {
+                    p[lane] = q[lw] as f32;
+                }
+            }
+            for b in 0..blocks {
+                let (to, from) = (&mut self.w[b * ng + g], &wide.w[b * wg + gw]);
+                for (p, q) in to.iter_mut().zip(from.iter()) {
+                    p[lane] = q[lw] as f32;
+                }
+            }
+        }
+    }
+}
+
+/// The output block of output `k` and its place in it: block 0 holds the
+/// accelerations (outputs before `OUT_STRESS`), block 1 + q the stresses
+/// `OUT_STRESS + 4 q..`.
+fn block_of(k: usize) -> (usize, usize) {
+    match k.checked_sub(OUT_STRESS) {
+        None => (0, k),
+        Some(s) => (1 + s / QUAD, s % QUAD),
+    }
+}
+
+/// The first output of block b.
+pub(super) fn block_start(b: usize) -> usize {
+    match b {
+        0 => 0,
+        _ => OUT_STRESS + (b - 1) * QUAD,
+    }
+}
+
 /// Moves every group's state at step `from` of the chunk buffer to step `to`.
-pub(super) fn carry(x: &mut [Group], from: usize, to: usize) {
+pub(super) fn carry<G: Copy>(x: &mut [G], from: usize, to: usize) {
     for g in x.chunks_exact_mut(CHUNK + 1) {
         g[to] = g[from];
     }

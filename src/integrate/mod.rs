@@ -25,6 +25,7 @@ mod product;
 mod recursion;
 mod steady;
 
-pub use kernel::{run, run_kernel, BadPacking, Kernel, Scratch};
+pub use kernel::{run, run_kernel, run_precision, BadPacking, Kernel, Scratch};
+pub use lanes::Precision;
 pub use observer::{Observer, Rows, SteadyOutputs};
 pub use steady::steady_state;

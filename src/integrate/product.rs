@@ -1,9 +1,10 @@
 //! The outputs of a chunk of steps: one register-blocked product of the buffered states
 //! and the output weights, the feedthrough added before each block is stored
-//! ([`chunk_outputs`], and [`chunk_outputs_fma`] with intrinsics).
+//! ([`chunk_outputs`], and [`chunk_outputs_fma`] with intrinsics), in either lane scalar
+//! ([`Simd`]: the AVX2 vector of each and its reductions).
 
-use super::arith::{madd4, Fused, Madd, Plain};
-use super::lanes::{Group, Lanes, Weights, CHUNK, LANES, QUAD};
+use super::arith::{madd_lanes, Fused, Madd, Plain};
+use super::lanes::{block_start, Lane, Lanes, Weights, CHUNK, QUAD};
 use crate::excitation::INPUTS;
 use crate::reduced::layout::OUT_STRESS;
 
@@ -31,16 +32,16 @@ const _: () = assert!(
 pub(super) trait Product: Madd {
     /// The outputs of a chunk ([`chunk_outputs`]).
     #[inline(always)]
-    fn chunk_outputs(
-        lanes: &Lanes,
-        x: &[Group],
+    fn chunk_outputs<T: Simd>(
+        lanes: &Lanes<T>,
+        x: &[T::Group],
         u: &[[f64; INPUTS]],
         want: (Wanted, usize),
         y: &mut [f64],
     ) where
         Self: Sized,
     {
-        chunk_outputs::<Self>(lanes, x, u, want, y)
+        chunk_outputs::<Self, T>(lanes, x, u, want, y)
     }
 }
 
@@ -49,16 +50,16 @@ impl Product for Plain {}
 impl Product for Fused {
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn chunk_outputs(
-        lanes: &Lanes,
-        x: &[Group],
+    fn chunk_outputs<T: Simd>(
+        lanes: &Lanes<T>,
+        x: &[T::Group],
         u: &[[f64; INPUTS]],
         want: (Wanted, usize),
         y: &mut [f64],
     ) {
         // SAFETY: `Fused` is only used by `run_fma`, which runs only where the CPU has
         // AVX2 and FMA (`Kernel::available`).
-        unsafe { chunk_outputs_fma(lanes, x, u, want, y) }
+        unsafe { chunk_outputs_fma::<T>(lanes, x, u, want, y) }
     }
 }
 
@@ -80,9 +81,9 @@ pub(super) struct Wanted {
 /// separate pass over the stored outputs cost about a sixth of the product). Each
 /// output's sum is the same whatever block computes it.
 #[inline(always)]
-pub(super) fn chunk_outputs<A: Madd>(
-    lanes: &Lanes,
-    x: &[Group],
+pub(super) fn chunk_outputs<A: Madd, T: Lane>(
+    lanes: &Lanes<T>,
+    x: &[T::Group],
     u: &[[f64; INPUTS]],
     (want, n): (Wanted, usize),
     y: &mut [f64],
@@ -90,9 +91,9 @@ pub(super) fn chunk_outputs<A: Madd>(
     let (groups, ys) = (lanes.groups(), lanes.ystride);
     let quads = if want.stresses { lanes.stress_quads } else { 0 };
     let block = |b: usize| {
-        let first = Lanes::block_start(b);
+        let first = block_start(b);
         (
-            Block {
+            Block::<T> {
                 w: &lanes.w[b * groups..(b + 1) * groups],
                 d: &lanes.d[first..],
                 inputs: &lanes.inputs,
@@ -121,37 +122,38 @@ pub(super) fn chunk_outputs<A: Madd>(
 
 /// One register block of [`chunk_outputs`]: a block's weights `w` (by group), its
 /// feedthrough `d` (from the block's first output, a row of `stride` per active input).
-struct Block<'a> {
-    pub(super) w: &'a [Weights],
+struct Block<'a, T: Lane> {
+    pub(super) w: &'a [Weights<T::Group>],
     pub(super) d: &'a [f64],
     pub(super) inputs: &'a [usize],
     pub(super) stride: usize,
 }
 
-impl Block<'_> {
+impl<T: Lane> Block<'_, T> {
     /// The first K outputs of the block at the chunk's steps t0..t0 + S (inputs `u` from
-    /// step t0), into `y[t * stride + k]` (t, k from 0).
+    /// step t0), into `y[t * stride + k]` (t, k from 0): sums in `T`, the lanes' sum
+    /// widened to f64 before the feedthrough.
     #[inline(always)]
     pub(super) fn run<A: Madd, const S: usize, const K: usize>(
         &self,
-        x: &[Group],
+        x: &[T::Group],
         u: &[[f64; INPUTS]],
         t0: usize,
         y: &mut [f64],
     ) {
         let stride = self.stride;
-        let mut acc = [[[0.0; LANES]; K]; S];
+        let mut acc = [[T::Group::default(); K]; S];
         for (g, w) in self.w.iter().enumerate() {
             let at = g * (CHUNK + 1) + 1 + t0;
             for (a, xt) in acc.iter_mut().zip(&x[at..at + S]) {
                 for (ak, wk) in a.iter_mut().zip(&w[..K]) {
-                    *ak = madd4::<A>(wk, xt, ak);
+                    *ak = madd_lanes::<A, T>(wk, xt, ak);
                 }
             }
         }
         for ((t, a), ut) in acc.iter().enumerate().zip(u) {
             for (k, (yk, ak)) in y[t * stride..t * stride + K].iter_mut().zip(a).enumerate() {
-                let mut v = (ak[0] + ak[1]) + (ak[2] + ak[3]);
+                let mut v = T::sum(ak).to_f64();
                 for (m, &i) in self.inputs.iter().enumerate() {
                     v = A::madd(self.d[m * stride + k], ut[i], v);
                 }
@@ -161,14 +163,132 @@ impl Block<'_> {
     }
 }
 
+/// The lane scalars' AVX2 vectors for [`block_fma`]: load, fused multiply-add, and the
+/// reductions of one, two or four accumulators to outputs (the lanes' sum in the order of
+/// [`Lane::sum`], widened to f64, plus the feedthrough).
+pub(super) trait Simd: Lane {
+    #[cfg(target_arch = "x86_64")]
+    type V: Copy;
+    /// # Safety
+    /// AVX2 + FMA (all the methods).
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn zero() -> Self::V;
+    /// # Safety
+    /// `p` points at a whole group.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn load(p: *const Self) -> Self::V;
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn fmadd(a: Self::V, b: Self::V, c: Self::V) -> Self::V;
+    /// The sums of four accumulators, widened to f64 lane k for accumulator k.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn sum4(a: [Self::V; 4]) -> std::arch::x86_64::__m256d;
+    /// The sums of two accumulators, widened to f64.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn sum2(a: [Self::V; 2]) -> std::arch::x86_64::__m128d;
+    /// The sum of one accumulator, widened to f64.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn sum1(a: Self::V) -> f64;
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Simd for f64 {
+    type V = std::arch::x86_64::__m256d;
+    #[inline(always)]
+    unsafe fn zero() -> Self::V {
+        std::arch::x86_64::_mm256_setzero_pd()
+    }
+    #[inline(always)]
+    unsafe fn load(p: *const f64) -> Self::V {
+        std::arch::x86_64::_mm256_loadu_pd(p)
+    }
+    #[inline(always)]
+    unsafe fn fmadd(a: Self::V, b: Self::V, c: Self::V) -> Self::V {
+        std::arch::x86_64::_mm256_fmadd_pd(a, b, c)
+    }
+    #[inline(always)]
+    unsafe fn sum4([a0, a1, a2, a3]: [Self::V; 4]) -> std::arch::x86_64::__m256d {
+        use std::arch::x86_64::*;
+        // [a0_0 + a0_1, a1_0 + a1_1, a0_2 + a0_3, a1_2 + a1_3] and the same of a2, a3:
+        // the halves added give (a_k0 + a_k1) + (a_k2 + a_k3), as the portable sum.
+        let h01 = _mm256_hadd_pd(a0, a1);
+        let h23 = _mm256_hadd_pd(a2, a3);
+        let lo = _mm256_permute2f128_pd::<0x20>(h01, h23);
+        let hi = _mm256_permute2f128_pd::<0x31>(h01, h23);
+        _mm256_add_pd(lo, hi)
+    }
+    #[inline(always)]
+    unsafe fn sum2([a0, a1]: [Self::V; 2]) -> std::arch::x86_64::__m128d {
+        use std::arch::x86_64::*;
+        let h = _mm256_hadd_pd(a0, a1);
+        _mm_add_pd(_mm256_castpd256_pd128(h), _mm256_extractf128_pd::<1>(h))
+    }
+    #[inline(always)]
+    unsafe fn sum1(a0: Self::V) -> f64 {
+        use std::arch::x86_64::*;
+        let h = _mm256_hadd_pd(a0, a0);
+        _mm_cvtsd_f64(_mm_add_pd(
+            _mm256_castpd256_pd128(h),
+            _mm256_extractf128_pd::<1>(h),
+        ))
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+impl Simd for f64 {}
+
+#[cfg(target_arch = "x86_64")]
+impl Simd for f32 {
+    type V = std::arch::x86_64::__m256;
+    #[inline(always)]
+    unsafe fn zero() -> Self::V {
+        std::arch::x86_64::_mm256_setzero_ps()
+    }
+    #[inline(always)]
+    unsafe fn load(p: *const f32) -> Self::V {
+        std::arch::x86_64::_mm256_loadu_ps(p)
+    }
+    #[inline(always)]
+    unsafe fn fmadd(a: Self::V, b: Self::V, c: Self::V) -> Self::V {
+        std::arch::x86_64::_mm256_fmadd_ps(a, b, c)
+    }
+    #[inline(always)]
+    unsafe fn sum4([a0, a1, a2, a3]: [Self::V; 4]) -> std::arch::x86_64::__m256d {
+        use std::arch::x86_64::*;
+        // Two horizontal adds give lane k = (a_k0 + a_k1) + (a_k2 + a_k3) in the low half
+        // and the same of lanes 4..8 in the high one: their sum is `Lane::sum`.
+        let h = _mm256_hadd_ps(_mm256_hadd_ps(a0, a1), _mm256_hadd_ps(a2, a3));
+        let s = _mm_add_ps(_mm256_castps256_ps128(h), _mm256_extractf128_ps::<1>(h));
+        _mm256_cvtps_pd(s)
+    }
+    #[inline(always)]
+    unsafe fn sum2([a0, a1]: [Self::V; 2]) -> std::arch::x86_64::__m128d {
+        use std::arch::x86_64::*;
+        let h01 = _mm256_hadd_ps(a0, a1);
+        let h = _mm256_hadd_ps(h01, h01);
+        let s = _mm_add_ps(_mm256_castps256_ps128(h), _mm256_extractf128_ps::<1>(h));
+        _mm_cvtps_pd(s)
+    }
+    #[inline(always)]
+    unsafe fn sum1(a0: Self::V) -> f64 {
+        use std::arch::x86_64::*;
+        let h0 = _mm256_hadd_ps(a0, a0);
+        let h = _mm256_hadd_ps(h0, h0);
+        let s = _mm_add_ps(_mm256_castps256_ps128(h), _mm256_extractf128_ps::<1>(h));
+        _mm_cvtss_f32(s) as f64
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+impl Simd for f32 {}
+
 /// [`chunk_outputs`] with AVX2 + FMA intrinsics (LLVM vectorises the portable loop
 /// across the outputs, shuffles per multiply-add, instead of across the lanes): the same
 /// blocks, the same operations in the same order.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn chunk_outputs_fma(
-    lanes: &Lanes,
-    x: &[Group],
+unsafe fn chunk_outputs_fma<T: Simd>(
+    lanes: &Lanes<T>,
+    x: &[T::Group],
     u: &[[f64; INPUTS]],
     (want, n): (Wanted, usize),
     y: &mut [f64],
@@ -186,11 +306,11 @@ unsafe fn chunk_outputs_fma(
             && lanes.d.len() >= inputs.len() * ys
             && inputs.iter().all(|&i| i < INPUTS)
             && y.len() >= steps * ys
-            && Lanes::block_start(1 + quads) <= ys
+            && block_start(1 + quads) <= ys
     );
     let (xp, wp, dp, up, yp) = (
-        x.as_ptr().cast::<f64>(),
-        lanes.w.as_ptr().cast::<f64>(),
+        x.as_ptr().cast::<T>(),
+        lanes.w.as_ptr().cast::<T>(),
         lanes.d.as_ptr(),
         u.as_ptr().cast::<f64>(),
         y.as_mut_ptr(),
@@ -199,7 +319,7 @@ unsafe fn chunk_outputs_fma(
     // SAFETY (of the offsets): inside `lanes.w`, `lanes.d`, `u` and `y` for the blocks
     // and steps used below (asserted).
     let at = |b: usize, t: usize| {
-        let first = Lanes::block_start(b);
+        let first = block_start(b);
         let feed = Feed {
             d: dp.add(first),
             u: up.add(t * INPUTS),
@@ -207,7 +327,7 @@ unsafe fn chunk_outputs_fma(
             stride: ys,
         };
         (
-            wp.add(b * groups * QUAD * LANES),
+            wp.add(b * groups * QUAD * T::LANES),
             feed,
             yp.add(t * ys + first),
         )
@@ -219,16 +339,16 @@ unsafe fn chunk_outputs_fma(
         if want.frame {
             for t in (t0..t0 + PRODUCT_STEPS).step_by(PAIR_STEPS) {
                 let (w, f, yt) = at(0, t);
-                block_fma::<PAIR_STEPS, PAIR>(w, xp, groups, t, &f, yt);
+                block_fma::<T, PAIR_STEPS, PAIR>(w, xp, groups, t, &f, yt);
             }
         } else {
             let (w, f, yt) = at(0, t0);
-            block_fma::<PRODUCT_STEPS, 1>(w, xp, groups, t0, &f, yt);
+            block_fma::<T, PRODUCT_STEPS, 1>(w, xp, groups, t0, &f, yt);
         }
         for q in 0..quads {
             for t in (t0..t0 + PRODUCT_STEPS).step_by(STEP_BLOCK) {
                 let (w, f, yt) = at(1 + q, t);
-                block_fma::<STEP_BLOCK, QUAD>(w, xp, groups, t, &f, yt);
+                block_fma::<T, STEP_BLOCK, QUAD>(w, xp, groups, t, &f, yt);
             }
         }
     }
@@ -257,34 +377,34 @@ struct Feed<'a> {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-unsafe fn block_fma<const S: usize, const K: usize>(
-    wq: *const f64,
-    x: *const f64,
+unsafe fn block_fma<T: Simd, const S: usize, const K: usize>(
+    wq: *const T,
+    x: *const T,
     groups: usize,
     t0: usize,
     f: &Feed,
     y: *mut f64,
 ) {
     use std::arch::x86_64::*;
-    let stride = f.stride;
-    let mut acc = [[_mm256_setzero_pd(); K]; S];
+    let (stride, n) = (f.stride, T::LANES);
+    let mut acc = [[T::zero(); K]; S];
     for g in 0..groups {
-        let xg = x.add((g * (CHUNK + 1) + 1 + t0) * LANES);
-        let wg = wq.add(g * QUAD * LANES);
+        let xg = x.add((g * (CHUNK + 1) + 1 + t0) * n);
+        let wg = wq.add(g * QUAD * n);
         if S <= K {
-            let xv: [__m256d; S] = std::array::from_fn(|t| _mm256_loadu_pd(xg.add(t * LANES)));
+            let xv: [T::V; S] = std::array::from_fn(|t| T::load(xg.add(t * n)));
             for k in 0..K {
-                let wv = _mm256_loadu_pd(wg.add(k * LANES));
+                let wv = T::load(wg.add(k * n));
                 for (a, &v) in acc.iter_mut().zip(&xv) {
-                    a[k] = _mm256_fmadd_pd(wv, v, a[k]);
+                    a[k] = T::fmadd(wv, v, a[k]);
                 }
             }
         } else {
-            let wv: [__m256d; K] = std::array::from_fn(|k| _mm256_loadu_pd(wg.add(k * LANES)));
+            let wv: [T::V; K] = std::array::from_fn(|k| T::load(wg.add(k * n)));
             for (t, a) in acc.iter_mut().enumerate() {
-                let v = _mm256_loadu_pd(xg.add(t * LANES));
+                let v = T::load(xg.add(t * n));
                 for (ak, &w) in a.iter_mut().zip(&wv) {
-                    *ak = _mm256_fmadd_pd(w, v, *ak);
+                    *ak = T::fmadd(w, v, *ak);
                 }
             }
         }
@@ -293,14 +413,7 @@ unsafe fn block_fma<const S: usize, const K: usize>(
         let (out, ut) = (y.add(t * stride), f.u.add(t * INPUTS));
         match a[..] {
             [a0, a1, a2, a3] => {
-                // [a0_0 + a0_1, a1_0 + a1_1, a0_2 + a0_3, a1_2 + a1_3] and the same of
-                // a2, a3: the halves added give (a_k0 + a_k1) + (a_k2 + a_k3), as the
-                // portable sum.
-                let h01 = _mm256_hadd_pd(a0, a1);
-                let h23 = _mm256_hadd_pd(a2, a3);
-                let lo = _mm256_permute2f128_pd::<0x20>(h01, h23);
-                let hi = _mm256_permute2f128_pd::<0x31>(h01, h23);
-                let mut v = _mm256_add_pd(lo, hi);
+                let mut v = T::sum4([a0, a1, a2, a3]);
                 for (m, &i) in f.inputs.iter().enumerate() {
                     let d = _mm256_loadu_pd(f.d.add(m * stride));
                     v = _mm256_fmadd_pd(d, _mm256_broadcast_sd(&*ut.add(i)), v);
@@ -308,8 +421,7 @@ unsafe fn block_fma<const S: usize, const K: usize>(
                 _mm256_storeu_pd(out, v);
             }
             [a0, a1] => {
-                let h = _mm256_hadd_pd(a0, a1);
-                let mut v = _mm_add_pd(_mm256_castpd256_pd128(h), _mm256_extractf128_pd::<1>(h));
+                let mut v = T::sum2([a0, a1]);
                 for (m, &i) in f.inputs.iter().enumerate() {
                     let d = _mm_loadu_pd(f.d.add(m * stride));
                     v = _mm_fmadd_pd(d, _mm_set1_pd(*ut.add(i)), v);
@@ -317,9 +429,7 @@ unsafe fn block_fma<const S: usize, const K: usize>(
                 _mm_storeu_pd(out, v);
             }
             [a0] => {
-                let h = _mm256_hadd_pd(a0, a0);
-                let sum = _mm_add_pd(_mm256_castpd256_pd128(h), _mm256_extractf128_pd::<1>(h));
-                let mut v = _mm_cvtsd_f64(sum);
+                let mut v = T::sum1(a0);
                 for (m, &i) in f.inputs.iter().enumerate() {
                     v = (*f.d.add(m * stride)).mul_add(*ut.add(i), v);
                 }
