@@ -2,7 +2,7 @@
 //! phases that callgrind counts one by one (`--toggle-collect='*count_phase_*'`), so the
 //! instructions per variant-step are a property of the code, not of the host.
 //!
-//! `count_steps N` prepares the first variants of the bench batch with N segments (20 at
+//! `count_steps N [f64|f32]` (the CPU kernel's lane scalar, f64 by default) prepares the first variants of the bench batch with N segments (20 at
 //! n = 5, fewer at larger n; dt = 1 ms at n = 5 as `elevib bench`, the default auto step
 //! otherwise, settle 0 so every step computes every output), each at two step counts
 //! (`SHORT` and `LONG`, both whole chunks of the kernel). Then, on one thread, each phase
@@ -24,7 +24,7 @@ use elevib::backend::cpu;
 use elevib::bench::{batch, BenchSpec};
 use elevib::error::VariantError;
 use elevib::excitation::INPUTS;
-use elevib::integrate::{self, Observer, Scratch};
+use elevib::integrate::{self, Kernel, Observer, Precision, Scratch};
 use elevib::params::Params;
 use elevib::simulate::Prepared;
 
@@ -46,10 +46,17 @@ impl Observer for Sink {
     }
 }
 
+/// The lane scalar of every phase (the driver's second argument).
+static PRECISION: std::sync::OnceLock<Precision> = std::sync::OnceLock::new();
+
+fn precision() -> Precision {
+    PRECISION.get().copied().unwrap_or_default()
+}
+
 fn integrate_all(prepared: &[Prepared]) {
     let mut scratch = Scratch::default();
     for p in prepared {
-        let _ = integrate::run(&p.packed, &mut scratch, &mut Sink);
+        let _ = integrate::run_precision(Kernel::best(), precision(), &p.packed, &mut scratch, &mut Sink);
     }
 }
 
@@ -60,14 +67,14 @@ fn metrics_all(prepared: &[Prepared]) {
     let mut scratch = Scratch::default();
     for p in prepared {
         let mut acc = p.accumulator();
-        let _ = integrate::run(&p.packed, &mut scratch, &mut acc);
+        let _ = integrate::run_precision(Kernel::best(), precision(), &p.packed, &mut scratch, &mut acc);
         std::hint::black_box(&acc);
     }
 }
 
 fn end_to_end(params: &[Params]) {
     let batch: Vec<_> = params.iter().map(|p| Ok(*p)).collect();
-    std::hint::black_box(cpu::run_all(&batch));
+    std::hint::black_box(cpu::run_all_in(&batch, precision()));
 }
 
 #[inline(never)]
@@ -125,10 +132,16 @@ fn main() {
     let n: u32 = match std::env::args().nth(1).map(|s| s.parse()) {
         Some(Ok(n)) => n,
         _ => {
-            eprintln!("usage: count_steps N (segments per rope: 5, 20, 40)");
+            eprintln!("usage: count_steps N [f64|f32] (segments per rope: 5, 20, 40)");
             std::process::exit(2);
         }
     };
+    let arg = std::env::args().nth(2);
+    let Some(precision) = Precision::parse(arg.as_deref().unwrap_or("f64")) else {
+        eprintln!("count_steps: the precision is f64 or f32");
+        std::process::exit(2);
+    };
+    let _ = PRECISION.set(precision);
     // The bench's first 20 variants (20 distinct models) at n = 5; one at larger n, whose
     // preparation dominates the time under callgrind.
     let variants = if n == 5 { 20 } else { 1 };
@@ -170,7 +183,8 @@ fn main() {
         let (short, long) = (at(SHORT), at(LONG));
         let p = &short[0];
         println!(
-            "count_steps: n = {n}, {variants} variants, {} slots, {} outputs, dt {:.4e} s, {SHORT} and {LONG} steps",
+            "count_steps: n = {n}, {}, {variants} variants, {} slots, {} outputs, dt {:.4e} s, {SHORT} and {LONG} steps",
+            precision.name(),
             p.reduced.slots(),
             p.reduced.outputs(),
             dt

@@ -14,7 +14,7 @@ use crate::backend::cpu;
 use crate::error::{Error, VariantError};
 use crate::excitation::Scenario;
 use crate::excitation::INPUTS;
-use crate::integrate::{self, Observer, Scratch};
+use crate::integrate::{self, Kernel, Observer, Precision, Scratch};
 use crate::metrics::Accumulator;
 use crate::modal::{self, Solver};
 use crate::model::Model;
@@ -35,6 +35,8 @@ pub struct BenchSpec {
     pub repeats: usize,
     /// n, segments per rope section.
     pub segments: u32,
+    /// The CPU kernel's lane scalar.
+    pub precision: Precision,
 }
 
 impl Default for BenchSpec {
@@ -45,6 +47,7 @@ impl Default for BenchSpec {
             dt: Some(1e-3),
             repeats: 3,
             segments: 5,
+            precision: Precision::F64,
         }
     }
 }
@@ -108,6 +111,8 @@ pub struct BenchReport {
     pub steps_per_variant: u64,
     pub dt_s: f64,
     pub threads: usize,
+    /// The CPU kernel's lane scalar (`f64`, `f32`).
+    pub precision: &'static str,
     /// Build + integrate (what a sweep pays).
     pub end_to_end: Timing,
     /// Integration with all metrics, variants already prepared.
@@ -267,7 +272,7 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
     let mut e2e = Vec::new();
     for _ in 0..reps {
         let t = Instant::now();
-        let out = cpu::run_all(&params);
+        let out = cpu::run_all_in(&params, spec.precision);
         e2e.push(t.elapsed().as_secs_f64());
         if let Some(Err(e)) = out.iter().find(|r| r.is_err()) {
             return Err(Error::Usage(format!("bench variant failed: {e}")));
@@ -294,7 +299,10 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
             .par_iter()
             .map_init(
                 || (Accumulator::new(), Scratch::default()),
-                |(acc, scratch), p| p.run_with(acc, scratch).steps,
+                |(acc, scratch), p| {
+                    p.run_in(Kernel::best(), spec.precision, acc, scratch)
+                        .steps
+                },
             )
             .sum();
         integ.push(t.elapsed().as_secs_f64());
@@ -306,12 +314,21 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
         prepared
             .par_iter()
             .for_each_init(Scratch::default, |scratch, p| {
-                let _ = integrate::run(&p.packed, scratch, &mut Sink);
+                let _ = integrate::run_precision(
+                    Kernel::best(),
+                    spec.precision,
+                    &p.packed,
+                    scratch,
+                    &mut Sink,
+                );
             });
         bare.push(t.elapsed().as_secs_f64());
     }
     let results: Vec<Result<crate::metrics::Metrics, VariantError>> =
-        cpu::run_prepared(&prepared.iter().cloned().map(Ok).collect::<Vec<_>>());
+        cpu::run_prepared_in(
+            &prepared.iter().cloned().map(Ok).collect::<Vec<_>>(),
+            spec.precision,
+        );
     let mut write = Vec::new();
     for _ in 0..reps {
         let t = Instant::now();
@@ -328,6 +345,7 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
         steps_per_variant: (total_steps / spec.variants as f64).round() as u64,
         dt_s,
         threads: rayon::current_num_threads(),
+        precision: spec.precision.name(),
         end_to_end: Timing {
             median_s: e,
             variant_steps_per_s: total_steps / e,

@@ -111,9 +111,20 @@ impl Prepared {
         acc: &mut Accumulator,
         scratch: &mut Scratch,
     ) -> Metrics {
+        self.run_in(kernel, integrate::Precision::F64, acc, scratch)
+    }
+
+    /// [`Prepared::run_on`] in a chosen lane scalar.
+    pub fn run_in(
+        &self,
+        kernel: integrate::Kernel,
+        precision: integrate::Precision,
+        acc: &mut Accumulator,
+        scratch: &mut Scratch,
+    ) -> Metrics {
         self.start(acc);
         // The packing was produced by `Reduced::pack` just above, so it is well formed.
-        let _ = integrate::run_kernel(kernel, &self.packed, scratch, acc);
+        let _ = integrate::run_precision(kernel, precision, &self.packed, scratch, acc);
         acc.finish(&self.reduced.static_top, &self.reduced.static_bottom)
     }
 

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use crate::error::VariantError;
-use crate::integrate::Scratch;
+use crate::integrate::{Kernel, Precision, Scratch};
 use crate::metrics::{Accumulator, Metrics};
 use crate::params::Params;
 use crate::reduced::Reduced;
@@ -71,19 +71,35 @@ pub fn prepare_all(params: &[Result<Params, VariantError>]) -> Vec<Result<Prepar
 
 /// Runs every variant (in parallel) and returns its metrics or its error, in input order.
 pub fn run_all(params: &[Result<Params, VariantError>]) -> Vec<Result<Metrics, VariantError>> {
-    run_prepared(&prepare_all(params))
+    run_all_in(params, Precision::F64)
+}
+
+/// [`run_all`] in a chosen lane scalar.
+pub fn run_all_in(
+    params: &[Result<Params, VariantError>],
+    precision: Precision,
+) -> Vec<Result<Metrics, VariantError>> {
+    run_prepared_in(&prepare_all(params), precision)
 }
 
 /// Integrates prepared variants in parallel, in input order.
 pub fn run_prepared(
     prepared: &[Result<Prepared, VariantError>],
 ) -> Vec<Result<Metrics, VariantError>> {
+    run_prepared_in(prepared, Precision::F64)
+}
+
+/// [`run_prepared`] in a chosen lane scalar.
+pub fn run_prepared_in(
+    prepared: &[Result<Prepared, VariantError>],
+    precision: Precision,
+) -> Vec<Result<Metrics, VariantError>> {
     prepared
         .par_iter()
         .map_init(
             || (Accumulator::new(), Scratch::default()),
             |(acc, scratch), p| match p {
-                Ok(p) => Ok(p.run_with(acc, scratch)),
+                Ok(p) => Ok(p.run_in(Kernel::best(), precision, acc, scratch)),
                 Err(e) => Err(e.clone()),
             },
         )

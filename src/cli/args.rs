@@ -135,6 +135,9 @@ pub struct SweepArgs {
     /// auto: a hardware GPU when a probe on the sweep's first variant shows it faster than the CPU, else the CPU; gpu: any adapter (lavapipe too); cpu.
     #[arg(long, default_value = "auto", value_name = "auto|gpu|cpu")]
     pub backend: String,
+    /// The CPU kernel's arithmetic: f64, or f32 for screening (eight lanes per AVX2 vector, about twice the rate; every metric within the GPU path's tolerance table of f64, see docs/model.md).
+    #[arg(long, default_value = "f64", value_name = "f64|f32")]
+    pub precision: String,
     /// Overwrite an existing results folder.
     #[arg(long)]
     pub force: bool,
@@ -178,7 +181,7 @@ pub struct SweepArgs {
     #[arg(long, value_name = "N")]
     pub gpu_depth: Option<usize>,
     /// With --resume: continue rows made by another build of elevib or another backend
-    /// class (CPU f64 / GPU f32) when you know the difference does not change the results;
+    /// class (CPU f64 / CPU f32 / GPU f32) when you know the difference does not change the results;
     /// the manifest records who made which rows and that you accepted it.
     #[arg(long, requires = "resume")]
     pub accept_build: bool,
@@ -216,6 +219,9 @@ pub struct BenchArgs {
     /// cpu, or gpu (prints the GPU figure beside the CPU one).
     #[arg(long, default_value = "cpu", value_name = "cpu|gpu")]
     pub backend: String,
+    /// The CPU kernel's arithmetic: f64, or f32 for screening (eight lanes per AVX2 vector, about twice the rate; every metric within the GPU path's tolerance table of f64, see docs/model.md).
+    #[arg(long, default_value = "f64", value_name = "f64|f32")]
+    pub precision: String,
     /// Variants in the batch.
     #[arg(long, default_value_t = 2000)]
     pub variants: usize,

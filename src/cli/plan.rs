@@ -63,6 +63,17 @@ pub fn set_threads(threads: Option<usize>) -> Result<()> {
     Ok(())
 }
 
+/// `--precision f64|f32` of a sweep or the bench.
+pub fn precision(s: &str) -> Result<elevib::integrate::Precision, elevib::Error> {
+    elevib::integrate::Precision::parse(s).ok_or_else(|| {
+        let shown: String = s.chars().take(40).collect();
+        elevib::Error::Usage(format!(
+            "--precision `{shown}` is not valid: use {}",
+            elevib::integrate::Precision::NAMES
+        ))
+    })
+}
+
 /// `--backend auto|gpu|cpu` of a sweep.
 pub fn backend_choice(s: &str) -> Result<elevib::backend::BackendChoice, elevib::Error> {
     elevib::backend::BackendChoice::parse(s).ok_or_else(|| {

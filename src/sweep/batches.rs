@@ -18,6 +18,7 @@ use super::shard::Shard;
 use super::spec::SweepSpec;
 use crate::error::Error;
 use crate::io::journal::JournalWriter;
+use crate::integrate::Precision;
 use crate::simulate::Prepared;
 
 /// Variants per batch and worker thread.
@@ -35,6 +36,8 @@ pub struct Batches<'a> {
     pub dedupe: bool,
     /// The variant the accelerator's batch size is chosen for.
     pub sample: Option<&'a Prepared>,
+    /// The CPU kernel's lane scalar.
+    pub precision: Precision,
 }
 
 /// What this process's batches ran.
@@ -80,6 +83,7 @@ struct InFlight {
     keys: HashMap<Key, u64>,
     stages: VecDeque<(u64, Stage)>,
     seq: u64,
+    precision: Precision,
 }
 
 /// A batch written: its rows and what it integrated.
@@ -101,7 +105,7 @@ impl InFlight {
         engine: &mut Engine,
         rep: &mut dyn Reporter,
     ) {
-        let stage = pipeline::prepare(
+        let mut stage = pipeline::prepare(
             spec,
             ids,
             &self.reads,
@@ -111,6 +115,7 @@ impl InFlight {
             self.accelerated.then_some(&mut self.counts),
             rep,
         );
+        stage.precision = self.precision;
         for key in stage.computed_keys() {
             self.keys.insert(key.clone(), self.seq);
         }
@@ -202,6 +207,7 @@ pub fn run(
         keys: HashMap::new(),
         stages: VecDeque::new(),
         seq: 0,
+        precision: b.precision,
     };
     let (total, mut done) = (b.total, b.done);
     let mut next = done;

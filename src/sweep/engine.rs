@@ -9,6 +9,7 @@ use crate::backend::gpu::GpuOptions;
 use crate::backend::{Accelerator, BackendChoice};
 use crate::error::Error;
 use crate::excitation::Scenario;
+use crate::integrate::Precision;
 use crate::simulate::Prepared;
 
 /// Whichever engine integrates the batches.
@@ -30,12 +31,13 @@ impl Engine {
         }
     }
 
-    /// The arithmetic the engine's rows come from (an accelerator's refusals run on the
-    /// CPU within its class).
-    pub fn class(&self) -> BackendClass {
-        match self {
-            Engine::Cpu => BackendClass::CpuF64,
-            Engine::Accelerated(_) => BackendClass::GpuF32,
+    /// The arithmetic the engine's rows come from, the CPU's in `precision` (an
+    /// accelerator's refusals run on the CPU within its class).
+    pub fn class(&self, precision: Precision) -> BackendClass {
+        match (self, precision) {
+            (Engine::Cpu, Precision::F64) => BackendClass::CpuF64,
+            (Engine::Cpu, Precision::F32) => BackendClass::CpuF32,
+            (Engine::Accelerated(_), _) => BackendClass::GpuF32,
         }
     }
 }

@@ -37,6 +37,9 @@ pub enum BackendClass {
     /// The GPU kernel in f32 (the variants it cannot take run on the CPU in f64).
     #[serde(rename = "gpu-f32")]
     GpuF32,
+    /// The CPU kernel in f32 (`--precision f32`; trips of the travel scenario run in f64).
+    #[serde(rename = "cpu-f32")]
+    CpuF32,
 }
 
 impl BackendClass {
@@ -44,6 +47,7 @@ impl BackendClass {
         match self {
             BackendClass::CpuF64 => "cpu-f64",
             BackendClass::GpuF32 => "gpu-f32",
+            BackendClass::CpuF32 => "cpu-f32",
         }
     }
 }

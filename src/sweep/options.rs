@@ -9,6 +9,7 @@ use super::spec::SweepSpec;
 use crate::backend::gpu::GpuOptions;
 use crate::backend::BackendChoice;
 use crate::error::{Error, UsageError};
+use crate::integrate::Precision;
 
 /// How a sweep runs.
 #[derive(Debug, Clone)]
@@ -27,6 +28,8 @@ pub struct SweepOptions {
     /// `--accept-build`: resume rows made by another build or backend class (the
     /// manifest records it).
     pub accept_build: bool,
+    /// The CPU kernel's lane scalar (`--precision`; f32 runs on the CPU only).
+    pub precision: Precision,
 }
 
 impl SweepOptions {
@@ -42,6 +45,7 @@ impl SweepOptions {
             dedupe: true,
             gpu: Default::default(),
             accept_build: false,
+            precision: Precision::F64,
         }
     }
 }

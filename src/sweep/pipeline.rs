@@ -23,6 +23,7 @@ use super::spec::SweepSpec;
 use crate::backend::{cpu, Outcome, Pending, Rerun};
 use crate::error::VariantError;
 use crate::excitation::Scenario;
+use crate::integrate::Precision;
 use crate::metrics::Metrics;
 use crate::params::Params;
 use crate::simulate::Prepared;
@@ -51,8 +52,10 @@ pub struct Stage {
     prepared: Vec<Result<Prepared, VariantError>>,
     on_gpu: Vec<usize>,
     pending: Option<Pending>,
-    /// Batch indices that are trips (the travel integrator, CPU).
+    /// Batch indices that are trips (the travel integrator, CPU, f64).
     trips: Vec<usize>,
+    /// The lane scalar of the fixed-position variants the CPU integrates.
+    pub precision: Precision,
 }
 
 impl Stage {
@@ -159,6 +162,7 @@ pub fn prepare(
         on_gpu: Vec::new(),
         pending: None,
         trips,
+        precision: Precision::F64,
     };
     let Some(counts) = counts else {
         return stage;
@@ -272,7 +276,7 @@ pub fn finish(
         })
         .collect();
     // Put back what the CPU needs and keep the order: the run returns one result each.
-    let cpu_results = cpu::run_prepared(&cpu_prepared);
+    let cpu_results = cpu::run_prepared_in(&cpu_prepared, stage.precision);
     for (&pos, r) in cpu_positions.iter().zip(cpu_results) {
         out[stage.fixed[pos]] = Some(r);
     }
@@ -328,7 +332,7 @@ pub fn finish(
             .iter()
             .map(|&i| matches!(stage.points[i], Some((_, Scenario::Travel))))
             .collect();
-        let results = run_on_cpu(&trips, &params);
+        let results = run_on_cpu(&trips, &params, stage.precision);
         for (&i, r) in again.iter().zip(results) {
             let c = checked(r, &stage.params[i]);
             if let Ok(m) = &c {
@@ -364,16 +368,17 @@ fn trip(p: &Result<Params, VariantError>) -> Result<Metrics, VariantError> {
 fn run_on_cpu(
     trips: &[bool],
     params: &[Result<Params, VariantError>],
+    precision: Precision,
 ) -> Vec<Result<Metrics, VariantError>> {
     let is_trip = |i: usize| trips.get(i).copied().unwrap_or(false);
     if !(0..params.len()).any(is_trip) {
-        return cpu::run_all(params);
+        return cpu::run_all_in(params, precision);
     }
     let (trip_ids, rest): (Vec<usize>, Vec<usize>) = (0..params.len()).partition(|&i| is_trip(i));
     let trip_results: Vec<Result<Metrics, VariantError>> =
         trip_ids.par_iter().map(|&i| trip(&params[i])).collect();
     let rest: Vec<Result<Params, VariantError>> = rest.iter().map(|&i| params[i].clone()).collect();
-    let mut rest_results = cpu::run_all(&rest).into_iter();
+    let mut rest_results = cpu::run_all_in(&rest, precision).into_iter();
     let mut trip_results = trip_results.into_iter();
     (0..params.len())
         .map(|i| {

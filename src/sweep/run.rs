@@ -32,6 +32,7 @@ use super::shard::Shard;
 use super::spec::SweepSpec;
 use crate::backend::BackendChoice;
 use crate::error::{Error, FolderError};
+use crate::integrate::Precision;
 use crate::io::lock::DirLock;
 
 /// Runs a sweep (or one shard of it) into `opts.out` on the backend `opts.backend` picks.
@@ -123,13 +124,26 @@ fn parts_with(
 
 /// `auto` continues on the class of backend the folder's rows were made on, so a resume
 /// on a machine with a GPU does not mix GPU rows into a CPU run.
+/// The CPU's f32 kernel is a CPU class of its own: `auto` runs it on the CPU.
 fn backend_for(opts: &SweepOptions, m: &Manifest, rows: u64) -> BackendChoice {
+    use super::identity::BackendClass;
     match (opts.backend, m.last_maker().map(|k| k.backend)) {
-        (BackendChoice::Auto, Some(super::identity::BackendClass::CpuF64)) if rows > 0 => {
+        (BackendChoice::Auto, _) if opts.precision == Precision::F32 => BackendChoice::Cpu,
+        (BackendChoice::Auto, Some(BackendClass::CpuF64 | BackendClass::CpuF32)) if rows > 0 => {
             BackendChoice::Cpu
         }
         (b, _) => b,
     }
+}
+
+/// `--precision f32` picks the CPU's f32 kernel; the GPU runs in f32 already.
+fn check_precision(opts: &SweepOptions) -> Result<(), Error> {
+    if opts.precision == Precision::F32 && opts.backend == BackendChoice::Gpu {
+        return Err(Error::Usage(
+            "--precision f32 selects the CPU's f32 kernel, but --backend is gpu (which runs in f32 already): use --backend cpu or auto, or drop --precision".into(),
+        ));
+    }
+    Ok(())
 }
 
 fn run_locked(
@@ -172,6 +186,7 @@ fn run_locked(
     let total = shard.len(spec.len());
     // A variant like the shard's next ones, for the backend's probes (batch size, auto).
     let next = (totals.rows..total.min(totals.rows + 64)).map(|i| shard.id(i));
+    check_precision(opts)?;
     let backend = backend_for(opts, &manifest, totals.rows);
     let Chosen {
         mut engine,
@@ -181,7 +196,7 @@ fn run_locked(
     } = engine::choose(engine, backend, opts.gpu, spec, next, rep)?;
     let maker = Maker {
         build,
-        backend: engine.class(),
+        backend: engine.class(opts.precision),
         adapter: backend_name.clone(),
     };
     manifest.parts = parts_with(&manifest, totals.rows, &maker, opts)?;
@@ -196,6 +211,7 @@ fn run_locked(
     lock.keep();
     manifest.threads = threads;
     manifest.backend = backend_name.clone();
+    manifest.precision = (opts.precision != Precision::F64).then(|| opts.precision.name().into());
     manifest.complete = false;
     manifest.write(dir)?;
     let journal = journal::open(dir, totals.fresh, spec, opts.shard)?;
@@ -207,6 +223,7 @@ fn run_locked(
         threads,
         dedupe: opts.dedupe,
         sample: sample.as_ref(),
+        precision: opts.precision,
     };
     let ran = batches::run(&work, &mut engine, journal, rep)?;
     let run = ran.info(engine.name(&backend_name), threads);
@@ -241,6 +258,7 @@ fn new_manifest(spec: &SweepSpec, opts: &SweepOptions, threads: usize) -> Manife
         dt_max: None,
         threads,
         backend: String::new(),
+        precision: None,
         complete: false,
         doublings: spec.doublings,
         sweep_file_from_folder: relative_to(&spec.source, &opts.out),

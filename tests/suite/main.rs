@@ -14,6 +14,7 @@ mod decisions;
 mod gpu;
 mod integrity;
 mod model;
+mod precision;
 mod readme;
 mod report;
 mod response;

@@ -4,7 +4,7 @@
 use anyhow::{Context, Result};
 
 use crate::cli::args::BenchArgs;
-use crate::cli::plan::{gpu_options, set_threads};
+use crate::cli::plan::{self, gpu_options, set_threads};
 
 /// The bench's GPU line (and its decisions), compared with the CPU figure when there is one.
 fn gpu_line(g: &elevib::bench::GpuTiming, cpu_rate: Option<f64>) -> String {
@@ -27,6 +27,7 @@ fn gpu_line(g: &elevib::bench::GpuTiming, cpu_rate: Option<f64>) -> String {
 pub fn run(a: BenchArgs) -> Result<()> {
     let BenchArgs {
         backend,
+        precision,
         variants,
         duration,
         repeats,
@@ -38,6 +39,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
         gpu_only,
     } = a;
     set_threads(threads)?;
+    let precision = plan::precision(&precision)?;
     if sensitivity {
         return bench_sensitivity(repeats, json);
     }
@@ -54,6 +56,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
         dt: (segments == 5).then_some(1e-3),
         repeats,
         segments,
+        precision,
     };
     let gpu_opts = gpu_options(&kernel, None, None)?;
     let gpu = match backend.as_str() {
@@ -92,8 +95,8 @@ pub fn run(a: BenchArgs) -> Result<()> {
         };
         outln!("cpu: {}", cpu.cpu_model);
         outln!(
-            "bench: {} variants x {} steps (paper model, n = {}, eccentric, {step}), median of {repeats}",
-            cpu.variants, cpu.steps_per_variant, cpu.segments
+            "bench: {} variants x {} steps (paper model, n = {}, eccentric, {step}), CPU kernel in {}, median of {repeats}",
+            cpu.variants, cpu.steps_per_variant, cpu.segments, cpu.precision
         );
         outln!(
             "cpu  end-to-end      {:.3e} variant-steps/s ({:.3} s; {} threads, {:.3e} per core)",

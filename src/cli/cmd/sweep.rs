@@ -9,7 +9,7 @@ use anyhow::Result;
 use super::sensitivity::print_sensitivity;
 use crate::cli::args::SweepArgs;
 use crate::cli::page::{print_page, write_page};
-use crate::cli::plan::{backend_choice, gpu_options, set_threads};
+use crate::cli::plan::{self, backend_choice, gpu_options, set_threads};
 use crate::cli::progress::StderrReporter;
 use elevib::params::keys;
 use elevib::sweep::dry_run::{self, DRY_RUN_COUNT_LIMIT};
@@ -23,6 +23,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         file,
         out,
         backend,
+        precision,
         force,
         resume,
         shard,
@@ -49,6 +50,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
     }
     let shard = shard.as_deref().map(Shard::parse).transpose()?;
     let backend = backend_choice(&backend)?;
+    let precision = plan::precision(&precision)?;
     let keys_with_units = keys_with_units(&spec);
     let criteria = criteria_of(&spec, &limits, objective.as_deref())?;
     if dry_run {
@@ -76,6 +78,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         dedupe: !no_dedupe,
         gpu,
         accept_build,
+        precision,
     };
     let mut rep = StderrReporter::new(&spec.name, quiet);
     let until = until_of(&spec, until_ci, until_budget)?;

@@ -40,6 +40,10 @@ pub struct Manifest {
     pub dt_max: Option<f64>,
     pub threads: usize,
     pub backend: String,
+    /// The CPU kernel's lane scalar where it is not f64 (`--precision f32`; the parts
+    /// say which rows it made).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub precision: Option<String>,
     pub complete: bool,
     /// How often `until_ci` doubled the sweep file's design (absent: the design as
     /// written); the rows are those of the doubled design.
