@@ -56,7 +56,13 @@ fn precision() -> Precision {
 fn integrate_all(prepared: &[Prepared]) {
     let mut scratch = Scratch::default();
     for p in prepared {
-        let _ = integrate::run_precision(Kernel::best(), precision(), &p.packed, &mut scratch, &mut Sink);
+        let _ = integrate::run_precision(
+            Kernel::best(),
+            precision(),
+            &p.packed,
+            &mut scratch,
+            &mut Sink,
+        );
     }
 }
 
@@ -67,7 +73,13 @@ fn metrics_all(prepared: &[Prepared]) {
     let mut scratch = Scratch::default();
     for p in prepared {
         let mut acc = p.accumulator();
-        let _ = integrate::run_precision(Kernel::best(), precision(), &p.packed, &mut scratch, &mut acc);
+        let _ = integrate::run_precision(
+            Kernel::best(),
+            precision(),
+            &p.packed,
+            &mut scratch,
+            &mut acc,
+        );
         std::hint::black_box(&acc);
     }
 }

@@ -299,10 +299,7 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
             .par_iter()
             .map_init(
                 || (Accumulator::new(), Scratch::default()),
-                |(acc, scratch), p| {
-                    p.run_in(Kernel::best(), spec.precision, acc, scratch)
-                        .steps
-                },
+                |(acc, scratch), p| p.run_in(Kernel::best(), spec.precision, acc, scratch).steps,
             )
             .sum();
         integ.push(t.elapsed().as_secs_f64());
@@ -324,11 +321,10 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
             });
         bare.push(t.elapsed().as_secs_f64());
     }
-    let results: Vec<Result<crate::metrics::Metrics, VariantError>> =
-        cpu::run_prepared_in(
-            &prepared.iter().cloned().map(Ok).collect::<Vec<_>>(),
-            spec.precision,
-        );
+    let results: Vec<Result<crate::metrics::Metrics, VariantError>> = cpu::run_prepared_in(
+        &prepared.iter().cloned().map(Ok).collect::<Vec<_>>(),
+        spec.precision,
+    );
     let mut write = Vec::new();
     for _ in 0..reps {
         let t = Instant::now();

@@ -279,7 +279,6 @@ impl<T: Lane> Lanes<T> {
     pub(super) fn at(r: usize, t: usize) -> (usize, usize) {
         ((r / T::LANES) * (CHUNK + 1) + t, r % T::LANES)
     }
-
 }
 
 impl Lanes<f64> {

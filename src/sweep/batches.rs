@@ -17,8 +17,8 @@ use super::results::summary::{AcceleratorCounts, RunInfo};
 use super::shard::Shard;
 use super::spec::SweepSpec;
 use crate::error::Error;
-use crate::io::journal::JournalWriter;
 use crate::integrate::Precision;
+use crate::io::journal::JournalWriter;
 use crate::simulate::Prepared;
 
 /// Variants per batch and worker thread.

@@ -8,6 +8,7 @@ use elevib::backend::gpu::TOLERANCES;
 use elevib::integrate::Precision;
 use elevib::metrics::Metrics;
 
+use crate::common::batches::kernel_batch;
 use crate::common::{elevib, err_with, ok, read, write, SMALL};
 
 fn s(p: &Path) -> &str {
@@ -78,6 +79,53 @@ fn the_paper_sweep_in_f32_is_within_the_gpu_tolerances_of_f64() {
         "{m}"
     );
     assert!(!read(&wide.join("manifest.json")).contains("precision"));
+}
+
+/// Every metric of `narrow` within [`TOLERANCES`] of `wide` (columns not listed equal).
+fn within_tolerance(what: &str, narrow: &Metrics, wide: &Metrics) {
+    for ((col, n), w) in Metrics::COLUMNS
+        .iter()
+        .zip(narrow.values())
+        .zip(wide.values())
+    {
+        match (n, w) {
+            (None, None) => {}
+            (Some(n), Some(w)) => {
+                let (rel_tol, abs_tol) = TOLERANCES
+                    .iter()
+                    .find(|(c, _, _)| *c == col.name)
+                    .map_or((0.0, 0.0), |&(_, r, a)| (r, a));
+                assert!(
+                    n == w || (n - w).abs() <= (rel_tol * w.abs()).max(abs_tol),
+                    "{what}: {} f32 {n} f64 {w} (tolerance rel {rel_tol:e}, abs {abs_tol})",
+                    col.name
+                );
+            }
+            (n, w) => panic!("{what}: {} f32 {n:?} f64 {w:?}", col.name),
+        }
+    }
+}
+
+/// Both f32 kernels (fused and portable) on every scenario (input jumps, real slots) and
+/// n = 1, 5, 12, against the f64 kernel.
+#[test]
+fn both_f32_kernels_are_within_the_gpu_tolerances_on_every_scenario() {
+    use elevib::integrate::{Kernel, Scratch};
+    for (i, p) in kernel_batch().iter().enumerate() {
+        let wide = p.run_on(
+            Kernel::best(),
+            &mut p.accumulator(),
+            &mut Scratch::default(),
+        );
+        for kernel in [Kernel::Portable, Kernel::Fma]
+            .into_iter()
+            .filter(|k| k.available())
+        {
+            let mut acc = p.accumulator();
+            let narrow = p.run_in(kernel, Precision::F32, &mut acc, &mut Scratch::default());
+            within_tolerance(&format!("variant {i}, {kernel:?}"), &narrow, &wide);
+        }
+    }
 }
 
 #[test]
