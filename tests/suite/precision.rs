@@ -174,6 +174,53 @@ fn f32_and_f64_shards_do_not_merge_unless_accepted() {
     ]));
 }
 
+/// 256 short variants: several batches on one thread.
+const MANY: &str = r#"
+name = "many"
+scenarios = ["eccentric", "braking"]
+[set]
+"sim.duration" = 0.1
+"sim.settle" = 0.05
+"sim.dt" = 0.001
+[[axis]]
+key = "run.speed"
+min = 1.0
+max = 7.0
+steps = 8
+[[axis]]
+key = "excitation.eccentric.eccentricity"
+min = 0.0005
+max = 0.004
+steps = 16
+"#;
+
+#[test]
+fn an_interrupted_f32_sweep_resumes_only_in_f32() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(d.path(), "s.toml", MANY);
+    let part = d.path().join("part");
+    let sweep = |extra: &[&str]| {
+        let mut args = vec!["sweep", &f, "--out", s(&part), "--quiet", "--threads", "1"];
+        args.extend_from_slice(extra);
+        crate::common::cmd(&args)
+    };
+    let killed = sweep(&["--precision", "f32"])
+        .env(elevib::io::failpoint::VAR, "11")
+        .output()
+        .unwrap();
+    assert_eq!(killed.status.code(), Some(elevib::io::failpoint::EXIT_CODE));
+    err_with(
+        &sweep(&["--resume"]).output().unwrap(),
+        &["cpu-f32", "cpu-f64", "--accept-build"],
+    );
+    ok(&sweep(&["--resume", "--precision", "f32"]).output().unwrap());
+    let m = read(&part.join("manifest.json"));
+    assert!(
+        m.contains("\"complete\": true") && !m.contains("cpu-f64"),
+        "{m}"
+    );
+}
+
 #[test]
 fn a_bad_precision_names_the_flag_the_value_and_what_is_valid() {
     let d = tempfile::tempdir().unwrap();
