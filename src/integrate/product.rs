@@ -290,13 +290,36 @@ unsafe fn chunk_outputs_fma<T: Simd>(
     lanes: &Lanes<T>,
     x: &[T::Group],
     u: &[[f64; INPUTS]],
+    want: (Wanted, usize),
+    y: &mut [f64],
+) {
+    let i = &lanes.inputs[..];
+    let at = |k: usize| i.get(k).copied().unwrap_or(0);
+    match i.len() {
+        0 => chunk_outputs_m::<T, 0>(lanes, x, u, want, y, []),
+        1 => chunk_outputs_m::<T, 1>(lanes, x, u, want, y, [at(0)]),
+        2 => chunk_outputs_m::<T, 2>(lanes, x, u, want, y, [at(0), at(1)]),
+        3 => chunk_outputs_m::<T, 3>(lanes, x, u, want, y, [at(0), at(1), at(2)]),
+        _ => chunk_outputs_m::<T, INPUTS>(lanes, x, u, want, y, std::array::from_fn(at)),
+    }
+}
+
+/// [`chunk_outputs_fma`] with `M` active inputs (`inputs`, in input order): the
+/// feedthrough of every output is then M fused multiply-adds at fixed offsets, with no
+/// loop or branch on the input count per output row.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn chunk_outputs_m<T: Simd, const M: usize>(
+    lanes: &Lanes<T>,
+    x: &[T::Group],
+    u: &[[f64; INPUTS]],
     (want, n): (Wanted, usize),
     y: &mut [f64],
+    inputs: [usize; M],
 ) {
     let (groups, ys) = (lanes.groups(), lanes.ystride);
     let quads = if want.stresses { lanes.stress_quads } else { 0 };
     let steps = n.div_ceil(PRODUCT_STEPS) * PRODUCT_STEPS;
-    let inputs = &lanes.inputs[..];
     // The bounds, checked once for the raw reads and writes below.
     assert!(
         x.len() >= groups * (CHUNK + 1)
@@ -339,16 +362,16 @@ unsafe fn chunk_outputs_fma<T: Simd>(
         if want.frame {
             for t in (t0..t0 + PRODUCT_STEPS).step_by(PAIR_STEPS) {
                 let (w, f, yt) = at(0, t);
-                block_fma::<T, PAIR_STEPS, PAIR>(w, xp, groups, t, &f, yt);
+                block_fma::<T, PAIR_STEPS, PAIR, M>(w, xp, groups, t, &f, yt);
             }
         } else {
             let (w, f, yt) = at(0, t0);
-            block_fma::<T, PRODUCT_STEPS, 1>(w, xp, groups, t0, &f, yt);
+            block_fma::<T, PRODUCT_STEPS, 1, M>(w, xp, groups, t0, &f, yt);
         }
         for q in 0..quads {
             for t in (t0..t0 + PRODUCT_STEPS).step_by(STEP_BLOCK) {
                 let (w, f, yt) = at(1 + q, t);
-                block_fma::<T, STEP_BLOCK, QUAD>(w, xp, groups, t, &f, yt);
+                block_fma::<T, STEP_BLOCK, QUAD, M>(w, xp, groups, t, &f, yt);
             }
         }
     }
@@ -358,10 +381,10 @@ unsafe fn chunk_outputs_fma<T: Simd>(
 /// (`d`, a row of `stride` per active input) times the inputs of its first step (`u`,
 /// [`INPUTS`] per step).
 #[cfg(target_arch = "x86_64")]
-struct Feed<'a> {
+struct Feed<const M: usize> {
     pub(super) d: *const f64,
     pub(super) u: *const f64,
-    pub(super) inputs: &'a [usize],
+    pub(super) inputs: [usize; M],
     pub(super) stride: usize,
 }
 
@@ -377,12 +400,12 @@ struct Feed<'a> {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-unsafe fn block_fma<T: Simd, const S: usize, const K: usize>(
+unsafe fn block_fma<T: Simd, const S: usize, const K: usize, const M: usize>(
     wq: *const T,
     x: *const T,
     groups: usize,
     t0: usize,
-    f: &Feed,
+    f: &Feed<M>,
     y: *mut f64,
 ) {
     use std::arch::x86_64::*;
