@@ -18,6 +18,7 @@ use super::results::summary::{AcceleratorCounts, RunInfo};
 use super::shard::Shard;
 use super::spec::SweepSpec;
 use crate::error::Error;
+use crate::integrate::Precision;
 use crate::io::journal::JournalWriter;
 use crate::simulate::Prepared;
 
@@ -36,6 +37,8 @@ pub struct Batches<'a> {
     pub dedupe: bool,
     /// The variant the accelerator's batch size is chosen for.
     pub sample: Option<&'a Prepared>,
+    /// The CPU kernel's lane scalar.
+    pub precision: Precision,
 }
 
 /// What this process's batches ran.
@@ -85,6 +88,7 @@ struct InFlight {
     keys: HashMap<Key, u64>,
     stages: VecDeque<(u64, Stage)>,
     seq: u64,
+    precision: Precision,
 }
 
 /// A batch written: its rows and what it integrated.
@@ -106,7 +110,7 @@ impl InFlight {
         engine: &mut Engine,
         rep: &mut dyn Reporter,
     ) {
-        let stage = pipeline::prepare(
+        let mut stage = pipeline::prepare(
             spec,
             ids,
             &self.reads,
@@ -116,6 +120,7 @@ impl InFlight {
             self.accelerated.then_some(&mut self.counts),
             rep,
         );
+        stage.precision = self.precision;
         for key in stage.computed_keys() {
             self.keys.insert(key.clone(), self.seq);
         }
@@ -209,6 +214,7 @@ pub fn run(
         keys: HashMap::new(),
         stages: VecDeque::new(),
         seq: 0,
+        precision: b.precision,
     };
     let (total, mut done) = (b.total, b.done);
     let mut next = done;

@@ -15,6 +15,7 @@ mod estimate;
 mod gpu;
 mod integrity;
 mod model;
+mod precision;
 mod readme;
 mod report;
 mod response;
