@@ -15,7 +15,8 @@ const REL: f64 = 1e-3;
 /// Absolute tolerance of the stresses, MPa.
 const STRESS_MPA: f64 = 0.05;
 /// The dominant frequency is the interpolated peak of a 3 s spectrum: it moves by up to
-/// 2e-3 with the step alone (the decimated record's sample instants follow dt).
+/// 2e-3 with the step alone (the decimated record's sample instants follow dt) in these
+/// short runs; at the default 10 s it is within 1e-4 (scripts/truncation-accuracy.sh).
 const DOMINANT_REL: f64 = 3e-3;
 
 fn metrics(p: &Params, cut: ModalCut) -> (Metrics, usize, u64) {
