@@ -9,11 +9,11 @@ pub fn results_page(dir: &std::path::Path) -> Result<()> {
     print_page(dir, Some(write_page(dir)))
 }
 
-/// [`elevib::report::page::results_page`] holding the folder's lock, its files recorded
+/// [`elevib::view::results_page`] holding the folder's lock, its files recorded
 /// in the manifest (what `--force` removes).
-pub fn write_page(dir: &std::path::Path) -> elevib::Result<elevib::report::page::ResultsPage> {
+pub fn write_page(dir: &std::path::Path) -> elevib::Result<elevib::view::ResultsPage> {
     elevib::sweep::results::manifest::writing_outputs(dir, || {
-        let page = elevib::report::page::results_page(dir)?;
+        let page = elevib::view::results_page(dir)?;
         let mut files = vec![page.index.clone()];
         files.extend(page.plots.plots.iter().map(|p| p.path.clone()));
         Ok((page, files))
@@ -23,7 +23,7 @@ pub fn write_page(dir: &std::path::Path) -> elevib::Result<elevib::report::page:
 /// Reports a results page written by [`write_page`].
 pub fn print_page(
     dir: &std::path::Path,
-    page: Option<elevib::Result<elevib::report::page::ResultsPage>>,
+    page: Option<elevib::Result<elevib::view::ResultsPage>>,
 ) -> Result<()> {
     let Some(page) = page else { return Ok(()) };
     match page {

@@ -96,7 +96,7 @@ pub fn markdown(base: &Params, events: &[(&str, &Metrics)]) -> String {
         ],
         vec!["passes the code".into(), yes_no(c.rope_code_ok).into()],
     ];
-    s.push_str(&super::table(&["quantity", "value"], &rows));
+    s.push_str(&super::writer::table(&["quantity", "value"], &rows));
     let _ = writeln!(s, "The design {}.\n", c.verdict(base));
     if !events.is_empty() {
         let _ = writeln!(
@@ -133,7 +133,7 @@ pub fn markdown(base: &Params, events: &[(&str, &Metrics)]) -> String {
                 ]
             })
             .collect();
-        s.push_str(&super::table(
+        s.push_str(&super::writer::table(
             &[
                 "event (full load)",
                 "damage per event",

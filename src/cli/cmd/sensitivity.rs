@@ -48,7 +48,7 @@ pub fn run(a: SensitivityArgs) -> Result<()> {
     // A folder with a results page gets it again, so the page shows this result, not the
     // last one (a failure leaves the analysis written and says so).
     if dir.join("index.html").is_file() {
-        if let Err(e) = elevib::report::page::results_page(&dir) {
+        if let Err(e) = elevib::view::results_page(&dir) {
             errln!(
                 "warning: the results page {} was not rewritten: {e}",
                 dir.join("index.html").display()
