@@ -55,6 +55,66 @@ pub enum Access {
     },
 }
 
+/// The value of a choice key: its values and the words a config or `--set` spells them
+/// with, in one order, so a key's entry in the registry is one line.
+pub trait Choice: Copy + PartialEq + 'static {
+    /// Every value, in the order of [`Choice::NAMES`].
+    const ALL: &'static [Self];
+    /// The word of each value.
+    const NAMES: &'static [&'static str];
+
+    /// The position of `self` in [`Choice::ALL`].
+    fn index(self) -> usize {
+        Self::ALL.iter().position(|&v| v == self).unwrap_or(0)
+    }
+
+    /// The value at `i` (the last one beyond the end: `apply` only passes an index of
+    /// [`Choice::NAMES`]).
+    fn from_index(i: usize) -> Self {
+        Self::ALL[i.min(Self::ALL.len() - 1)]
+    }
+}
+
+impl Choice for Direction {
+    const ALL: &'static [Self] = &[Direction::Up, Direction::Down];
+    const NAMES: &'static [&'static str] = &["up", "down"];
+}
+
+impl Choice for BrakeReading {
+    const ALL: &'static [Self] = &[BrakeReading::Added, BrakeReading::MachineBrake];
+    const NAMES: &'static [&'static str] = &["added", "machine_brake"];
+}
+
+impl Choice for PulseShape {
+    const ALL: &'static [Self] = &[PulseShape::Haversine, PulseShape::Rectangular];
+    const NAMES: &'static [&'static str] = &["haversine", "rectangular"];
+}
+
+impl Choice for Initial {
+    const ALL: &'static [Self] = &[Initial::Steady, Initial::Rest];
+    const NAMES: &'static [&'static str] = &["steady", "rest"];
+}
+
+impl Choice for MeanCorrection {
+    const ALL: &'static [Self] = &[MeanCorrection::None, MeanCorrection::Goodman];
+    const NAMES: &'static [&'static str] = &["none", "goodman"];
+}
+
+impl Choice for Option<Residue> {
+    const ALL: &'static [Self] = &[None, Some(Residue::Half), Some(Residue::Repeat)];
+    const NAMES: &'static [&'static str] = &["auto", "half", "repeat"];
+}
+
+impl Choice for Lowpass {
+    const ALL: &'static [Self] = &[Lowpass::ZeroPhase, Lowpass::Causal];
+    const NAMES: &'static [&'static str] = &["zero_phase", "causal"];
+}
+
+impl Choice for A95Rank {
+    const ALL: &'static [Self] = &[A95Rank::Nearest, A95Rank::Next];
+    const NAMES: &'static [&'static str] = &["nearest", "next"];
+}
+
 /// One public parameter.
 #[derive(Clone, Copy)]
 pub struct ParamSpec {
@@ -382,6 +442,21 @@ macro_rules! flag {
             access: Access::Bool {
                 get: |p: &Params| p.$($f).+,
                 set: |p: &mut Params, v: bool| p.$($f).+ = v,
+            },
+        }
+    };
+}
+
+macro_rules! choice {
+    ($key:literal, $ty:ty, $doc:literal, $($f:ident).+) => {
+        ParamSpec {
+            key: $key,
+            unit: "",
+            doc: $doc,
+            access: Access::Choice {
+                options: <$ty as Choice>::NAMES,
+                get: |p: &Params| Choice::index(p.$($f).+),
+                set: |p: &mut Params, i: usize| p.$($f).+ = <$ty as Choice>::from_index(i),
             },
         }
     };
@@ -762,25 +837,12 @@ static REGISTRY: &[ParamSpec] = &[
         "v, rated speed (paper: 6)",
         run.speed
     ),
-    ParamSpec {
-        key: "run.direction",
-        unit: "",
-        doc: "travel direction: up or down (sign of the braking force; paper: up)",
-        access: Access::Choice {
-            options: &["up", "down"],
-            get: |p: &Params| match p.run.direction {
-                Direction::Up => 0,
-                Direction::Down => 1,
-            },
-            set: |p: &mut Params, i: usize| {
-                p.run.direction = if i == 0 {
-                    Direction::Up
-                } else {
-                    Direction::Down
-                }
-            },
-        },
-    },
+    choice!(
+        "run.direction",
+        Direction,
+        "travel direction: up or down (sign of the braking force; paper: up)",
+        run.direction
+    ),
     real!(
         "run.accel",
         "m/s^2",
@@ -847,25 +909,12 @@ static REGISTRY: &[ParamSpec] = &[
         "M_max, peak braking torque (assumed: 1600)",
         excitation.braking.torque_max
     ),
-    ParamSpec {
-        key: "excitation.braking.reading",
-        unit: "",
-        doc: "what M_b acts on top of: added (default: the motor keeps holding the static out-of-balance torque, M_b alone drives the event) or machine_brake (the motor's torque is taken off as the brake's builds: the gravity imbalance (W_car - W_cwt) g r1, +-(Q/2) g r1 = 2354 N m empty or full in the paper preset, acts beside M_b with its time shape)",
-        access: Access::Choice {
-            options: &["added", "machine_brake"],
-            get: |p: &Params| match p.excitation.braking.reading {
-                BrakeReading::Added => 0,
-                BrakeReading::MachineBrake => 1,
-            },
-            set: |p: &mut Params, i: usize| {
-                p.excitation.braking.reading = if i == 0 {
-                    BrakeReading::Added
-                } else {
-                    BrakeReading::MachineBrake
-                }
-            },
-        },
-    },
+    choice!(
+        "excitation.braking.reading",
+        BrakeReading,
+        "what M_b acts on top of: added (default: the motor keeps holding the static out-of-balance torque, M_b alone drives the event) or machine_brake (the motor's torque is taken off as the brake's builds: the gravity imbalance (W_car - W_cwt) g r1, +-(Q/2) g r1 = 2354 N m empty or full in the paper preset, acts beside M_b with its time shape)",
+        excitation.braking.reading
+    ),
     real!(
         "excitation.braking.rise",
         "s",
@@ -935,25 +984,12 @@ static REGISTRY: &[ParamSpec] = &[
         "l_j, joint contact length; pulse lasts l_j / v (assumed: 0.05)",
         excitation.rail.joint_length
     ),
-    ParamSpec {
-        key: "excitation.rail.shape",
-        unit: "",
-        doc: "joint pulse shape: haversine (default) or rectangular (the paper's step pair)",
-        access: Access::Choice {
-            options: &["haversine", "rectangular"],
-            get: |p: &Params| match p.excitation.rail.shape {
-                PulseShape::Haversine => 0,
-                PulseShape::Rectangular => 1,
-            },
-            set: |p: &mut Params, i: usize| {
-                p.excitation.rail.shape = if i == 0 {
-                    PulseShape::Haversine
-                } else {
-                    PulseShape::Rectangular
-                }
-            },
-        },
-    },
+    choice!(
+        "excitation.rail.shape",
+        PulseShape,
+        "joint pulse shape: haversine (default) or rectangular (the paper's step pair)",
+        excitation.rail.shape
+    ),
     real!(
         "excitation.rail.first_joint",
         "s",
@@ -978,27 +1014,14 @@ static REGISTRY: &[ParamSpec] = &[
         "start of the analysis window; metrics use settle < t <= duration (2)",
         sim.settle
     ),
-    ParamSpec {
-        key: "sim.initial",
-        unit: "",
-        doc: "start state: steady (the exact periodic steady state of the eccentric vibration, \
+    choice!(
+        "sim.initial",
+        Initial,
+        "start state: steady (the exact periodic steady state of the eccentric vibration, \
               events ride on it; default) or rest (static equilibrium at t = 0, every input \
               switched on at once); elevib's choice, docs/model.md section 7",
-        access: Access::Choice {
-            options: &["steady", "rest"],
-            get: |p: &Params| match p.sim.initial {
-                Initial::Steady => 0,
-                Initial::Rest => 1,
-            },
-            set: |p: &mut Params, i: usize| {
-                p.sim.initial = if i == 0 {
-                    Initial::Steady
-                } else {
-                    Initial::Rest
-                }
-            },
-        },
-    },
+        sim.initial
+    ),
     ParamSpec {
         key: "sim.dt",
         unit: "s",
@@ -1060,83 +1083,30 @@ static REGISTRY: &[ParamSpec] = &[
             set: |p: &mut Params, v: Option<f64>| p.fatigue.endurance_limit = v,
         },
     },
-    ParamSpec {
-        key: "fatigue.mean_correction",
-        unit: "",
-        doc: "mean-stress correction: none (the S-N data as they are; default) or goodman (range / (1 - mean / breaking strength))",
-        access: Access::Choice {
-            options: &["none", "goodman"],
-            get: |p: &Params| match p.fatigue.mean_correction {
-                MeanCorrection::None => 0,
-                MeanCorrection::Goodman => 1,
-            },
-            set: |p: &mut Params, i: usize| {
-                p.fatigue.mean_correction = if i == 0 {
-                    MeanCorrection::None
-                } else {
-                    MeanCorrection::Goodman
-                }
-            },
-        },
-    },
-    ParamSpec {
-        key: "fatigue.residue",
-        unit: "",
-        doc: "rainflow residue: auto (default: repeat for a steady run, the eccentricity alone, whose window spans whole eccentric periods, so its history repeats exactly; half otherwise), half (ASTM E1049-85 half cycles) or repeat (the window repeats: closed into full cycles)",
-        access: Access::Choice {
-            options: &["auto", "half", "repeat"],
-            get: |p: &Params| match p.fatigue.residue {
-                None => 0,
-                Some(Residue::Half) => 1,
-                Some(Residue::Repeat) => 2,
-            },
-            set: |p: &mut Params, i: usize| {
-                p.fatigue.residue = match i {
-                    0 => None,
-                    1 => Some(Residue::Half),
-                    _ => Some(Residue::Repeat),
-                }
-            },
-        },
-    },
-    ParamSpec {
-        key: "ride.lowpass",
-        unit: "",
-        doc: "the ride report's 10 Hz low-pass: zero_phase (default: 2nd-order Butterworth forwards and backwards, no delay) or causal (one forward pass, -3 dB at 10 Hz, as an instrument filters: about 22.5 ms late)",
-        access: Access::Choice {
-            options: &["zero_phase", "causal"],
-            get: |p: &Params| match p.ride.lowpass {
-                Lowpass::ZeroPhase => 0,
-                Lowpass::Causal => 1,
-            },
-            set: |p: &mut Params, i: usize| {
-                p.ride.lowpass = if i == 0 {
-                    Lowpass::ZeroPhase
-                } else {
-                    Lowpass::Causal
-                }
-            },
-        },
-    },
-    ParamSpec {
-        key: "ride.a95_rank",
-        unit: "",
-        doc: "the ride report's A95: nearest (default: the ceil(0.95 n)-th smallest half-cycle P-P) or next (one rank higher, the other common convention; reads the same or higher)",
-        access: Access::Choice {
-            options: &["nearest", "next"],
-            get: |p: &Params| match p.ride.a95_rank {
-                A95Rank::Nearest => 0,
-                A95Rank::Next => 1,
-            },
-            set: |p: &mut Params, i: usize| {
-                p.ride.a95_rank = if i == 0 {
-                    A95Rank::Nearest
-                } else {
-                    A95Rank::Next
-                }
-            },
-        },
-    },
+    choice!(
+        "fatigue.mean_correction",
+        MeanCorrection,
+        "mean-stress correction: none (the S-N data as they are; default) or goodman (range / (1 - mean / breaking strength))",
+        fatigue.mean_correction
+    ),
+    choice!(
+        "fatigue.residue",
+        Option<Residue>,
+        "rainflow residue: auto (default: repeat for a steady run, the eccentricity alone, whose window spans whole eccentric periods, so its history repeats exactly; half otherwise), half (ASTM E1049-85 half cycles) or repeat (the window repeats: closed into full cycles)",
+        fatigue.residue
+    ),
+    choice!(
+        "ride.lowpass",
+        Lowpass,
+        "the ride report's 10 Hz low-pass: zero_phase (default: 2nd-order Butterworth forwards and backwards, no delay) or causal (one forward pass, -3 dB at 10 Hz, as an instrument filters: about 22.5 ms late)",
+        ride.lowpass
+    ),
+    choice!(
+        "ride.a95_rank",
+        A95Rank,
+        "the ride report's A95: nearest (default: the ceil(0.95 n)-th smallest half-cycle P-P) or next (one rank higher, the other common convention; reads the same or higher)",
+        ride.a95_rank
+    ),
 ];
 
 /// Every public key, in documentation order.
