@@ -135,6 +135,15 @@ pub enum SimError {
         budget: String,
         advice: String,
     },
+    /// Every variant of a sweep failed: `first` says how the first did.
+    #[error(
+        "every one of the {variants} variants failed (the error column of {csv} says why){first}"
+    )]
+    AllFailed {
+        variants: u64,
+        csv: String,
+        first: String,
+    },
     /// A run error whose cause was found among the parameters (`crate::diagnose`).
     #[error("{inner}; {cause}")]
     Caused { inner: Box<SimError>, cause: String },
@@ -175,6 +184,74 @@ pub enum UsageError {
     /// together (`give either values or min/max`).
     #[error("{place}: {problem}")]
     File { place: String, problem: String },
+    /// A flag whose value cannot be used, with why (`--until-ci 3: give ... in (0, 2)`).
+    #[error("{flag} {}: {problem}", shown(.value))]
+    FlagValue {
+        flag: String,
+        value: String,
+        problem: String,
+    },
+    /// A flag whose number is out of its range (`--gpu-depth 0`).
+    #[error("{flag} {} is not valid: {valid}", shown(.value))]
+    FlagRange {
+        flag: String,
+        value: String,
+        valid: String,
+    },
+    /// A setting of a file's table that cannot be used (`confidence = 2 is not valid`).
+    #[error("{key} = {} {problem}", shown(.value))]
+    Setting {
+        key: String,
+        value: String,
+        problem: String,
+    },
+    /// A column name `variants.csv` does not have.
+    #[error("{what}: no column `{}` in this variants.csv{} (columns: {valid})", shown(.name), near_text(.near))]
+    Column {
+        what: String,
+        name: String,
+        near: Option<String>,
+        valid: String,
+    },
+    /// A column that exists but cannot be used as asked (`holds text; compare it with ==`).
+    #[error("{what}: `{column}` {problem}")]
+    ColumnUse {
+        what: String,
+        column: String,
+        problem: String,
+    },
+    /// A value compared with a number column that is not a finite number.
+    #[error("{what}: `{}` is not a finite number (the column `{column}` holds numbers{unit})", shown(.value))]
+    ColumnValue {
+        what: String,
+        column: String,
+        value: String,
+        /// `, in MPa` or nothing.
+        unit: String,
+    },
+    /// A metric name that is not one of `Metrics::names()`; `place` is where it was
+    /// given (a table of a file), or nothing for a flag or a list.
+    #[error("{}unknown metric `{}`; did you mean `{near}`? (valid: {valid})", place_prefix(.place), shown(.name))]
+    Metric {
+        place: Option<String>,
+        name: String,
+        near: String,
+        valid: String,
+    },
+    /// An argument of a library call, or a combination of a run's settings, that the
+    /// call cannot use: which call and what is wrong, naming the value.
+    #[error("{call}: {problem}")]
+    Argument { call: String, problem: String },
+}
+
+fn near_text(near: &Option<String>) -> String {
+    near.as_ref()
+        .map(|n| format!("; did you mean `{n}`?"))
+        .unwrap_or_default()
+}
+
+fn place_prefix(place: &Option<String>) -> String {
+    place.as_ref().map(|p| format!("{p}: ")).unwrap_or_default()
 }
 
 /// A file elevib was asked to read or write that it must not touch as asked: the path,
@@ -250,6 +327,33 @@ pub enum FolderError {
     /// A file of the folder that is damaged, edited or not this sweep's.
     #[error("{file}: {problem}")]
     Damaged { file: String, problem: String },
+    /// A folder without a file the command reads (`hint` says what to do, or is empty).
+    #[error("{dir} has no {file}{hint}")]
+    Lacks {
+        dir: String,
+        file: &'static str,
+        hint: &'static str,
+    },
+    /// A folder that cannot be used as asked: the folder, then why.
+    #[error("{dir} {problem}")]
+    Unusable { dir: String, problem: String },
+    /// The sweep file a folder's manifest names is not where it says.
+    #[error("the sweep file {file} (named in {manifest}) is not found; pass --sweep FILE with the file that ran")]
+    SweepFileMissing { file: String, manifest: String },
+    /// A sweep folder whose run has not finished.
+    #[error(
+        "the sweep in {dir} is not complete; finish it with elevib sweep FILE --out {dir} --resume"
+    )]
+    Incomplete { dir: String },
+    /// A folder holding one shard where the whole sweep is needed.
+    #[error("{dir} holds one shard ({shard}) of the sweep; merge the shards first (elevib merge DIRS --out MERGED) and analyse the merged folder")]
+    OneShard { dir: String, shard: String },
+    /// An output file that exists where the command does not replace one.
+    #[error("{path} already exists: pass --force to replace it, or choose another --out")]
+    Occupied { path: String },
+    /// No `stem-N` name is left under `parent` for a fresh folder.
+    #[error("{parent}: no free {stem}-N folder name left")]
+    NoFreeName { parent: String, stem: &'static str },
     /// A row of `variants.csv` or of the journal that fails verification.
     #[error("{file} line {line}: {problem}")]
     Row {
@@ -268,6 +372,8 @@ pub enum RowProblem {
     NoCheck,
     #[error("malformed row ({0})")]
     Malformed(String),
+    #[error("`{}` in column {column} is not a number", shown(.text))]
+    NotNumber { column: String, text: String },
     #[error("a row cut short")]
     CutShort,
     #[error("variant {id} is outside the design ({total} variants)")]
@@ -344,6 +450,24 @@ impl Error {
             context: context.into(),
             source,
         }
+    }
+
+    /// A file that does not hold what it should (malformed JSON or CSV): the file, then
+    /// the reader's complaint.
+    pub fn damaged(file: &std::path::Path, problem: impl std::fmt::Display) -> Error {
+        FolderError::Damaged {
+            file: file.display().to_string(),
+            problem: problem.to_string(),
+        }
+        .into()
+    }
+
+    /// A value elevib made that could not be serialised (a bug, not the user's input).
+    pub fn serialising(what: &str, e: impl std::fmt::Display) -> Error {
+        Error::io(
+            format!("serialising {what}"),
+            std::io::Error::other(e.to_string()),
+        )
     }
 }
 

@@ -4,7 +4,7 @@
 //! that name the text, the column and what is valid.
 
 use super::rows::Layout;
-use crate::error::Error;
+use crate::error::{shown, Error, UsageError};
 
 /// A comparison of `--where`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -67,19 +67,25 @@ fn column_of(layout: &Layout, name: &str, what: &str) -> Result<usize, Error> {
             .iter()
             .min_by_key(|c| strsim::levenshtein(c, name))
             .map_or("", String::as_str);
-        Error::Usage(format!(
-            "{what}: no column `{name}` in this variants.csv; did you mean `{near}`? (columns: {})",
-            layout.header.join(", ")
-        ))
+        Error::from(UsageError::Column {
+            what: what.to_string(),
+            name: name.to_string(),
+            near: Some(near.to_string()),
+            valid: layout.header.join(", "),
+        })
     })
 }
 
 fn numeric_column(layout: &Layout, name: &str, what: &str) -> Result<usize, Error> {
     let col = column_of(layout, name, what)?;
     if TEXT_COLUMNS.contains(&name) {
-        return Err(Error::Usage(format!(
-            "{what}: `{name}` holds text; sort and compare by a number column (a swept key or a metric)"
-        )));
+        return Err(UsageError::ColumnUse {
+            what: what.to_string(),
+            column: name.to_string(),
+            problem: "holds text; sort and compare by a number column (a swept key or a metric)"
+                .into(),
+        }
+        .into());
     }
     Ok(col)
 }
@@ -88,7 +94,7 @@ impl Condition {
     /// Parses `COLUMN OP VALUE` (OP one of <=, >=, <, >, ==, !=), e.g.
     /// `safety_factor_min >= 12` or `scenario == rail`.
     pub fn parse(text: &str, layout: &Layout) -> Result<Condition, Error> {
-        let what = format!("--where `{text}`");
+        let what = format!("--where `{}`", shown(text));
         let found = text.char_indices().find_map(|(i, _)| {
             Cmp::ALL
                 .iter()
@@ -96,28 +102,37 @@ impl Condition {
                 .map(|(s, c)| (i, s.len(), *c))
         });
         let Some((at, len, cmp)) = found else {
-            return Err(Error::Usage(format!(
-                "{what}: no comparison; write COLUMN OP VALUE with OP one of <=, >=, <, >, ==, !=, e.g. \"safety_factor_min >= 12\""
-            )));
+            return Err(UsageError::FlagValue {
+                flag: "--where".into(),
+                value: format!("`{text}`"),
+                problem: "no comparison; write COLUMN OP VALUE with OP one of <=, >=, <, >, ==, !=, e.g. \"safety_factor_min >= 12\"".into(),
+            }
+            .into());
         };
         let column = text[..at].trim().to_string();
         let value = text[at + len..].trim();
         let col = column_of(layout, &column, &what)?;
         let operand = if TEXT_COLUMNS.contains(&column.as_str()) {
             if !matches!(cmp, Cmp::Eq | Cmp::Ne) {
-                return Err(Error::Usage(format!(
-                    "{what}: `{column}` holds text; compare it with == or !="
-                )));
+                return Err(UsageError::ColumnUse {
+                    what,
+                    column,
+                    problem: "holds text; compare it with == or !=".into(),
+                }
+                .into());
             }
             Operand::Text(value.to_string())
         } else {
             match value.parse::<f64>() {
                 Ok(v) if v.is_finite() => Operand::Number(v),
                 _ => {
-                    return Err(Error::Usage(format!(
-                        "{what}: `{value}` is not a finite number (the column `{column}` holds numbers{})",
-                        unit_note(&column)
-                    )))
+                    return Err(UsageError::ColumnValue {
+                        unit: unit_note(&column),
+                        what,
+                        column,
+                        value: value.to_string(),
+                    }
+                    .into())
                 }
             }
         };
@@ -171,12 +186,15 @@ impl Key {
             "asc" | "min" => false,
             "desc" | "max" => true,
             other => {
-                return Err(Error::Usage(format!(
-                    "{what} `{text}`: `{other}` is not a direction; use COLUMN:asc (smallest first, the default) or COLUMN:desc"
-                )))
+                return Err(UsageError::FlagValue {
+                    flag: what.to_string(),
+                    value: format!("`{}`", shown(text)),
+                    problem: format!("`{}` is not a direction; use COLUMN:asc (smallest first, the default) or COLUMN:desc", shown(other)),
+                }
+                .into())
             }
         };
-        let col = numeric_column(layout, name, &format!("{what} `{text}`"))?;
+        let col = numeric_column(layout, name, &format!("{what} `{}`", shown(text)))?;
         Ok(Key {
             column: name.to_string(),
             col,

@@ -5,7 +5,7 @@
 use std::io::Write;
 
 use super::rows::Layout;
-use crate::error::Error;
+use crate::error::{Error, UsageError};
 use crate::metrics::Metrics;
 
 /// Output format of `elevib query`.
@@ -22,9 +22,12 @@ impl Format {
             "table" => Ok(Format::Table),
             "csv" => Ok(Format::Csv),
             "json" => Ok(Format::Json),
-            other => Err(Error::Usage(format!(
-                "--format {other}: valid formats are table (with units), csv, json"
-            ))),
+            other => Err(UsageError::FlagValue {
+                flag: "--format".into(),
+                value: other.to_string(),
+                problem: "valid formats are table (with units), csv, json".into(),
+            }
+            .into()),
         }
     }
 }
@@ -43,10 +46,12 @@ pub fn columns(
 ) -> Result<Vec<usize>, Error> {
     let find = |n: &str| {
         layout.column(n).ok_or_else(|| {
-            Error::Usage(format!(
-                "--columns: no column `{n}` in this variants.csv (columns: {})",
-                layout.header.join(", ")
-            ))
+            Error::from(UsageError::Column {
+                what: "--columns".into(),
+                name: n.to_string(),
+                near: None,
+                valid: layout.header.join(", "),
+            })
         })
     };
     if let Some(g) = given {

@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::error::Error;
+use crate::error::{Error, FolderError, RowProblem};
 use crate::metrics::Metrics;
 
 /// Where each kind of column sits in a `variants.csv` header.
@@ -24,10 +24,10 @@ pub struct Layout {
 impl Layout {
     fn of(header: Vec<String>, path: &Path) -> Result<Layout, Error> {
         let not_ours = |what: &str| {
-            Error::Usage(format!(
-                "{}: not a sweep's variants.csv ({what})",
-                path.display()
-            ))
+            Error::from(FolderError::Damaged {
+                file: path.display().to_string(),
+                problem: format!("not a sweep's variants.csv ({what})"),
+            })
         };
         if header.first().map(String::as_str) != Some("id") {
             return Err(not_ours("the first column is not `id`"));
@@ -109,16 +109,20 @@ impl Rows {
         let path = dir.join("variants.csv");
         let mut reader = csv::Reader::from_path(&path).map_err(|e| match e.kind() {
             csv::ErrorKind::Io(io) if io.kind() == std::io::ErrorKind::NotFound => {
-                Error::Usage(format!(
-                    "{} has no variants.csv: is it a sweep's results folder?",
-                    dir.display()
-                ))
+                Error::from(FolderError::Lacks {
+                    dir: dir.display().to_string(),
+                    file: "variants.csv",
+                    hint: ": is it a sweep's results folder?",
+                })
             }
-            _ => Error::Usage(format!("opening {}: {e}", path.display())),
+            _ => Error::from(FolderError::Damaged {
+                file: format!("opening {}", path.display()),
+                problem: e.to_string(),
+            }),
         })?;
         let header: Vec<String> = reader
             .headers()
-            .map_err(|e| Error::Usage(format!("{}: {e}", path.display())))?
+            .map_err(|e| Error::damaged(&path, e))?
             .iter()
             .map(str::to_string)
             .collect();
@@ -144,17 +148,21 @@ impl Rows {
         let more = self
             .reader
             .read_record(&mut self.record)
-            .map_err(|e| Error::Usage(format!("{}: {e}", self.path.display())))?;
+            .map_err(|e| Error::damaged(&self.path, e))?;
         if !more {
             return Ok(None);
         }
         self.line += 1;
         let (path, line, rec) = (&self.path, self.line, &self.record);
         let bad = |col: &str, text: &str| {
-            Error::Usage(format!(
-                "{} line {line}: `{text}` in column {col} is not a number",
-                path.display()
-            ))
+            Error::from(FolderError::Row {
+                file: path.display().to_string(),
+                line,
+                problem: RowProblem::NotNumber {
+                    column: col.to_string(),
+                    text: text.to_string(),
+                },
+            })
         };
         let id_text = rec.get(0).unwrap_or("");
         let id = id_text.parse().map_err(|_| bad("id", id_text))?;

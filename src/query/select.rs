@@ -9,7 +9,7 @@ use std::path::Path;
 
 use super::filter::{Condition, Key};
 use super::rows::{Layout, Rows};
-use crate::error::Error;
+use crate::error::{Error, UsageError};
 
 /// Most rows a `--sort` without `--top` holds (it must hold them all to order them).
 pub const MAX_SORTED: usize = 2_000_000;
@@ -96,16 +96,21 @@ pub fn run(
         .collect::<Result<Vec<_>, _>>()?;
     let mut mode = match (&q.pareto, &q.sort) {
         (Some(_), Some(_)) => {
-            return Err(Error::Usage(
-                "--pareto orders its front by the first metric: drop --sort".into(),
-            ))
+            return Err(UsageError::Needs {
+                flag: "--pareto".into(),
+                needs: "orders its front by the first metric: drop --sort".into(),
+            }
+            .into())
         }
         (Some(p), None) => {
             let parts: Vec<&str> = p.split(',').collect();
             let [a, b] = parts.as_slice() else {
-                return Err(Error::Usage(format!(
-                    "--pareto `{p}`: give two metrics, e.g. --pareto acc_wk_max_pp,stress_max_mpa (add :max to one where larger is better)"
-                )));
+                return Err(UsageError::FlagValue {
+                    flag: "--pareto".into(),
+                    value: format!("`{p}`"),
+                    problem: "give two metrics, e.g. --pareto acc_wk_max_pp,stress_max_mpa (add :max to one where larger is better)".into(),
+                }
+                .into());
             };
             Mode::Pareto(
                 Key::parse(a, &layout, "--pareto")?,
@@ -165,10 +170,12 @@ pub fn run(
                     continue;
                 };
                 if all.len() >= MAX_SORTED {
-                    return Err(Error::Usage(format!(
-                        "--sort {}: more than {MAX_SORTED} rows match, too many to hold in memory to order; add --top N (kept in memory bounded by N) or narrow --where",
-                        k.column
-                    )));
+                    return Err(UsageError::FlagValue {
+                        flag: "--sort".into(),
+                        value: k.column.clone(),
+                        problem: format!("more than {MAX_SORTED} rows match, too many to hold in memory to order; add --top N (kept in memory bounded by N) or narrow --where"),
+                    }
+                    .into());
                 }
                 all.push(Ranked {
                     rank,

@@ -13,7 +13,7 @@ use super::method::AnalysisMethod;
 use super::read;
 use super::result::{Convergence, DesignInfo, Factor, Failure, GroupInfo, MetricResult, Timing};
 use super::summary::{summarise, Summary, FIX_BELOW};
-use crate::error::Error;
+use crate::error::{Error, FolderError, UsageError};
 use crate::excitation::Scenario;
 use crate::limits::Limit;
 use crate::sweep::analysis::{check_metric, Settings};
@@ -52,12 +52,13 @@ pub struct DirOptions {
 fn manifest(dir: &Path) -> Result<serde_json::Value, Error> {
     let p = dir.join("manifest.json");
     let text = std::fs::read_to_string(&p).map_err(|_| {
-        Error::Usage(format!(
-            "{} has no manifest.json: it is not a sweep results folder (run elevib sweep FILE first)",
-            dir.display()
-        ))
+        Error::from(FolderError::Lacks {
+            dir: dir.display().to_string(),
+            file: "manifest.json",
+            hint: ": it is not a sweep results folder (run elevib sweep FILE first)",
+        })
     })?;
-    serde_json::from_str(&text).map_err(|e| Error::Usage(format!("{}: {e}", p.display())))
+    serde_json::from_str(&text).map_err(|e| Error::damaged(&p, e))
 }
 
 /// The sweep file of `dir`: `--sweep` if given, else the one its manifest names.
@@ -70,10 +71,10 @@ pub fn load_spec(dir: &Path, sweep: Option<&Path>) -> Result<SweepSpec, Error> {
                 .get("sweep_file")
                 .and_then(|v| v.as_str())
                 .ok_or_else(|| {
-                    Error::Usage(format!(
-                        "{}: manifest.json names no sweep_file; pass --sweep FILE",
-                        dir.display()
-                    ))
+                    Error::from(FolderError::Damaged {
+                        file: dir.display().to_string(),
+                        problem: "manifest.json names no sweep_file; pass --sweep FILE".into(),
+                    })
                 })?;
             // Found from the folder too, so the analysis runs from any directory.
             crate::sweep::results::Manifest::read(dir)
@@ -83,11 +84,11 @@ pub fn load_spec(dir: &Path, sweep: Option<&Path>) -> Result<SweepSpec, Error> {
         }
     };
     if !path.exists() {
-        return Err(Error::Usage(format!(
-            "the sweep file {} (named in {}) is not found; pass --sweep FILE with the file that ran",
-            path.display(),
-            dir.join("manifest.json").display()
-        )));
+        return Err(FolderError::SweepFileMissing {
+            file: path.display().to_string(),
+            manifest: dir.join("manifest.json").display().to_string(),
+        }
+        .into());
     }
     // A folder that until_ci grew holds the rows of the doubled design.
     let doublings = m.get("doublings").and_then(|d| d.as_u64()).unwrap_or(0);
@@ -98,26 +99,29 @@ pub fn load_spec(dir: &Path, sweep: Option<&Path>) -> Result<SweepSpec, Error> {
 fn check_folder(dir: &Path, spec: &SweepSpec) -> Result<(), Error> {
     let m = manifest(dir)?;
     if let Some(shard) = m.get("shard").filter(|s| !s.is_null()) {
-        return Err(Error::Usage(format!(
-            "{} holds one shard ({shard}) of the sweep; merge the shards first (elevib merge DIRS --out MERGED) and analyse the merged folder",
-            dir.display()
-        )));
+        return Err(FolderError::OneShard {
+            dir: dir.display().to_string(),
+            shard: shard.to_string(),
+        }
+        .into());
     }
     if m.get("complete").and_then(|c| c.as_bool()) == Some(false) {
-        return Err(Error::Usage(format!(
-            "the sweep in {} is not complete; finish it with elevib sweep FILE --out {} --resume",
-            dir.display(),
-            dir.display()
-        )));
+        return Err(FolderError::Incomplete {
+            dir: dir.display().to_string(),
+        }
+        .into());
     }
     if let Some(keys) = m.get("keys").and_then(|k| k.as_array()) {
         let keys: Vec<&str> = keys.iter().filter_map(|k| k.as_str()).collect();
         if keys != spec.design.keys() {
-            return Err(Error::Usage(format!(
-                "{} was swept over {keys:?} but the sweep file has axes {:?}; pass --sweep with the file that ran",
-                dir.display(),
-                spec.design.keys()
-            )));
+            return Err(FolderError::Unusable {
+                dir: dir.display().to_string(),
+                problem: format!(
+                    "was swept over {keys:?} but the sweep file has axes {:?}; pass --sweep with the file that ran",
+                    spec.design.keys()
+                ),
+            }
+            .into());
         }
     }
     Ok(())
@@ -282,22 +286,29 @@ pub fn analyse_folder(dir: &Path, spec: &SweepSpec, opts: &DirOptions) -> Result
     let settings = settings(spec, opts)?;
     if let Some(sc) = opts.scenario {
         if !spec.scenarios.contains(&sc) {
-            return Err(Error::Usage(format!(
-                "--scenario {}: this sweep ran {}",
-                sc.name(),
-                spec.scenarios
-                    .iter()
-                    .map(|s| s.name())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )));
+            return Err(UsageError::FlagValue {
+                flag: "--scenario".into(),
+                value: sc.name().into(),
+                problem: format!(
+                    "this sweep ran {}",
+                    spec.scenarios
+                        .iter()
+                        .map(|s| s.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            }
+            .into());
         }
     }
     if let Some(t) = opts.fix_below {
         if !(t > 0.0 && t < 1.0) {
-            return Err(Error::Usage(format!(
-                "--fix-below {t}: use a share of the variance in (0, 1), e.g. 0.01"
-            )));
+            return Err(UsageError::FlagValue {
+                flag: "--fix-below".into(),
+                value: t.to_string(),
+                problem: "use a share of the variance in (0, 1), e.g. 0.01".into(),
+            }
+            .into());
         }
     }
     let mut request = Request {
@@ -402,12 +413,15 @@ fn refuse_if_nothing_analysed(
         .iter()
         .find_map(|r| r.analysis.note.clone())
         .unwrap_or_else(|| "no metric has values".into());
-    Err(Error::Usage(format!(
-        "{} is a {} sweep of {} points and no metric could be analysed ({why}); sweep a larger sample for the given-data methods (method = \"lhs\", count = 1000), or run a saltelli or morris sweep for Sobol indices or Morris screening",
-        dir.display(),
-        spec.design.method().name(),
-        spec.design.len()
-    )))
+    Err(FolderError::Unusable {
+        dir: dir.display().to_string(),
+        problem: format!(
+            "is a {} sweep of {} points and no metric could be analysed ({why}); sweep a larger sample for the given-data methods (method = \"lhs\", count = 1000), or run a saltelli or morris sweep for Sobol indices or Morris screening",
+            spec.design.method().name(),
+            spec.design.len()
+        ),
+    }
+    .into())
 }
 
 /// The comparison of the methods per (scenario, metric).
@@ -437,7 +451,8 @@ fn summary_of(results: &[MetricResult], fix_below: f64) -> Summary {
 pub fn write_report(dir: &Path, report: &Report) -> Result<Vec<PathBuf>, Error> {
     std::fs::create_dir_all(dir)
         .map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
-    let json = serde_json::to_string_pretty(report).map_err(|e| Error::Usage(e.to_string()))?;
+    let json = serde_json::to_string_pretty(report)
+        .map_err(|e| Error::serialising("the sensitivity report", e))?;
     let jp = dir.join("sensitivity.json");
     crate::io::write_atomic(&jp, json.as_bytes())?;
     let mp = dir.join("sensitivity.md");
@@ -465,8 +480,7 @@ fn plots_of(dir: &Path) -> Result<Vec<PathBuf>, Error> {
     let jp = dir.join("sensitivity.json");
     let text = std::fs::read_to_string(&jp)
         .map_err(|e| Error::io(format!("reading {}", jp.display()), e))?;
-    let report: Report =
-        serde_json::from_str(&text).map_err(|e| Error::Usage(format!("{}: {e}", jp.display())))?;
+    let report: Report = serde_json::from_str(&text).map_err(|e| Error::damaged(&jp, e))?;
     super::plot::plot_report(dir, &report)
 }
 
