@@ -61,7 +61,7 @@ use std::path::{Path, PathBuf};
 
 use super::design::{Axis, AxisValues, Design, Distribution, Method, Spacing};
 use super::identity::{Identity, Include};
-use crate::error::{Error, UsageError};
+use crate::error::{Error, SimError, UsageError};
 use crate::excitation::Scenario;
 use crate::io::hash::sha256_hex;
 use crate::params::{config, keys, Params};
@@ -165,10 +165,6 @@ const METHOD_KEYS: &[(&str, &[&str])] = &[
 ];
 const BASE_KEYS: &[&str] = &["preset", "config"];
 
-fn usage(msg: String) -> Error {
-    Error::Usage(msg)
-}
-
 fn check_keys(table: &toml::Table, allowed: &[&str], place: &str) -> Result<(), Error> {
     for k in table.keys() {
         if !allowed.contains(&k.as_str()) {
@@ -179,11 +175,12 @@ fn check_keys(table: &toml::Table, allowed: &[&str], place: &str) -> Result<(), 
                 .min_by_key(|a| strsim::levenshtein(a, &probe))
                 .copied()
                 .unwrap_or("");
-            return Err(usage(format!(
-                "unknown key `{}` in {place}; did you mean `{near}`? (valid: {})",
-                keys::shown_key(k),
-                allowed.join(", ")
-            )));
+            return Err(Error::from(UsageError::UnknownKey {
+                place: place.to_string(),
+                key: keys::shown_key(k),
+                near: near.to_string(),
+                valid: allowed.join(", "),
+            }));
         }
     }
     Ok(())
@@ -194,9 +191,12 @@ fn get_f64(t: &toml::Table, key: &str, place: &str) -> Result<Option<f64>, Error
         None => Ok(None),
         Some(toml::Value::Float(x)) => Ok(Some(*x)),
         Some(toml::Value::Integer(i)) => Ok(Some(*i as f64)),
-        Some(other) => Err(usage(format!(
-            "{place}: `{key}` = {other} must be a number"
-        ))),
+        Some(other) => Err(Error::from(UsageError::Value {
+            place: place.to_string(),
+            key: key.to_string(),
+            value: other.to_string(),
+            valid: "must be a number".into(),
+        })),
     }
 }
 
@@ -204,9 +204,12 @@ fn get_str<'a>(t: &'a toml::Table, key: &str, place: &str) -> Result<Option<&'a 
     match t.get(key) {
         None => Ok(None),
         Some(toml::Value::String(s)) => Ok(Some(s)),
-        Some(other) => Err(usage(format!(
-            "{place}: `{key}` = {other} must be a string"
-        ))),
+        Some(other) => Err(Error::from(UsageError::Value {
+            place: place.to_string(),
+            key: key.to_string(),
+            value: other.to_string(),
+            valid: "must be a string".into(),
+        })),
     }
 }
 
@@ -214,18 +217,21 @@ fn get_count(t: &toml::Table, key: &str, place: &str) -> Result<Option<u64>, Err
     match t.get(key) {
         None => Ok(None),
         Some(toml::Value::Integer(i)) if *i >= 0 => Ok(Some(*i as u64)),
-        Some(other) => Err(usage(format!(
-            "{place}: `{key}` = {other} must be a non-negative integer"
-        ))),
+        Some(other) => Err(Error::from(UsageError::Value {
+            place: place.to_string(),
+            key: key.to_string(),
+            value: other.to_string(),
+            valid: "must be a non-negative integer".into(),
+        })),
     }
 }
 
 fn parse_scenario(name: &str) -> Result<Scenario, Error> {
     Scenario::parse(name).ok_or_else(|| {
-        usage(format!(
-            "unknown scenario `{name}`; valid: {}",
-            Scenario::NAMES.join(", ")
-        ))
+        Error::from(SimError::UnknownScenario {
+            name: name.to_string(),
+            valid: Scenario::NAMES.join(", "),
+        })
     })
 }
 
@@ -233,9 +239,12 @@ fn get_bool(t: &toml::Table, key: &str, place: &str) -> Result<Option<bool>, Err
     match t.get(key) {
         None => Ok(None),
         Some(toml::Value::Boolean(b)) => Ok(Some(*b)),
-        Some(other) => Err(usage(format!(
-            "{place}: `{key}` = {other} must be true or false"
-        ))),
+        Some(other) => Err(Error::from(UsageError::Value {
+            place: place.to_string(),
+            key: key.to_string(),
+            value: other.to_string(),
+            valid: "must be true or false".into(),
+        })),
     }
 }
 
@@ -253,18 +262,24 @@ fn parse_dist(t: &toml::Table, place: &str, dist: &str) -> Result<Distribution, 
     let allowed = dist_keys(dist);
     for k in t.keys() {
         if !["key", "dist", "group"].contains(&k.as_str()) && !allowed.contains(&k.as_str()) {
-            return Err(usage(format!(
-                "{place}: `{k}` does not apply to dist = \"{dist}\", which takes {}",
-                allowed.join(", ")
-            )));
+            return Err(Error::from(UsageError::File {
+                place: place.to_string(),
+                problem: format!(
+                    "`{k}` does not apply to dist = \"{dist}\", which takes {}",
+                    allowed.join(", ")
+                ),
+            }));
         }
     }
     let need = |k: &str| -> Result<f64, Error> {
         get_f64(t, k, place)?.ok_or_else(|| {
-            usage(format!(
-                "{place}: dist = \"{dist}\" needs `{k}` (it takes {})",
-                allowed.join(", ")
-            ))
+            Error::from(UsageError::File {
+                place: place.to_string(),
+                problem: format!(
+                    "dist = \"{dist}\" needs `{k}` (it takes {})",
+                    allowed.join(", ")
+                ),
+            })
         })
     };
     let (min, max) = (get_f64(t, "min", place)?, get_f64(t, "max", place)?);
@@ -293,35 +308,42 @@ fn parse_axis(t: &toml::Table, index: usize, method: &Method) -> Result<Axis, Er
     let place = format!("[[axis]] #{}", index + 1);
     check_keys(t, AXIS_KEYS, &place)?;
     let key = get_str(t, "key", &place)?.ok_or_else(|| {
-        usage(format!(
-            "{place} needs `key`, a parameter name such as car.load"
-        ))
+        Error::from(UsageError::Needs {
+            flag: place.to_string(),
+            needs: "needs `key`, a parameter name such as car.load".into(),
+        })
     })?;
     let spec = keys::lookup(key)?;
     if !spec.is_numeric() {
-        return Err(usage(format!(
-            "{place}: `{key}` is not numeric ({}); put it in [set] instead",
-            spec.valid_text()
-        )));
+        return Err(Error::from(UsageError::File {
+            place: place.to_string(),
+            problem: format!(
+                "`{key}` is not numeric ({}); put it in [set] instead",
+                spec.valid_text()
+            ),
+        }));
     }
     let place = format!("axis `{key}`");
     let grid = matches!(method, Method::Grid);
     let dist = get_str(t, "dist", &place)?;
     if let Some(d) = dist.filter(|d| *d != "uniform") {
         if !["normal", "lognormal", "triangular"].contains(&d) {
-            return Err(usage(format!(
-                "{place}: dist `{d}` is not valid; use \"uniform\" (default), \"normal\", \"lognormal\" or \"triangular\""
-            )));
+            return Err(Error::from(UsageError::File {
+ place: place.to_string(),
+ problem: format!("dist `{d}` is not valid; use \"uniform\" (default), \"normal\", \"lognormal\" or \"triangular\""),
+ }));
         }
         if t.contains_key("values") {
-            return Err(usage(format!(
-                "{place}: give either `values` or a `dist`, not both"
-            )));
+            return Err(Error::from(UsageError::File {
+                place: place.to_string(),
+                problem: "give either `values` or a `dist`, not both".into(),
+            }));
         }
         if grid {
-            return Err(usage(format!(
-                "{place}: dist = \"{d}\" applies to sampled designs (lhs, sobol, saltelli, morris); a grid takes `values` or `min`/`max`/`steps`"
-            )));
+            return Err(Error::from(UsageError::File {
+ place: place.to_string(),
+ problem: format!("dist = \"{d}\" applies to sampled designs (lhs, sobol, saltelli, morris); a grid takes `values` or `min`/`max`/`steps`"),
+ }));
         }
         return Ok(Axis {
             key: key.to_string(),
@@ -330,46 +352,63 @@ fn parse_axis(t: &toml::Table, index: usize, method: &Method) -> Result<Axis, Er
     }
     for k in ["mean", "sd", "median", "sigma", "mode"] {
         if t.contains_key(k) {
-            return Err(usage(format!(
-                "{place}: `{k}` belongs to a distribution; add dist = \"normal\", \"lognormal\" or \"triangular\""
-            )));
+            return Err(Error::from(UsageError::File {
+ place: place.to_string(),
+ problem: format!("`{k}` belongs to a distribution; add dist = \"normal\", \"lognormal\" or \"triangular\""),
+ }));
         }
     }
     let values = if let Some(v) = t.get("values") {
         if t.contains_key("min") || t.contains_key("max") || t.contains_key("steps") {
-            return Err(usage(format!(
-                "{place}: give either `values` or `min`/`max`/`steps`, not both"
-            )));
+            return Err(Error::from(UsageError::File {
+                place: place.to_string(),
+                problem: "give either `values` or `min`/`max`/`steps`, not both".into(),
+            }));
         }
-        let arr = v
-            .as_array()
-            .ok_or_else(|| usage(format!("{place}: `values` must be an array of numbers")))?;
+        let arr = v.as_array().ok_or_else(|| {
+            Error::from(UsageError::File {
+                place: place.to_string(),
+                problem: "`values` must be an array of numbers".into(),
+            })
+        })?;
         let list = arr
             .iter()
             .map(|x| match x {
                 toml::Value::Float(f) => Ok(*f),
                 toml::Value::Integer(i) => Ok(*i as f64),
-                other => Err(usage(format!("{place}: value {other} is not a number"))),
+                other => Err(Error::from(UsageError::File {
+                    place: place.to_string(),
+                    problem: format!("value {other} is not a number"),
+                })),
             })
             .collect::<Result<Vec<f64>, Error>>()?;
         AxisValues::List(list)
     } else {
-        let min = get_f64(t, "min", &place)?
-            .ok_or_else(|| usage(format!("{place} needs `values` or `min` and `max`")))?;
-        let max = get_f64(t, "max", &place)?
-            .ok_or_else(|| usage(format!("{place} needs `max` with `min`")))?;
+        let min = get_f64(t, "min", &place)?.ok_or_else(|| {
+            Error::from(UsageError::Needs {
+                flag: place.to_string(),
+                needs: "needs `values` or `min` and `max`".into(),
+            })
+        })?;
+        let max = get_f64(t, "max", &place)?.ok_or_else(|| {
+            Error::from(UsageError::Needs {
+                flag: place.to_string(),
+                needs: "needs `max` with `min`".into(),
+            })
+        })?;
         let steps = get_count(t, "steps", &place)?;
         let steps = match (grid, steps) {
             (true, None) => {
-                return Err(usage(format!(
-                    "{place}: a grid range needs `steps`, the number of values from min to max (>= 2), or give `values = [...]`"
-                )))
+                return Err(Error::from(UsageError::File {
+ place: place.to_string(),
+ problem: "a grid range needs `steps`, the number of values from min to max (>= 2), or give `values = [...]`".into(),
+ }))
             }
             (false, Some(_)) => {
-                return Err(usage(format!(
-                    "{place}: `steps` applies to grid designs only; method = \"{}\" samples [min, max] continuously, so remove `steps`",
-                    method.name()
-                )))
+                return Err(Error::from(UsageError::File {
+ place: place.to_string(),
+ problem: format!("`steps` applies to grid designs only; method = \"{}\" samples [min, max] continuously, so remove `steps`", method.name()),
+ }))
             }
             (_, steps) => steps.unwrap_or(0) as usize,
         };
@@ -377,9 +416,10 @@ fn parse_axis(t: &toml::Table, index: usize, method: &Method) -> Result<Axis, Er
             None | Some("linear") => Spacing::Linear,
             Some("log") => Spacing::Log,
             Some(other) => {
-                return Err(usage(format!(
-                    "{place}: spacing `{other}` is not valid; use \"linear\" or \"log\""
-                )))
+                return Err(Error::from(UsageError::File {
+                    place: place.to_string(),
+                    problem: format!("spacing `{other}` is not valid; use \"linear\" or \"log\""),
+                }))
             }
         };
         AxisValues::Range {
@@ -401,14 +441,17 @@ fn parse_method(t: &toml::Table) -> Result<Method, Error> {
     check_keys(t, DESIGN_KEYS, place)?;
     let name = get_str(t, "method", place)?.unwrap_or("grid");
     if !METHODS.contains(&name) {
-        return Err(usage(format!(
-            "{place}: method `{name}` is not valid; use {}",
-            METHODS
-                .iter()
-                .map(|m| format!("\"{m}\""))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )));
+        return Err(Error::from(UsageError::File {
+            place: place.to_string(),
+            problem: format!(
+                "method `{name}` is not valid; use {}",
+                METHODS
+                    .iter()
+                    .map(|m| format!("\"{m}\""))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }));
     }
     for (key, methods) in METHOD_KEYS {
         if t.contains_key(*key) && !methods.contains(&name) {
@@ -417,14 +460,17 @@ fn parse_method(t: &toml::Table) -> Result<Method, Error> {
             } else {
                 String::new()
             };
-            return Err(usage(format!(
-                "{place}: `{key}` applies to method = {} only, not {name}{what}",
-                methods
-                    .iter()
-                    .map(|m| format!("\"{m}\""))
-                    .collect::<Vec<_>>()
-                    .join(" / ")
-            )));
+            return Err(Error::from(UsageError::File {
+                place: place.to_string(),
+                problem: format!(
+                    "`{key}` applies to method = {} only, not {name}{what}",
+                    methods
+                        .iter()
+                        .map(|m| format!("\"{m}\""))
+                        .collect::<Vec<_>>()
+                        .join(" / ")
+                ),
+            }));
         }
     }
     let seed = get_count(t, "seed", place)?.unwrap_or(0);
@@ -432,9 +478,10 @@ fn parse_method(t: &toml::Table) -> Result<Method, Error> {
         get_count(t, key, place)?
             .map(|v| usize::try_from(v).unwrap_or(usize::MAX))
             .ok_or_else(|| {
-                usage(format!(
-                    "{place}: method = \"{name}\" needs `{key}`, {what}"
-                ))
+                Error::from(UsageError::File {
+                    place: place.to_string(),
+                    problem: format!("method = \"{name}\" needs `{key}`, {what}"),
+                })
             })
     };
     Ok(match name {
@@ -498,12 +545,14 @@ fn parse_until(t: &toml::Table) -> Result<Option<Until>, Error> {
     let budget = get_count(t, "until_budget", place)?;
     match (ci, budget) {
         (None, None) => Ok(None),
-        (None, Some(b)) => Err(usage(format!(
-            "{place}: until_budget = {b} limits how far until_ci grows the design; add until_ci = W, the widest interval to stop at (e.g. 0.05)"
-        ))),
-        (Some(w), _) if !(w > 0.0 && w < 2.0) => Err(usage(format!(
-            "{place}: until_ci = {w} is not valid; give the widest interval of an index to stop at, in (0, 2), e.g. 0.05"
-        ))),
+        (None, Some(b)) => Err(Error::from(UsageError::File {
+ place: place.to_string(),
+ problem: format!("until_budget = {b} limits how far until_ci grows the design; add until_ci = W, the widest interval to stop at (e.g. 0.05)"),
+ })),
+        (Some(w), _) if !(w > 0.0 && w < 2.0) => Err(Error::from(UsageError::File {
+ place: place.to_string(),
+ problem: format!("until_ci = {w} is not valid; give the widest interval of an index to stop at, in (0, 2), e.g. 0.05"),
+ })),
         (Some(ci), budget) => Ok(Some(Until { ci, budget })),
     }
 }
@@ -520,15 +569,16 @@ fn parse_groups(
         let g = get_str(t, "group", &place)?;
         if let Some(g) = g {
             if !matches!(method, Method::Saltelli { .. } | Method::Morris { .. }) {
-                return Err(usage(format!(
-                    "{place}: `group` applies to method = \"saltelli\" (grouped Sobol indices) or \"morris\" (grouped screening), not {}; remove it or change the method",
-                    method.name()
-                )));
+                return Err(Error::from(UsageError::File {
+ place: place.to_string(),
+ problem: format!("`group` applies to method = \"saltelli\" (grouped Sobol indices) or \"morris\" (grouped screening), not {}; remove it or change the method", method.name()),
+ }));
             }
             if g.trim().is_empty() {
-                return Err(usage(format!(
-                    "{place}: group = \"\" names no group; give the group's name, or leave `group` out for an axis of its own"
-                )));
+                return Err(Error::from(UsageError::File {
+ place: place.to_string(),
+ problem: "group = \"\" names no group; give the group's name, or leave `group` out for an axis of its own".into(),
+ }));
             }
         }
         labels.push(g.map(str::to_string));
@@ -544,9 +594,10 @@ fn parse_sensitivity(t: &toml::Table) -> Result<super::analysis::Settings, Error
     let mut s = super::analysis::Settings::default();
     if let Some(v) = t.get("metrics") {
         let arr = v.as_array().ok_or_else(|| {
-            usage(format!(
-                "{place}: `metrics` must be an array of metric names"
-            ))
+            Error::from(UsageError::File {
+                place: place.to_string(),
+                problem: "`metrics` must be an array of metric names".into(),
+            })
         })?;
         s.metrics = arr
             .iter()
@@ -554,7 +605,10 @@ fn parse_sensitivity(t: &toml::Table) -> Result<super::analysis::Settings, Error
                 toml::Value::String(name) => {
                     super::analysis::check_metric(name).map(|c| c.name.to_string())
                 }
-                other => Err(usage(format!("{place}: metric {other} must be a string"))),
+                other => Err(Error::from(UsageError::File {
+                    place: place.to_string(),
+                    problem: format!("metric {other} must be a string"),
+                })),
             })
             .collect::<Result<_, _>>()?;
     }
@@ -597,9 +651,12 @@ impl SweepSpec {
         let mut base = Params::paper();
         let mut includes = Vec::new();
         if let Some(b) = table.get("base") {
-            let b = b
-                .as_table()
-                .ok_or_else(|| usage(format!("{origin}: [base] must be a table")))?;
+            let b = b.as_table().ok_or_else(|| {
+                Error::from(UsageError::File {
+                    place: origin.to_string(),
+                    problem: "[base] must be a table".into(),
+                })
+            })?;
             check_keys(b, BASE_KEYS, "[base]")?;
             if let Some(preset) = get_str(b, "preset", "[base]")? {
                 base = Params::preset(preset)?;
@@ -616,43 +673,59 @@ impl SweepSpec {
         }
         if let Some(s) = table.get("set") {
             let s = s.as_table().ok_or_else(|| {
-                usage(format!("{origin}: [set] must be a table of parameter keys"))
+                Error::from(UsageError::File {
+                    place: origin.to_string(),
+                    problem: "[set] must be a table of parameter keys".into(),
+                })
             })?;
             config::apply_table(&mut base, s, &[])?;
         }
 
         let scenarios = match (table.get("scenario"), table.get("scenarios")) {
             (Some(_), Some(_)) => {
-                return Err(usage(format!(
-                    "{origin}: give `scenario` or `scenarios`, not both"
-                )))
+                return Err(Error::from(UsageError::File {
+                    place: origin.to_string(),
+                    problem: "give `scenario` or `scenarios`, not both".into(),
+                }))
             }
             (Some(toml::Value::String(s)), None) => vec![parse_scenario(s)?],
             (None, Some(toml::Value::Array(a))) if !a.is_empty() => a
                 .iter()
                 .map(|v| match v {
                     toml::Value::String(s) => parse_scenario(s),
-                    other => Err(usage(format!(
-                        "{origin}: scenario {other} must be a string"
-                    ))),
+                    other => Err(Error::from(UsageError::File {
+                        place: origin.to_string(),
+                        problem: format!("scenario {other} must be a string"),
+                    })),
                 })
                 .collect::<Result<Vec<_>, _>>()?,
             (None, None) => {
-                return Err(usage(format!(
-                    "{origin}: no scenario; add e.g. scenario = \"eccentric\" (valid: {})",
-                    Scenario::NAMES.join(", ")
-                )))
+                return Err(Error::from(UsageError::File {
+                    place: origin.to_string(),
+                    problem: format!(
+                        "no scenario; add e.g. scenario = \"eccentric\" (valid: {})",
+                        Scenario::NAMES.join(", ")
+                    ),
+                }))
             }
             _ => {
-                return Err(usage(format!(
-                "{origin}: `scenario` must be a string, `scenarios` a non-empty array of strings"
-            )))
+                return Err(Error::from(UsageError::File {
+                    place: origin.to_string(),
+                    problem:
+                        "`scenario` must be a string, `scenarios` a non-empty array of strings"
+                            .into(),
+                }))
             }
         };
         let design_t = match table.get("design") {
             None => toml::Table::new(),
             Some(toml::Value::Table(t)) => t.clone(),
-            Some(_) => return Err(usage(format!("{origin}: [design] must be a table"))),
+            Some(_) => {
+                return Err(Error::from(UsageError::File {
+                    place: origin.to_string(),
+                    problem: "[design] must be a table".into(),
+                }))
+            }
         };
         let method = parse_method(&design_t)?;
         let until = parse_until(&design_t)?;
@@ -662,11 +735,20 @@ impl SweepSpec {
                 .iter()
                 .enumerate()
                 .map(|(i, v)| {
-                    v.as_table()
-                        .ok_or_else(|| usage(format!("[[axis]] #{} must be a table", i + 1)))
+                    v.as_table().ok_or_else(|| {
+                        Error::from(UsageError::Needs {
+                            flag: format!("[[axis]] #{}", i + 1),
+                            needs: "must be a table".into(),
+                        })
+                    })
                 })
                 .collect::<Result<Vec<_>, _>>()?,
-            Some(_) => return Err(usage(format!("{origin}: use [[axis]] tables for the axes"))),
+            Some(_) => {
+                return Err(Error::from(UsageError::File {
+                    place: origin.to_string(),
+                    problem: "use [[axis]] tables for the axes".into(),
+                }))
+            }
         };
         let axes = tables
             .iter()
@@ -674,34 +756,52 @@ impl SweepSpec {
             .map(|(i, t)| parse_axis(t, i, &method))
             .collect::<Result<Vec<_>, _>>()?;
         let groups = parse_groups(&tables, &axes, &method)?;
-        let design = Design::with_groups(axes, method, groups)
-            .map_err(|e| usage(format!("{origin}: {e}")))?;
+        let design = Design::with_groups(axes, method, groups).map_err(|e| {
+            Error::from(UsageError::File {
+                place: origin.to_string(),
+                problem: format!("{e}"),
+            })
+        })?;
         check_spans(&design, &origin)?;
         // Any sweep can be analysed (the given-data methods take any sample).
         let analysis = match table.get("sensitivity") {
             None => super::analysis::Settings::default(),
             Some(toml::Value::Table(t)) => parse_sensitivity(t)?,
-            Some(_) => return Err(usage(format!("{origin}: [sensitivity] must be a table"))),
+            Some(_) => {
+                return Err(Error::from(UsageError::File {
+                    place: origin.to_string(),
+                    problem: "[sensitivity] must be a table".into(),
+                }))
+            }
         };
         let limits = match table.get("limits") {
             None => Vec::new(),
             Some(toml::Value::Table(t)) => crate::decisions::parse_limits_table(t, &origin)?,
             Some(_) => {
-                return Err(usage(format!(
-                    "{origin}: [limits] must be a table, e.g. acc_wk_max_pp = {{ max = 0.25 }}"
-                )))
+                return Err(Error::from(UsageError::File {
+                    place: origin.to_string(),
+                    problem: "[limits] must be a table, e.g. acc_wk_max_pp = {{ max = 0.25 }}"
+                        .into(),
+                }))
             }
         };
         let objective = match table.get("objective") {
             None => None,
-            Some(toml::Value::String(s)) => Some(
-                crate::decisions::Objective::parse(s)
-                    .map_err(|e| usage(format!("{origin}: {e}")))?,
-            ),
+            Some(toml::Value::String(s)) => {
+                Some(crate::decisions::Objective::parse(s).map_err(|e| {
+                    Error::from(UsageError::File {
+                        place: origin.to_string(),
+                        problem: format!("{e}"),
+                    })
+                })?)
+            }
             Some(other) => {
-                return Err(usage(format!(
-                    "{origin}: objective = {other} must be a string, e.g. \"min stress_max_mpa\""
-                )))
+                return Err(Error::from(UsageError::File {
+                    place: origin.to_string(),
+                    problem: format!(
+                        "objective = {other} must be a string, e.g. \"min stress_max_mpa\""
+                    ),
+                }))
             }
         };
         let identity = Identity::new(hash.clone(), includes, &base);
@@ -748,12 +848,20 @@ impl SweepSpec {
                 .design
                 .doubled()
                 .ok_or_else(|| {
-                    usage(format!(
-                        "a {} design does not grow keeping its rows; until_ci takes method = \"saltelli\", \"fast\" or \"finite_diff\"",
-                        spec.design.method().name()
-                    ))
+                    Error::from(UsageError::File {
+                        place: spec.source.display().to_string(),
+                        problem: format!(
+                            "a {} design does not grow keeping its rows; until_ci takes method = \"saltelli\", \"fast\" or \"finite_diff\"",
+                            spec.design.method().name()
+                        ),
+                    })
                 })?
-                .map_err(|e| usage(format!("{}: doubling the design: {e}", spec.source.display())))?;
+                .map_err(|e| {
+                    Error::from(UsageError::File {
+                        place: spec.source.display().to_string(),
+                        problem: format!("doubling the design: {e}"),
+                    })
+                })?;
             spec.doublings += 1;
         }
         Ok(spec)
@@ -815,7 +923,8 @@ fn check_name(name: &str, origin: &str) -> Result<(), Error> {
     }
     let shown: String = name.chars().take(40).collect();
     let more = if name.chars().count() > 40 { "..." } else { "" };
-    Err(usage(format!(
-        "{origin}: name `{shown}{more}` must start with a letter or digit and hold only letters, digits, '-', '_' or '.', at most 100 characters (it names the results folder results/<name>)"
-    )))
+    Err(Error::from(UsageError::File {
+ place: origin.to_string(),
+ problem: format!("name `{shown}{more}` must start with a letter or digit and hold only letters, digits, '-', '_' or '.', at most 100 characters (it names the results folder results/<name>)"),
+ }))
 }
