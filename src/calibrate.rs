@@ -16,11 +16,38 @@ use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::error::Error;
+use crate::error::{shown, Error};
 use crate::modal::{self, Solver};
 use crate::model::Model;
 use crate::params::keys::{lookup, Access};
 use crate::params::Params;
+
+/// Why a calibration cannot run as asked: each names the unknown or target at fault.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CalibrationError {
+    #[error("malformed unknown `{}`: expected key=min:max, e.g. hoistway.travel=20:200", shown(.text))]
+    Malformed { text: String },
+    #[error("the model has {modes} elastic modes, fewer than the {targets} targets")]
+    FewModes { modes: usize, targets: usize },
+    #[error("calibration needs at least one unknown and one target frequency")]
+    Nothing,
+    #[error("target frequency {hz} must be a finite number > 0 Hz")]
+    Target { hz: f64 },
+    #[error("`{key}` cannot be calibrated: only real-valued keys can (it is {valid})")]
+    NotReal { key: String, valid: String },
+    #[error("bounds of `{key}`: need finite min < max, got {min:e}..{max:e}")]
+    Bounds { key: String, min: f64, max: f64 },
+    #[error("`{key}` is listed twice")]
+    Twice { key: String },
+    #[error("calibration: the model rejected every start point; check the bounds (e.g. hoistway.position <= hoistway.travel)")]
+    NoStart,
+}
+
+impl From<CalibrationError> for Error {
+    fn from(e: CalibrationError) -> Error {
+        Error::Input(Box::new(e))
+    }
+}
 
 /// One parameter to fit, by registry key, within [min, max].
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -42,10 +69,9 @@ impl Unknown {
     /// Parses `key=min:max` (the CLI form).
     pub fn parse(text: &str) -> Result<Unknown, Error> {
         let bad = || {
-            Error::Usage(format!(
-                "malformed unknown `{}`: expected key=min:max, e.g. hoistway.travel=20:200",
-                crate::error::shown(text)
-            ))
+            Error::from(CalibrationError::Malformed {
+                text: text.to_string(),
+            })
         };
         let (key, range) = text.split_once('=').ok_or_else(bad)?;
         let (lo, hi) = range.split_once(':').ok_or_else(bad)?;
@@ -156,11 +182,11 @@ impl Problem<'_> {
         let model = Model::new(&q)?;
         let f = modal::solve(&model, Solver::Jacobi)?.frequencies_hz();
         if f.len() < self.targets.len() {
-            return Err(Error::Usage(format!(
-                "the model has {} elastic modes, fewer than the {} targets",
-                f.len(),
-                self.targets.len()
-            )));
+            return Err(CalibrationError::FewModes {
+                modes: f.len(),
+                targets: self.targets.len(),
+            }
+            .into());
         }
         Ok(f)
     }
@@ -336,34 +362,32 @@ pub fn calibrate_with(
     opts: &CalibrationOptions,
 ) -> Result<Calibration, Error> {
     if unknowns.is_empty() || targets_hz.is_empty() {
-        return Err(Error::Usage(
-            "calibration needs at least one unknown and one target frequency".into(),
-        ));
+        return Err(CalibrationError::Nothing.into());
     }
     for t in targets_hz {
         if !(t.is_finite() && *t > 0.0) {
-            return Err(Error::Usage(format!(
-                "target frequency {t} must be a finite number > 0 Hz"
-            )));
+            return Err(CalibrationError::Target { hz: *t }.into());
         }
     }
     for (i, u) in unknowns.iter().enumerate() {
         let spec = lookup(&u.key)?;
         if !matches!(spec.access, Access::Real { .. }) {
-            return Err(Error::Usage(format!(
-                "`{}` cannot be calibrated: only real-valued keys can (it is {})",
-                u.key,
-                spec.valid_text()
-            )));
+            return Err(CalibrationError::NotReal {
+                key: u.key.clone(),
+                valid: spec.valid_text(),
+            }
+            .into());
         }
         if !(u.min.is_finite() && u.max.is_finite() && u.min < u.max) {
-            return Err(Error::Usage(format!(
-                "bounds of `{}`: need finite min < max, got {:e}..{:e}",
-                u.key, u.min, u.max
-            )));
+            return Err(CalibrationError::Bounds {
+                key: u.key.clone(),
+                min: u.min,
+                max: u.max,
+            }
+            .into());
         }
         if unknowns[..i].iter().any(|o| o.key == u.key) {
-            return Err(Error::Usage(format!("`{}` is listed twice", u.key)));
+            return Err(CalibrationError::Twice { key: u.key.clone() }.into());
         }
         // Both bounds must be acceptable to the key itself.
         let mut q = *base;
@@ -386,9 +410,7 @@ pub fn calibrate_with(
         .collect();
     results.sort_by(|a, b| a.2.total_cmp(&b.2));
     let Some(best) = results.first().cloned() else {
-        return Err(Error::Usage(
-            "calibration: the model rejected every start point; check the bounds (e.g. hoistway.position <= hoistway.travel)".into(),
-        ));
+        return Err(CalibrationError::NoStart.into());
     };
     let (_, u_best, cost, _) = best;
     let in_units = |u: &[f64]| -> Vec<f64> {

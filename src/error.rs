@@ -238,10 +238,11 @@ pub enum UsageError {
         near: String,
         valid: String,
     },
-    /// An argument of a library call, or a combination of a run's settings, that the
-    /// call cannot use: which call and what is wrong, naming the value.
-    #[error("{call}: {problem}")]
-    Argument { call: String, problem: String },
+    /// An input that cannot be used as given (an argument of a library call, an output
+    /// an estimator refused, a method and a design that do not go together): which, and
+    /// what is wrong, naming the value.
+    #[error("{what}: {problem}")]
+    Argument { what: String, problem: String },
 }
 
 fn near_text(near: &Option<String>) -> String {

@@ -8,7 +8,7 @@ use super::method::AnalysisMethod;
 use super::samples::Samples;
 use super::tables::{self, design_values, Output};
 use super::{morris, sobol};
-use crate::error::Error;
+use crate::error::{Error, UsageError};
 use crate::limits::Limit;
 use crate::sweep::analysis::Settings;
 use crate::sweep::design::Design;
@@ -46,9 +46,7 @@ impl Request {
             m.push(AnalysisMethod::Rsa);
         }
         if m.contains(&AnalysisMethod::Rsa) && self.limits.is_empty() {
-            return Err(Error::Usage(
-                "--method rsa splits the rows by a limit: add --limit \"METRIC<=VALUE\" (or >=), e.g. --limit \"acc_wk_max_pp<=0.25\"".into(),
-            ));
+            return Err(Error::from(UsageError::Needs { flag: "--method rsa".into(), needs: "splits the rows by a limit: add --limit \"METRIC<=VALUE\" (or >=), e.g. --limit \"acc_wk_max_pp<=0.25\"".into() }));
         }
         Ok(m)
     }
@@ -83,10 +81,13 @@ pub fn analyse_request(
     settings.validate()?;
     let expected = usize::try_from(design.len()).unwrap_or(usize::MAX);
     if samples.failed.len() != expected {
-        return Err(Error::Usage(format!(
-            "the samples hold {} points but the design has {expected}",
-            samples.failed.len()
-        )));
+        return Err(Error::from(UsageError::Argument {
+            what: "analyse".into(),
+            problem: format!(
+                "the samples hold {} points but the design has {expected}",
+                samples.failed.len()
+            ),
+        }));
     }
     let methods = request.methods_for(design)?;
     let needs_values = methods.iter().any(|m| m.needs_design().is_none());
@@ -128,10 +129,11 @@ pub fn analyse_request(
         .iter()
         .find(|l| !samples.names.contains(&l.metric))
     {
-        return Err(Error::Usage(format!(
-            "--limit \"{limit}\": {} is not among the columns read",
-            limit.metric
-        )));
+        return Err(Error::from(UsageError::FlagValue {
+            flag: "--limit".into(),
+            value: format!("\"{limit}\""),
+            problem: format!("{} is not among the columns read", limit.metric),
+        }));
     }
     Ok(out)
 }

@@ -108,7 +108,7 @@ pub fn bootstrap(
             second_order,
         },
     )
-    .map_err(|e| Error::Usage(e.to_string()))?;
+    .map_err(|e| Error::Input(Box::new(e)))?;
     let samples = evaluate(&design, &["g"], |x| Ok(vec![g_function(&G_A, x)]));
     let settings = Settings {
         bootstrap: resamples,

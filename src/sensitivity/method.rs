@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::Error;
+use crate::error::{Error, UsageError};
 use crate::sweep::design::Method;
 
 /// One sensitivity method.
@@ -79,10 +79,14 @@ impl AnalysisMethod {
             .find(|m| m.name() == want || (want == "rbd_fast" && *m == AnalysisMethod::RbdFast))
             .ok_or_else(|| {
                 let shown: String = name.chars().take(40).collect();
-                Error::Usage(format!(
-                    "--method {shown}: not a sensitivity method; valid: {}",
-                    AnalysisMethod::ALL.map(|m| m.name()).join(", ")
-                ))
+                Error::from(UsageError::FlagValue {
+                    flag: "--method".into(),
+                    value: shown,
+                    problem: format!(
+                        "not a sensitivity method; valid: {}",
+                        AnalysisMethod::ALL.map(|m| m.name()).join(", ")
+                    ),
+                })
             })
     }
 
@@ -159,12 +163,7 @@ impl AnalysisMethod {
             .map(|m| m.name())
             .collect::<Vec<_>>()
             .join(", ");
-        Err(Error::Usage(format!(
-            "--method {}: needs the rows of a {need} design, but this sweep is a {} design; run a {need} sweep ([design] {how}) or analyse this one with {} (the given-data methods rbd-fast, delta, pawn and hdmr take any sample)",
-            self.name(),
-            method.name(),
-            if given.is_empty() { "rbd-fast".into() } else { given }
-        )))
+        Err(Error::from(UsageError::FlagValue { flag: "--method".into(), value: self.name().into(), problem: format!("needs the rows of a {need} design, but this sweep is a {} design; run a {need} sweep ([design] {how}) or analyse this one with {} (the given-data methods rbd-fast, delta, pawn and hdmr take any sample)", method.name(), if given.is_empty() { "rbd-fast".into() } else { given }) }))
     }
 }
 

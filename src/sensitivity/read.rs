@@ -24,7 +24,7 @@ pub struct ReadStats {
 }
 
 fn bad(path: &Path, msg: impl std::fmt::Display) -> Error {
-    Error::Usage(format!("{}: {msg}", path.display()))
+    Error::damaged(path, msg)
 }
 
 /// Reads `path` (a `variants.csv` of `spec`) into one [`Samples`] per scenario of the

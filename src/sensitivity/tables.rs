@@ -16,7 +16,7 @@ use super::indices::{
 };
 use super::method::AnalysisMethod;
 use super::samples::Samples;
-use crate::error::Error;
+use crate::error::{Error, UsageError};
 use crate::limits::Limit;
 use crate::sweep::analysis::Settings;
 use crate::sweep::design::Design;
@@ -158,7 +158,10 @@ pub fn analyse(
         AnalysisMethod::Fast => {
             let Some(plan) = out.design.fast_plan() else {
                 method.check_design(out.design.method())?;
-                return Err(Error::Usage("fast: not an eFAST design".into()));
+                return Err(Error::from(UsageError::Argument {
+                    what: "fast".into(),
+                    problem: "not an eFAST design".into(),
+                }));
             };
             let curves = plan.resamples * k;
             ex.units = curves;
@@ -179,7 +182,10 @@ pub fn analyse(
         AnalysisMethod::Dgsm => {
             let Some((count, per, _)) = out.design.finite_diff_shape() else {
                 method.check_design(out.design.method())?;
-                return Err(Error::Usage("dgsm: not a finite_diff design".into()));
+                return Err(Error::from(UsageError::Argument {
+                    what: "dgsm".into(),
+                    problem: "not a finite_diff design".into(),
+                }));
             };
             let count = count as usize;
             ex.units = count;
@@ -207,7 +213,10 @@ pub fn analyse(
         AnalysisMethod::Ff => {
             let Some(plan) = out.design.ff_plan() else {
                 method.check_design(out.design.method())?;
-                return Err(Error::Usage("ff: not a fractional-factorial design".into()));
+                return Err(Error::from(UsageError::Argument {
+                    what: "ff".into(),
+                    problem: "not a fractional-factorial design".into(),
+                }));
             };
             ex.units = plan.rows();
             let bad = (0..plan.rows())
@@ -255,10 +264,10 @@ pub fn analyse(
                 .map(|t| (named(t, &names, k), used))
         }
         AnalysisMethod::Sobol | AnalysisMethod::Morris | AnalysisMethod::Rsa => {
-            return Err(Error::Usage(format!(
-                "{}: not a table method",
-                method.name()
-            )))
+            return Err(Error::from(UsageError::Argument {
+                what: method.name().into(),
+                problem: "not a table method".into(),
+            }))
         }
     };
     finish(out.name, method, ex, result, strict)
@@ -283,7 +292,10 @@ fn finish(
     match result {
         Ok((t, _)) => a.indices = Indices::of_table(method, t),
         Err(e) if strict => {
-            return Err(Error::Usage(format!("{name}: {e}{}", exclusion_hint(&ex))))
+            return Err(Error::from(UsageError::Argument {
+                what: name.to_string(),
+                problem: format!("{e}{}", exclusion_hint(&ex)),
+            }))
         }
         Err(e) => a.note = Some(e.to_string()),
     }
@@ -330,10 +342,11 @@ pub fn regional(out: &Output, limit: &Limit, settings: &Settings) -> Result<Outp
     let r = match result {
         Ok(r) => r,
         Err(e) => {
-            return Err(Error::Usage(format!(
-                "--limit \"{limit}\": {e}{}",
-                exclusion_hint(&ex)
-            )))
+            return Err(Error::from(UsageError::FlagValue {
+                flag: "--limit".into(),
+                value: format!("\"{limit}\""),
+                problem: format!("{e}{}", exclusion_hint(&ex)),
+            }))
         }
     };
     let bins = r

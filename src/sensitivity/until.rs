@@ -14,7 +14,7 @@ use super::indices::{Indices, OutputAnalysis};
 use super::read::read_variants;
 use super::result::{Convergence, ConvergencePoint, ConvergenceStep};
 use super::samples::Samples;
-use crate::error::Error;
+use crate::error::{Error, UsageError};
 use crate::sweep::progress::Reporter;
 use crate::sweep::results::summary::Summary;
 use crate::sweep::spec::{SweepSpec, Until};
@@ -40,20 +40,19 @@ pub fn run_until(
     rep: &mut dyn Reporter,
 ) -> Result<UntilRun, Error> {
     if spec.design.doubled().is_none() {
-        return Err(Error::Usage(format!(
-            "--until-ci: a {} design does not grow keeping its rows; use method = \"saltelli\", \"fast\" or \"finite_diff\"",
-            spec.design.method().name()
-        )));
+        return Err(Error::from(UsageError::Argument { what: "--until-ci".into(), problem: format!("a {} design does not grow keeping its rows; use method = \"saltelli\", \"fast\" or \"finite_diff\"", spec.design.method().name()) }));
     }
     if opts.shard.is_some() {
-        return Err(Error::Usage(
-            "--until-ci grows a whole sweep; run it without --shard".into(),
-        ));
+        return Err(Error::from(UsageError::Needs {
+            flag: "--until-ci".into(),
+            needs: "grows a whole sweep; run it without --shard".into(),
+        }));
     }
     if settings(spec, analysis)?.bootstrap == 0 {
-        return Err(Error::Usage(
-            "--until-ci needs intervals: set bootstrap above 0 (1000 is usual)".into(),
-        ));
+        return Err(Error::from(UsageError::Needs {
+            flag: "--until-ci".into(),
+            needs: "needs intervals: set bootstrap above 0 (1000 is usual)".into(),
+        }));
     }
     let base = SweepSpec {
         doublings: 0,
@@ -63,10 +62,7 @@ pub fn run_until(
     let mut spec = base.doubled(found.max(spec.doublings))?;
     if let Some(b) = until.budget {
         if spec.len() > b {
-            return Err(Error::Usage(format!(
-                "--until-budget {b}: the design already has {} variants; raise the budget or start from a smaller count",
-                spec.len()
-            )));
+            return Err(Error::from(UsageError::FlagValue { flag: "--until-budget".into(), value: b.to_string(), problem: format!("the design already has {} variants; raise the budget or start from a smaller count", spec.len()) }));
         }
     }
     let mut run_opts = opts.clone();
