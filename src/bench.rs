@@ -11,7 +11,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::backend::cpu;
-use crate::error::{Error, VariantError};
+use crate::error::{Error, UsageError, VariantError};
 use crate::excitation::Scenario;
 use crate::excitation::INPUTS;
 use crate::integrate::{self, Observer, Scratch};
@@ -235,7 +235,10 @@ pub fn prepare_phases(
         }
     }
     if models.is_empty() {
-        return Err(Error::Usage("bench: no valid variant to prepare".into()));
+        return Err(Error::from(UsageError::Argument {
+            what: "bench".into(),
+            problem: "no valid variant to prepare".into(),
+        }));
     }
     let [model_s, modes_s, complex_modes_s, reduced_s, pack_s] = phases.map(median);
     Ok(PreparePhases {
@@ -270,7 +273,10 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
         let out = cpu::run_all(&params);
         e2e.push(t.elapsed().as_secs_f64());
         if let Some(Err(e)) = out.iter().find(|r| r.is_err()) {
-            return Err(Error::Usage(format!("bench variant failed: {e}")));
+            return Err(Error::from(UsageError::Argument {
+                what: "bench variant failed".into(),
+                problem: e.to_string(),
+            }));
         }
     }
     let mut prep_t = Vec::new();
@@ -283,7 +289,7 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
     let prepared: Vec<Prepared> = prepared
         .into_iter()
         .collect::<Result<_, _>>()
-        .map_err(|e| Error::Usage(e.to_string()))?;
+        .map_err(|e| Error::Input(Box::new(e)))?;
     // Steps actually integrated (a steady start skips those before the window).
     let total_steps: f64 = prepared.iter().map(|p| p.grid.integrated() as f64).sum();
     let dt_s = median(prepared.iter().map(|p| p.grid.dt).collect());
@@ -435,7 +441,7 @@ pub fn gpu(spec: &BenchSpec, options: crate::backend::gpu::GpuOptions) -> Result
     let prepared: Vec<Prepared> = cpu::prepare_all(&batch(&sub))
         .into_iter()
         .collect::<Result<_, _>>()
-        .map_err(|e| Error::Usage(e.to_string()))?;
+        .map_err(|e| Error::Input(Box::new(e)))?;
     let refs: Vec<&Prepared> = (0..spec.variants)
         .map(|i| &prepared[i % distinct])
         .collect();

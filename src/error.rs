@@ -198,11 +198,38 @@ pub enum UsageError {
         value: String,
         valid: String,
     },
+    /// A flag whose number is over what it may be (`--threads 999`): why, and the most.
+    #[error("{flag} {} is more than {why}; give at most {max}", shown(.value))]
+    FlagOver {
+        flag: String,
+        value: String,
+        why: String,
+        max: String,
+    },
     /// A setting of a file's table that cannot be used (`confidence = 2 is not valid`).
     #[error("{key} = {} {problem}", shown(.value))]
     Setting {
         key: String,
         value: String,
+        problem: String,
+    },
+    /// An entry of a file's table that cannot be used (`[limits] acc_pp = 3: give a table
+    /// of bounds`): where, the value given, and why.
+    #[error("{key} = {}: {problem}", shown(.value))]
+    Entry {
+        key: String,
+        value: String,
+        problem: String,
+    },
+    /// A results folder whose rows give nothing to plot: the file, and why.
+    #[error("{file}{problem}")]
+    NothingToPlot { file: String, problem: String },
+    /// A key of a table that is not one it takes, or not here (`[limits] x: `mean` is
+    /// not a bound`): where, the key, and why.
+    #[error("{place}: `{key}` {problem}")]
+    Key {
+        place: String,
+        key: String,
         problem: String,
     },
     /// A column name `variants.csv` does not have.
@@ -354,7 +381,7 @@ pub enum FolderError {
     Occupied { path: String },
     /// No `stem-N` name is left under `parent` for a fresh folder.
     #[error("{parent}: no free {stem}-N folder name left")]
-    NoFreeName { parent: String, stem: &'static str },
+    NoFreeName { parent: String, stem: String },
     /// A row of `variants.csv` or of the journal that fails verification.
     #[error("{file} line {line}: {problem}")]
     Row {
@@ -415,8 +442,6 @@ pub enum Error {
     File(#[from] FileError),
     #[error(transparent)]
     Folder(#[from] FolderError),
-    #[error("{0}")]
-    Usage(String),
     #[error("{context}")]
     Io {
         context: String,
@@ -441,7 +466,7 @@ impl Error {
         match self {
             Error::Invalid(_) | Error::File(_) | Error::Folder(_) => 2,
             Error::Io { .. } | Error::Gpu(_) | Error::Stopped(_) => 1,
-            Error::Param(_) | Error::Sim(_) | Error::Usage(_) => 2,
+            Error::Param(_) | Error::Sim(_) => 2,
             Error::Model(_) | Error::Input(_) => 2,
         }
     }

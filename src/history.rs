@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use crate::chart::{decimate, write_chart, Chart, Series, Style};
-use crate::error::Error;
+use crate::error::{Error, UsageError};
 use crate::excitation::Input;
 use crate::metrics::signal::WkFilter;
 use crate::model::dofs::RopeSection;
@@ -44,9 +44,10 @@ fn size_of(svg: &str) -> Option<(f64, f64)> {
 /// Writes the three charts of `rows` stacked into one SVG at `path`; `title` names the run.
 pub fn write_history_plot(path: &Path, rows: &[HistoryRow], title: &str) -> Result<(), Error> {
     if rows.len() < 2 {
-        return Err(Error::Usage(
-            "--plot: the run recorded fewer than two instants; lower sim.output_every".into(),
-        ));
+        return Err(Error::from(UsageError::Argument {
+            what: "--plot".into(),
+            problem: "the run recorded fewer than two instants; lower sim.output_every".into(),
+        }));
     }
     let mut acc = vec![Series::new(
         "cabin acceleration",

@@ -13,21 +13,25 @@ pub fn gpu_options(
 ) -> Result<elevib::backend::gpu::GpuOptions, elevib::Error> {
     use elevib::backend::gpu::{GpuOptions, KernelChoice, MAX_DEPTH};
     let choice = KernelChoice::parse(kernel).ok_or_else(|| {
-        let shown: String = kernel.chars().take(40).collect();
-        elevib::Error::Usage(format!(
-            "--kernel `{shown}` is not valid: use {}",
-            KernelChoice::NAMES
-        ))
+        elevib::Error::from(elevib::error::UsageError::Flag {
+            flag: "--kernel".into(),
+            value: kernel.to_string(),
+            valid: format!("use {}", KernelChoice::NAMES),
+        })
     })?;
     if batch == Some(0) {
-        return Err(elevib::Error::Usage(
-            "--gpu-batch 0 is not valid: use at least 1 variant per batch".into(),
-        ));
+        return Err(elevib::Error::from(elevib::error::UsageError::FlagRange {
+            flag: "--gpu-batch".into(),
+            value: "0".into(),
+            valid: "use at least 1 variant per batch".into(),
+        }));
     }
     if let Some(d) = depth.filter(|&d| d == 0 || d > MAX_DEPTH) {
-        return Err(elevib::Error::Usage(format!(
-            "--gpu-depth {d} is not valid: use 1 to {MAX_DEPTH} batches in flight"
-        )));
+        return Err(elevib::Error::from(elevib::error::UsageError::FlagRange {
+            flag: "--gpu-depth".into(),
+            value: d.to_string(),
+            valid: format!("use 1 to {MAX_DEPTH} batches in flight"),
+        }));
     }
     let default = GpuOptions::default();
     Ok(GpuOptions {
@@ -45,14 +49,21 @@ const THREADS_PER_CORE: usize = 4;
 pub fn set_threads(threads: Option<usize>) -> Result<()> {
     if let Some(n) = threads {
         if n == 0 {
-            return Err(elevib::Error::Usage("--threads must be at least 1".into()).into());
+            return Err(elevib::Error::from(elevib::error::UsageError::Needs {
+                flag: "--threads".into(),
+                needs: "must be at least 1".into(),
+            })
+            .into());
         }
         let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
         let max = THREADS_PER_CORE * cores;
         if n > max {
-            return Err(elevib::Error::Usage(format!(
-                "--threads {n} is more than {THREADS_PER_CORE} per core of the {cores} this process may use; give at most {max}"
-            ))
+            return Err(elevib::Error::from(elevib::error::UsageError::FlagOver {
+                flag: "--threads".into(),
+                value: n.to_string(),
+                why: format!("{THREADS_PER_CORE} per core of the {cores} this process may use"),
+                max: max.to_string(),
+            })
             .into());
         }
         rayon::ThreadPoolBuilder::new()
@@ -66,9 +77,10 @@ pub fn set_threads(threads: Option<usize>) -> Result<()> {
 /// `--backend auto|gpu|cpu` of a sweep.
 pub fn backend_choice(s: &str) -> Result<elevib::backend::BackendChoice, elevib::Error> {
     elevib::backend::BackendChoice::parse(s).ok_or_else(|| {
-        let shown: String = s.chars().take(40).collect();
-        elevib::Error::Usage(format!(
-            "--backend `{shown}` is not valid: use auto, gpu or cpu"
-        ))
+        elevib::Error::from(elevib::error::UsageError::Flag {
+            flag: "--backend".into(),
+            value: s.to_string(),
+            valid: "use auto, gpu or cpu".into(),
+        })
     })
 }

@@ -11,7 +11,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::Error;
+use crate::error::{shown, Error, UsageError};
 use crate::limits::{Limit, Op};
 use crate::metrics::Metrics;
 
@@ -73,10 +73,12 @@ fn unknown_metric(place: &str, metric: &str) -> Error {
     let near = Metrics::names()
         .min_by_key(|c| strsim::levenshtein(c, metric))
         .unwrap_or("");
-    Error::Usage(format!(
-        "{place}: unknown metric `{metric}`; did you mean `{near}`? (valid: {})",
-        Metrics::names().collect::<Vec<_>>().join(", ")
-    ))
+    Error::from(UsageError::Metric {
+        place: Some(place.to_string()),
+        name: metric.to_string(),
+        near: near.to_string(),
+        valid: Metrics::names().collect::<Vec<_>>().join(", "),
+    })
 }
 
 impl Objective {
@@ -87,11 +89,12 @@ impl Objective {
             [m] => (Sense::Min, *m),
             ["min", m] => (Sense::Min, *m),
             ["max", m] => (Sense::Max, *m),
-            _ => {
-                return Err(Error::Usage(format!(
-                    "objective `{text}`: write METRIC, \"min METRIC\" or \"max METRIC\", e.g. \"min stress_max_mpa\""
-                )))
-            }
+            _ => return Err(Error::from(UsageError::Argument {
+                what: format!("objective `{}`", shown(text)),
+                problem:
+                    "write METRIC, \"min METRIC\" or \"max METRIC\", e.g. \"min stress_max_mpa\""
+                        .into(),
+            })),
         };
         if Metrics::column(metric).is_none() {
             return Err(unknown_metric(&format!("objective `{text}`"), metric));
@@ -176,23 +179,21 @@ pub fn parse_limits_table(t: &toml::Table, origin: &str) -> Result<Vec<Limit>, E
             return Err(unknown_metric(&format!("{origin}: [limits]"), metric));
         }
         let Some(bounds) = bounds.as_table() else {
-            return Err(Error::Usage(format!(
-                "{place} = {bounds}: give a table of bounds, e.g. {metric} = {{ max = 0.25 }} (passes at or below) or {{ min = 12 }} (at or above)"
-            )));
+            return Err(Error::from(UsageError::Entry { key: place.clone(), value: bounds.to_string(), problem: format!("give a table of bounds, e.g. {metric} = {{ max = 0.25 }} (passes at or below) or {{ min = 12 }} (at or above)") }));
         };
         if bounds.is_empty() {
-            return Err(Error::Usage(format!(
-                "{place} = {{}}: no bound; give max = VALUE and / or min = VALUE"
-            )));
+            return Err(Error::from(UsageError::Entry {
+                key: place.clone(),
+                value: "{}".into(),
+                problem: "no bound; give max = VALUE and / or min = VALUE".into(),
+            }));
         }
         for (k, v) in bounds {
             let op = match k.as_str() {
                 "max" => Op::AtMost,
                 "min" => Op::AtLeast,
                 other => {
-                    return Err(Error::Usage(format!(
-                        "{place}: `{other}` is not a bound; use max = VALUE (the metric must stay at or below it) or min = VALUE (at or above)"
-                    )))
+                    return Err(Error::from(UsageError::Key { place: place.clone(), key: shown(other), problem: "is not a bound; use max = VALUE (the metric must stay at or below it) or min = VALUE (at or above)".into() }))
                 }
             };
             let value = match v {
@@ -205,9 +206,13 @@ pub fn parse_limits_table(t: &toml::Table, origin: &str) -> Result<Vec<Limit>, E
                     } else {
                         unit
                     };
-                    return Err(Error::Usage(format!(
-                        "{place}.{k} = {other}: not a finite number; give the bound in the metric's unit ({unit})"
-                    )));
+                    return Err(Error::from(UsageError::Entry {
+                        key: format!("{place}.{k}"),
+                        value: other.to_string(),
+                        problem: format!(
+                            "not a finite number; give the bound in the metric's unit ({unit})"
+                        ),
+                    }));
                 }
             };
             out.push(Limit {

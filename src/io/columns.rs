@@ -26,7 +26,7 @@ pub fn write_columns_beside(
         .map(|(name, unit, meaning)| serde_json::json!({"name": name, "unit": unit, "meaning": meaning}))
         .collect();
     let text = serde_json::to_string_pretty(&serde_json::json!({ "columns": list }))
-        .map_err(|e| Error::Usage(e.to_string()))?;
+        .map_err(|e| Error::serialising("the columns file", e))?;
     let path = columns_path(csv);
     super::write_atomic(&path, text.as_bytes())?;
     Ok(path)

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::error::Error;
+use crate::error::{Error, FolderError};
 
 /// Creates and returns a folder `parent/stem-N` that did not exist before, N = 1, 2, ...
 /// (the first free one; `create_dir` claims it, so two runs never share one).
@@ -17,8 +17,8 @@ pub fn fresh_dir(parent: &Path, stem: &str) -> Result<PathBuf, Error> {
             Err(e) => return Err(Error::io(format!("creating {}", dir.display()), e)),
         }
     }
-    Err(Error::Usage(format!(
-        "{}: no free {stem}-N folder name left",
-        parent.display()
-    )))
+    Err(Error::from(FolderError::NoFreeName {
+        parent: parent.display().to_string(),
+        stem: stem.to_string(),
+    }))
 }

@@ -8,7 +8,7 @@
 use serde::Serialize;
 
 use super::signal::{HalfCyclePp, WkFilter, PP_HYSTERESIS, WK_MIN_SAMPLE_RATE};
-use crate::error::{Error, ParamError};
+use crate::error::{Error, ParamError, UsageError};
 use crate::params::{A95Rank, Lowpass, Ride};
 
 /// -3 dB corner of the low-pass applied before acceleration, deceleration and jerk are
@@ -283,16 +283,20 @@ pub fn ride_report_with(
 ) -> Result<(RideReport, RideSignals), Error> {
     let mut wk_filter = wk_filter(dt)?;
     if acc_z.len() < 2 || acc_z.iter().any(|a| !a.is_finite()) {
-        return Err(Error::Usage(format!(
-            "ride report: need at least 2 finite acceleration samples (got {}, finite: {})",
-            acc_z.len(),
-            acc_z.iter().all(|a| a.is_finite())
-        )));
+        return Err(Error::from(UsageError::Argument {
+            what: "ride report".into(),
+            problem: format!(
+                "need at least 2 finite acceleration samples (got {}, finite: {})",
+                acc_z.len(),
+                acc_z.iter().all(|a| a.is_finite())
+            ),
+        }));
     }
     if direction != 1.0 && direction != -1.0 {
-        return Err(Error::Usage(format!(
-            "ride report: direction = {direction} must be +1 (up) or -1 (down)"
-        )));
+        return Err(Error::from(UsageError::Argument {
+            what: "ride report".into(),
+            problem: format!("direction = {direction} must be +1 (up) or -1 (down)"),
+        }));
     }
     let acc = match opts.lowpass {
         Lowpass::ZeroPhase => lowpass(acc_z, dt),

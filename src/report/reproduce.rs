@@ -11,7 +11,7 @@ use super::runs::{Plan, Runs};
 use super::writer::{table, Check, Report, Verdict};
 use super::{fig09, fig10_11, fig12, fig13, fig14, fig15, rope_code, table1, table3, table4};
 use crate::calibrate::Calibration;
-use crate::error::Error;
+use crate::error::{Error, FolderError};
 use crate::params::Params;
 
 /// What to run and where to write it.
@@ -88,10 +88,9 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<ReportSummary, Error> {
     let started = Instant::now();
     let report = opts.out.join("report.md");
     if !opts.overwrite && report.exists() {
-        return Err(Error::Usage(format!(
-            "{} already exists: pass --force to replace it, or choose another --out",
-            report.display()
-        )));
+        return Err(Error::from(FolderError::Occupied {
+            path: report.display().to_string(),
+        }));
     }
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| Error::io(format!("creating {}", opts.out.display()), e))?;

@@ -2,7 +2,7 @@
 //! level, seed) and which metric names it accepts: the `[sensitivity]` table of a sweep
 //! file, read by the sweep layer and used by `sensitivity`.
 
-use crate::error::Error;
+use crate::error::{Error, UsageError};
 use crate::metrics::{Column, Metrics};
 
 /// How an analysis is run: which metrics, how many bootstrap resamples, which level.
@@ -36,16 +36,14 @@ impl Settings {
     /// Checks the level and the resample count.
     pub fn validate(&self) -> Result<(), Error> {
         if !(self.confidence > 0.0 && self.confidence < 1.0) {
-            return Err(Error::Usage(format!(
-                "confidence = {} is not valid: use a level in (0, 1), e.g. 0.95",
-                self.confidence
-            )));
+            return Err(Error::from(UsageError::Setting {
+                key: "confidence".into(),
+                value: self.confidence.to_string(),
+                problem: "is not valid: use a level in (0, 1), e.g. 0.95".into(),
+            }));
         }
         if self.bootstrap > MAX_BOOTSTRAP {
-            return Err(Error::Usage(format!(
-                "bootstrap = {} is too many resamples: use at most {MAX_BOOTSTRAP} (1000 is usual; 0 for no intervals)",
-                self.bootstrap
-            )));
+            return Err(Error::from(UsageError::Setting { key: "bootstrap".into(), value: self.bootstrap.to_string(), problem: format!("is too many resamples: use at most {MAX_BOOTSTRAP} (1000 is usual; 0 for no intervals)") }));
         }
         for m in &self.metrics {
             check_metric(m)?;
@@ -80,10 +78,11 @@ pub fn check_metric(name: &str) -> Result<&'static Column, Error> {
             .iter()
             .min_by_key(|c| strsim::levenshtein(c.name, name))
             .map_or("", |c| c.name);
-        let shown: String = name.chars().take(64).collect();
-        Error::Usage(format!(
-            "unknown metric `{shown}`; did you mean `{near}`? (valid: {})",
-            Metrics::names().collect::<Vec<_>>().join(", ")
-        ))
+        Error::from(UsageError::Metric {
+            place: None,
+            name: name.to_string(),
+            near: near.to_string(),
+            valid: Metrics::names().collect::<Vec<_>>().join(", "),
+        })
     })
 }

@@ -10,7 +10,7 @@ use super::results::manifest::Manifest;
 use super::results::read::for_each_row;
 use super::results::summary::read_summary;
 use super::spec::SweepSpec;
-use crate::error::Error;
+use crate::error::{Error, FolderError};
 use crate::io::lock::DirLock;
 
 /// Rows per journal record when a folder is turned back into a journal.
@@ -22,10 +22,10 @@ pub fn extend(dir: &Path, grown: &SweepSpec) -> Result<(), Error> {
     let _lock = DirLock::acquire(dir)?;
     let mut m = Manifest::read(dir)?;
     let refuse = |why: String| {
-        Err(Error::Usage(format!(
-            "{}: cannot grow the design: {why}",
-            dir.display()
-        )))
+        Err(Error::from(FolderError::Damaged {
+            file: dir.display().to_string(),
+            problem: format!("cannot grow the design: {why}"),
+        }))
     };
     if !m.complete {
         return refuse("the run there is not complete; finish it with --resume first".into());

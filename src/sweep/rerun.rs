@@ -10,7 +10,7 @@ use super::folder::as_found;
 use super::results::manifest::Manifest;
 use super::results::rows::push_result;
 use super::spec::SweepSpec;
-use crate::error::Error;
+use crate::error::{Error, FolderError, UsageError};
 use crate::excitation::Scenario;
 use crate::metrics::Metrics;
 use crate::params::Params;
@@ -44,15 +44,7 @@ fn find_sweep_file(dir: &Path, recorded: &str) -> Result<PathBuf, Error> {
         }
     }
     tried.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
-        Error::Usage(format!(
-            "{}: its sweep file {recorded} is not here (looked for {}); run from the folder the sweep ran in",
-            dir.display(),
-            tried
-                .iter()
-                .map(|p| p.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ))
+        Error::from(FolderError::Damaged { file: dir.display().to_string(), problem: format!("its sweep file {recorded} is not here (looked for {}); run from the folder the sweep ran in", tried.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")) })
     })
 }
 
@@ -94,20 +86,19 @@ impl Rerun {
         let spec = SweepSpec::load(&sweep_file)?;
         let diffs = manifest.identity.differences(&spec.identity);
         if !diffs.is_empty() {
-            return Err(Error::Usage(format!(
-                "{}: {} is not the sweep file these rows came from ({}); restore it to rerun a variant",
-                dir.display(),
-                sweep_file.display(),
-                diffs.join("; ")
-            )));
+            return Err(Error::from(FolderError::Damaged { file: dir.display().to_string(), problem: format!("{} is not the sweep file these rows came from ({}); restore it to rerun a variant", sweep_file.display(), diffs.join("; ")) }));
         }
         let spec = as_found(&spec, dir)?;
         let (values, scenario) = spec.point(id).ok_or_else(|| {
-            Error::Usage(format!(
-                "--id {id}: the sweep {} has variants 0..{} (the id column of variants.csv)",
-                manifest.sweep,
-                spec.len().saturating_sub(1)
-            ))
+            Error::from(UsageError::FlagValue {
+                flag: "--id".into(),
+                value: id.to_string(),
+                problem: format!(
+                    "the sweep {} has variants 0..{} (the id column of variants.csv)",
+                    manifest.sweep,
+                    spec.len().saturating_sub(1)
+                ),
+            })
         })?;
         let params = spec.params(&values, scenario)?;
         let row = find_row(dir, id)?;

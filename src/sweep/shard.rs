@@ -6,7 +6,7 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::Error;
+use crate::error::{Error, UsageError};
 
 /// Shard K of N, 1 <= K <= N. A run without `--shard` is [`Shard::WHOLE`] in its
 /// arithmetic but keeps `None` where the difference shows (the manifest, the folder name).
@@ -39,11 +39,12 @@ impl Shard {
 
     /// Parses `K/N` (1 <= K <= N).
     pub fn parse(s: &str) -> Result<Shard, Error> {
-        let shown: String = s.chars().take(40).collect();
         let bad = || {
-            Error::Usage(format!(
-                "--shard `{shown}` is not valid: use K/N with 1 <= K <= N, e.g. 2/8"
-            ))
+            Error::from(UsageError::Flag {
+                flag: "--shard".into(),
+                value: s.to_string(),
+                valid: "use K/N with 1 <= K <= N, e.g. 2/8".into(),
+            })
         };
         let (k, n) = s.split_once('/').ok_or_else(bad)?;
         let (k, n): (u64, u64) = (

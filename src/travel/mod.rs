@@ -40,7 +40,7 @@ pub mod profile;
 
 use serde::Serialize;
 
-use crate::error::{Error, ParamError, SimError};
+use crate::error::{Error, ParamError, SimError, UsageError};
 use crate::metrics::fatigue::FatigueSpec;
 use crate::metrics::ride;
 pub use crate::metrics::ride::RideReport;
@@ -179,17 +179,20 @@ fn plan(p: &Params, opts: &TravelOptions) -> Result<Profile, Error> {
         Direction::Down => z1 < z0,
     };
     if !wanted {
-        return Err(Error::Usage(format!(
-            "run.direction = {} needs run.end_height ({z1}) {} run.start_height ({z0})",
-            if dir > 0.0 { "up" } else { "down" },
-            if dir > 0.0 { ">" } else { "<" }
-        )));
+        return Err(Error::from(ParamError::Relation {
+            key: "run.direction".into(),
+            value: (if dir > 0.0 { "up" } else { "down" }).into(),
+            valid: format!(
+                "run.end_height ({z1}) {} run.start_height ({z0})",
+                if dir > 0.0 { ">" } else { "<" }
+            ),
+        }));
     }
     if !(opts.dz.is_finite() && opts.dz > 0.0 && opts.tail.is_finite() && opts.tail >= 0.0) {
-        return Err(Error::Usage(format!(
-            "travel options: dz = {} must be > 0 and tail = {} >= 0",
-            opts.dz, opts.tail
-        )));
+        return Err(Error::from(UsageError::Argument {
+            what: "travel options".into(),
+            problem: format!("dz = {} must be > 0 and tail = {} >= 0", opts.dz, opts.tail),
+        }));
     }
     Profile::new((z1 - z0).abs(), p.run.speed, p.run.accel, p.run.jerk)
 }

@@ -2,7 +2,7 @@
 //! rest to rest, with its travelled distance, speed and acceleration at any time and its
 //! constant-speed phase.
 
-use crate::error::Error;
+use crate::error::{Error, UsageError};
 
 /// One constant-jerk piece of the profile.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,9 +53,10 @@ impl Profile {
             ("run.jerk", jerk),
         ] {
             if !(x.is_finite() && x > 0.0) {
-                return Err(Error::Usage(format!(
-                    "travel profile: {name} = {x} must be a finite number > 0"
-                )));
+                return Err(Error::from(UsageError::Argument {
+                    what: "travel profile".into(),
+                    problem: format!("{name} = {x} must be a finite number > 0"),
+                }));
             }
         }
         let mut v = speed;

@@ -7,7 +7,7 @@ use super::columns::Columns;
 use super::maps::group_maps;
 use super::plots::{Group, PlotOptions, SweepPlots};
 use super::scan::SweepScan;
-use crate::error::Error;
+use crate::error::{Error, UsageError};
 
 /// Envelope plots of a sweep: for every swept key and each of [`SWEEP_METRICS`], the
 /// variants as points (coloured by a second swept key when there is one; a sample of at
@@ -77,10 +77,7 @@ impl SweepScan {
             group_maps(&group, &out_dir, &suffix, &mut out)?;
         }
         if out.plots.is_empty() {
-            return Err(Error::Usage(format!(
-                "{}: no swept key that a scenario reads takes two or more values in the successful variants",
-                self.csv.display()
-            )));
+            return Err(Error::from(UsageError::NothingToPlot { file: self.csv.display().to_string(), problem: ": no swept key that a scenario reads takes two or more values in the successful variants".into() }));
         }
         Ok(out)
     }
@@ -92,18 +89,18 @@ impl SweepScan {
         };
         let keys: Vec<&str> = self.axes.iter().map(|(_, k)| k.as_str()).collect();
         let Some(k) = keys.iter().position(|k| k == name) else {
-            return Err(Error::Usage(format!(
-                "--color-by {name}: not a swept key of {}; its swept keys are {}",
-                self.csv.display(),
-                keys.join(", ")
-            )));
+            return Err(Error::from(UsageError::FlagValue {
+                flag: "--color-by".into(),
+                value: name.clone(),
+                problem: format!(
+                    "not a swept key of {}; its swept keys are {}",
+                    self.csv.display(),
+                    keys.join(", ")
+                ),
+            }));
         };
         if !self.groups.iter().any(|g| g.axes[k].varies()) {
-            return Err(Error::Usage(format!(
-                "--color-by {name}: it takes one value in every successful variant of {}, so it \
-                 cannot tell points apart",
-                self.csv.display()
-            )));
+            return Err(Error::from(UsageError::FlagValue { flag: "--color-by".into(), value: name.clone(), problem: format!("it takes one value in every successful variant of {}, so it cannot tell points apart", self.csv.display()) }));
         }
         Ok(Some(k))
     }

@@ -25,7 +25,7 @@ use super::html::{escape, num, num_of, text_of, unit_cell};
 use super::order::{in_reading_order, topic, Topic};
 use super::plots::{PlotOptions, SweepPlots};
 use super::sample::MAX_PLOT_POINTS;
-use crate::error::Error;
+use crate::error::{Error, FolderError};
 use crate::metrics::Metrics;
 
 /// What [`results_page`] wrote.
@@ -45,7 +45,8 @@ pub fn results_page(dir: &Path) -> Result<ResultsPage, Error> {
 pub fn results_page_with(dir: &Path, options: &PlotOptions) -> Result<ResultsPage, Error> {
     let plots = match plot_sweep_with(dir, options) {
         Ok(p) => p,
-        Err(Error::Usage(why)) => SweepPlots {
+        // Rows that give nothing to draw, or a folder without them, still get a page.
+        Err(why @ (Error::Invalid(_) | Error::Folder(FolderError::Lacks { .. }))) => SweepPlots {
             skipped: vec![format!("no plots: {why}")],
             ..SweepPlots::default()
         },
@@ -59,7 +60,7 @@ fn read_json(path: &Path) -> Result<Option<Value>, Error> {
     match std::fs::read_to_string(path) {
         Ok(text) => serde_json::from_str(&text)
             .map(Some)
-            .map_err(|e| Error::Usage(format!("{}: not valid JSON: {e}", path.display()))),
+            .map_err(|e| Error::damaged(path, format!("not valid JSON: {e}"))),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
         Err(e) => Err(Error::io(format!("reading {}", path.display()), e)),
     }
@@ -178,10 +179,11 @@ const SECTIONS: &[Section] = &[
 /// Writes `dir/index.html` from the folder's JSON files and `plots`; returns its path.
 pub fn write_page(dir: &Path, plots: &SweepPlots) -> Result<PathBuf, Error> {
     let summary = read_json(&dir.join("summary.json"))?.ok_or_else(|| {
-        Error::Usage(format!(
-            "{} has no summary.json: is it a finished sweep's results folder?",
-            dir.display()
-        ))
+        Error::from(FolderError::Lacks {
+            dir: dir.display().to_string(),
+            file: "summary.json",
+            hint: ": is it a finished sweep's results folder?",
+        })
     })?;
     let page = Page {
         dir,

@@ -11,7 +11,7 @@ use super::envelope::EnvelopeAcc;
 use super::grid::GridAcc;
 use super::sample::{scatter, Sample};
 use crate::chart::PALETTE;
-use crate::error::Error;
+use crate::error::{Error, UsageError};
 use crate::excitation::Scenario;
 use crate::metrics::Metrics;
 use crate::sweep::results::rows::header_line;
@@ -44,7 +44,10 @@ fn csv_err(path: &Path, what: &str, e: csv::Error) -> Error {
             std::io::Error::other(e.to_string()),
         )
     } else {
-        Error::Usage(format!("{what} {}: {e}", path.display()))
+        Error::from(UsageError::File {
+            place: format!("{what} {}", path.display()),
+            problem: e.to_string(),
+        })
     }
 }
 
@@ -316,10 +319,10 @@ impl SweepScan {
     /// The rows of a results folder, each verified against its manifest.
     fn read_verified(dir: &Path, m: &Manifest) -> Result<SweepScan, Error> {
         if m.keys.is_empty() {
-            return Err(Error::Usage(format!(
-                "{} has no swept keys: there is nothing to plot against",
-                dir.display()
-            )));
+            return Err(Error::from(UsageError::NothingToPlot {
+                file: dir.display().to_string(),
+                problem: " has no swept keys: there is nothing to plot against".into(),
+            }));
         }
         let names: Vec<&str> = Metrics::names().collect();
         let first_metric = 1 + m.keys.len() + 1;
@@ -394,10 +397,11 @@ impl SweepScan {
         let csv_path = dir.join("variants.csv");
         let (mut rdr, layout) = open(&csv_path)?;
         if layout.axes.is_empty() {
-            return Err(Error::Usage(format!(
-                "{} has no swept-key columns (expected id,<keys...>,<metrics...>,error)",
-                csv_path.display()
-            )));
+            return Err(Error::from(UsageError::NothingToPlot {
+                file: csv_path.display().to_string(),
+                problem: " has no swept-key columns (expected id,<keys...>,<metrics...>,error)"
+                    .into(),
+            }));
         }
         let ranges = scanned_ranges(&csv_path)?;
         let mut scan = SweepScan::new(
@@ -448,13 +452,7 @@ impl SweepScan {
             Some(i) => i,
             None => {
                 if self.groups.len() >= MAX_SCENARIOS {
-                    return Err(Error::Usage(format!(
-                        "{}: the scenario column holds more than {MAX_SCENARIOS} distinct values \
-                         (\"{}\" is one more); a sweep's has one per scenario ({})",
-                        self.csv.display(),
-                        scenario.chars().take(40).collect::<String>(),
-                        Scenario::NAMES.join(", ")
-                    )));
+                    return Err(Error::from(UsageError::NothingToPlot { file: self.csv.display().to_string(), problem: format!(": the scenario column holds more than {MAX_SCENARIOS} distinct values (\"{}\" is one more); a sweep's has one per scenario ({})", scenario.chars().take(40).collect::<String>(), Scenario::NAMES.join(", ")) }));
                 }
                 self.groups.push(GroupAcc {
                     scenario: scenario.to_string(),

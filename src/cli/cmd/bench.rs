@@ -42,9 +42,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
         return bench_sensitivity(repeats, json);
     }
     if variants == 0 || !(duration > 0.0 && duration.is_finite()) || repeats == 0 {
-        return Err(elevib::Error::Usage(format!(
-            "bench: need --variants >= 1 (got {variants}), --duration > 0 (got {duration}), --repeats >= 1 (got {repeats})"
-        ))
+        return Err(elevib::Error::from(elevib::error::UsageError::Argument { what: "bench".into(), problem: format!("need --variants >= 1 (got {variants}), --duration > 0 (got {duration}), --repeats >= 1 (got {repeats})") })
         .into());
     }
     let spec = elevib::bench::BenchSpec {
@@ -58,14 +56,20 @@ pub fn run(a: BenchArgs) -> Result<()> {
     let gpu_opts = gpu_options(&kernel, None, None)?;
     let gpu = match backend.as_str() {
         "cpu" if gpu_only => {
-            return Err(elevib::Error::Usage("bench: --gpu-only needs --backend gpu".into()).into())
+            return Err(elevib::Error::from(elevib::error::UsageError::Argument {
+                what: "bench".into(),
+                problem: "--gpu-only needs --backend gpu".into(),
+            })
+            .into())
         }
         "cpu" => None,
         "gpu" => Some(elevib::bench::gpu(&spec, gpu_opts)?),
         other => {
-            return Err(elevib::Error::Usage(format!(
-                "--backend `{other}` is not valid for bench: use cpu or gpu"
-            ))
+            return Err(elevib::Error::from(elevib::error::UsageError::Flag {
+                flag: "--backend".into(),
+                value: other.to_string(),
+                valid: "bench takes cpu or gpu".into(),
+            })
             .into())
         }
     };

@@ -87,10 +87,10 @@ fn read_targets(path: &std::path::Path) -> Result<Vec<f64>> {
         .filter(|s| !s.is_empty())
         .map(|s| {
             s.parse::<f64>().map_err(|_| {
-                elevib::Error::Usage(format!(
-                    "{}: `{s}` is not a frequency in Hz",
-                    path.display()
-                ))
+                elevib::Error::damaged(
+                    path,
+                    format!("`{}` is not a frequency in Hz", elevib::error::shown(s)),
+                )
                 .into()
             })
         })

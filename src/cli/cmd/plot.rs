@@ -8,10 +8,10 @@ use crate::cli::args::PlotArgs;
 pub fn run(a: PlotArgs) -> Result<()> {
     let PlotArgs { dir, color_by } = a;
     if !dir.join("variants.csv").is_file() {
-        return Err(elevib::Error::Usage(format!(
-            "{} holds no variants.csv: give a sweep results folder",
-            dir.display()
-        ))
+        return Err(elevib::Error::from(elevib::error::FolderError::Unusable {
+            dir: dir.display().to_string(),
+            problem: "holds no variants.csv: give a sweep results folder".into(),
+        })
         .into());
     }
     let options = elevib::view::PlotOptions {

@@ -27,9 +27,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     } = a;
     if let (Some(dir), Some(id)) = (from, id) {
         if params.config.is_some() || !params.sets.is_empty() || scenario.is_some() {
-            return Err(elevib::Error::Usage(
-                "--from rebuilds the variant as its sweep ran it (sweep file, design point, scenario): drop --config, --set and --scenario".into(),
-            )
+            return Err(elevib::Error::from(UsageError::Needs { flag: "--from".into(), needs: "rebuilds the variant as its sweep ran it (sweep file, design point, scenario): drop --config, --set and --scenario".into() })
             .into());
         }
         return from_folder(&dir, id, json, out, cycles, yes, plot);

@@ -80,9 +80,10 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let mut rep = StderrReporter::new(&spec.name, quiet);
     let until = until_of(&spec, until_ci, until_budget)?;
     if until.is_some() && no_analysis {
-        return Err(elevib::Error::Usage(
-            "--until-ci decides by the analysis: drop --no-analysis".into(),
-        )
+        return Err(elevib::Error::from(elevib::error::UsageError::Needs {
+            flag: "--until-ci".into(),
+            needs: "decides by the analysis: drop --no-analysis".into(),
+        })
         .into());
     }
     let (mut summary, report) = match until {
@@ -117,11 +118,11 @@ pub fn run(a: SweepArgs) -> Result<()> {
         let first = summary.first_error.as_ref().map_or(String::new(), |f| {
             format!("; variant {}: {}", f.id, f.error)
         });
-        return Err(elevib::Error::Usage(format!(
-            "every one of the {} variants failed (the error column of {} says why){first}",
-            summary.variants,
-            out.join("variants.csv").display()
-        ))
+        return Err(elevib::Error::from(elevib::error::SimError::AllFailed {
+            variants: summary.variants,
+            csv: out.join("variants.csv").display().to_string(),
+            first,
+        })
         .into());
     }
     if let Some(report) = report {
@@ -183,17 +184,22 @@ fn until_of(
     let ci = match (ci, from_file) {
         (Some(w), _) => w,
         (None, Some(u)) => u.ci,
-        (None, None) if budget.is_some() => return Err(elevib::Error::Usage(
-            "--until-budget limits --until-ci: add --until-ci W (the widest interval to stop at)"
-                .into(),
-        )
-        .into()),
+        (None, None) if budget.is_some() => {
+            return Err(elevib::Error::from(elevib::error::UsageError::Needs {
+                flag: "--until-budget".into(),
+                needs: "limits --until-ci: add --until-ci W (the widest interval to stop at)"
+                    .into(),
+            })
+            .into())
+        }
         (None, None) => return Ok(None),
     };
     if !(ci > 0.0 && ci < 2.0) {
-        return Err(elevib::Error::Usage(format!(
-            "--until-ci {ci}: give the widest interval of an index to stop at, in (0, 2), e.g. 0.05"
-        ))
+        return Err(elevib::Error::from(elevib::error::UsageError::FlagValue {
+            flag: "--until-ci".into(),
+            value: ci.to_string(),
+            problem: "give the widest interval of an index to stop at, in (0, 2), e.g. 0.05".into(),
+        })
         .into());
     }
     Ok(Some(elevib::sweep::spec::Until {

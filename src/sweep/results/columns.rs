@@ -72,7 +72,7 @@ pub fn columns(keys: &[String]) -> Columns {
 }
 
 pub fn write_columns(dir: &Path, keys: &[String]) -> Result<(), Error> {
-    let text =
-        serde_json::to_string_pretty(&columns(keys)).map_err(|e| Error::Usage(e.to_string()))?;
+    let text = serde_json::to_string_pretty(&columns(keys))
+        .map_err(|e| Error::serialising("columns.json", e))?;
     crate::io::write_atomic(&dir.join("columns.json"), text.as_bytes())
 }

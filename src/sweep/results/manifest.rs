@@ -119,7 +119,7 @@ impl Manifest {
     fn computed_check(&self) -> Result<String, Error> {
         let mut m = self.clone();
         m.check = String::new();
-        let text = serde_json::to_string(&m).map_err(|e| Error::Usage(e.to_string()))?;
+        let text = serde_json::to_string(&m).map_err(|e| Error::serialising("the manifest", e))?;
         Ok(
             sha256_hex(format!("elevib-manifest\n{}\n{text}", self.identity.sha256).as_bytes())
                 [..CHECK_HEX]
@@ -179,10 +179,11 @@ impl Manifest {
             crate::error::ParamError::Io { source, .. }
                 if source.kind() == std::io::ErrorKind::NotFound =>
             {
-                Error::Usage(format!(
-                    "{} has no manifest.json: it is not a sweep results folder",
-                    dir.display()
-                ))
+                Error::from(FolderError::Lacks {
+                    dir: dir.display().to_string(),
+                    file: "manifest.json",
+                    hint: ": it is not a sweep results folder",
+                })
             }
             other => Error::Param(other),
         })?;
@@ -206,7 +207,8 @@ impl Manifest {
     /// Writes `dir/manifest.json` atomically with a fresh check.
     pub fn write(&mut self, dir: &Path) -> Result<(), Error> {
         self.check = self.computed_check()?;
-        let text = serde_json::to_string_pretty(self).map_err(|e| Error::Usage(e.to_string()))?;
+        let text = serde_json::to_string_pretty(self)
+            .map_err(|e| Error::serialising("the manifest", e))?;
         crate::io::write_atomic(&dir.join("manifest.json"), text.as_bytes())
     }
 

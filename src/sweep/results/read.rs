@@ -58,7 +58,11 @@ impl<'a> VerifiedRows<'a> {
         let path = dir.join("variants.csv");
         let f = File::open(&path).map_err(|e| {
             if e.kind() == std::io::ErrorKind::NotFound {
-                Error::Usage(format!("{} has no variants.csv", dir.display()))
+                Error::from(FolderError::Lacks {
+                    dir: dir.display().to_string(),
+                    file: "variants.csv",
+                    hint: "",
+                })
             } else {
                 Error::io(format!("opening {}", path.display()), e)
             }

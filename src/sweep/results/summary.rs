@@ -7,7 +7,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::Error;
+use crate::error::{Error, FolderError};
 
 /// Min and max of one metric over the sweep, with the ids where they occur (the first
 /// id on a tie) and the unit.
@@ -134,7 +134,8 @@ pub struct FirstError {
 }
 
 pub fn write_summary(dir: &Path, summary: &Summary) -> Result<(), Error> {
-    let text = serde_json::to_string_pretty(summary).map_err(|e| Error::Usage(e.to_string()))?;
+    let text = serde_json::to_string_pretty(summary)
+        .map_err(|e| Error::serialising("the sweep summary", e))?;
     crate::io::write_atomic(&dir.join("summary.json"), text.as_bytes())
 }
 
@@ -143,11 +144,15 @@ pub fn read_summary(dir: &Path) -> Result<Summary, Error> {
     let p = dir.join("summary.json");
     let text = std::fs::read_to_string(&p).map_err(|e| {
         if e.kind() == std::io::ErrorKind::NotFound {
-            Error::Usage(format!("{} has no summary.json", dir.display()))
+            Error::from(FolderError::Lacks {
+                dir: dir.display().to_string(),
+                file: "summary.json",
+                hint: "",
+            })
         } else {
             Error::io(format!("reading {}", p.display()), e)
         }
     })?;
     serde_json::from_str(&text)
-        .map_err(|e| Error::Usage(format!("{}: not a sweep summary ({e})", p.display())))
+        .map_err(|e| Error::damaged(&p, format!("not a sweep summary ({e})")))
 }
