@@ -213,6 +213,12 @@ pub fn check_finite(m: &Metrics, p: &Params) -> Result<(), SimError> {
     let Some((metric, value)) = first_non_finite(m) else {
         return Ok(());
     };
+    Err(overflow(metric, value, p))
+}
+
+/// The error of a run of `p` whose `metric` came out `value`, not finite, with the input
+/// furthest from the paper preset among those its scenario reads.
+pub fn overflow(metric: String, value: f64, p: &Params) -> SimError {
     let sc = scenario_of(p);
     let list = suspects(p, &Params::paper(), |k| sc.is_none_or(|s| s.affects(k)));
     let cause = match list.iter().find(|s| s.distance > 0.0).or(list.first()) {
@@ -222,11 +228,11 @@ pub fn check_finite(m: &Metrics, p: &Params) -> Result<(), SimError> {
         ),
         None => "the response overflowed f64".to_string(),
     };
-    Err(SimError::NonFinite {
+    SimError::NonFinite {
         metric,
         value: format!("{value}"),
         cause,
-    })
+    }
 }
 
 #[cfg(test)]

@@ -318,6 +318,15 @@ impl<'a> Trip<'a> {
         (z, v, a, trip_inputs(self.p, s, v, a_loop, z))
     }
 
+    /// The state the trip starts from: the model of the first band (the one the first
+    /// step uses), loaded by u(0) statically.
+    pub fn start(&self) -> Result<DVector<f64>, Error> {
+        let (_, _, _, u0) = self.signals(0.0);
+        let model0 = Model::at_position(self.p, self.z0 + self.dir * 0.5 * self.band_len);
+        let f0 = force_matrix(&model0) * DVector::from_column_slice(&u0);
+        static_deflection(&model0, &f0)
+    }
+
     /// Steps the trip from the static equilibrium under the inputs at t = 0 (the
     /// eccentric force of the sheave at rest, as a static load: no step at the start) and
     /// hands the initial state and every step to `observe`, in order.
@@ -326,13 +335,8 @@ impl<'a> Trip<'a> {
         let dofs = first.stress.ncols();
         let ns = first.stresses();
         let (z, v, a, u0) = self.signals(0.0);
-        // The start: the model of the first band (the one the first step uses), loaded
-        // by u(0) statically.
-        let model0 = Model::at_position(self.p, self.z0 + self.dir * 0.5 * self.band_len);
-        let f0 = force_matrix(&model0) * DVector::from_column_slice(&u0);
         let mut x = DVector::<f64>::zeros(2 * dofs);
-        x.rows_mut(0, dofs)
-            .copy_from(&static_deflection(&model0, &f0)?);
+        x.rows_mut(0, dofs).copy_from(&self.start()?);
         let mut xn = DVector::<f64>::zeros(2 * dofs);
         let mut y = vec![0.0; OUT_STRESS + ns];
         let mut scratch = DVector::<f64>::zeros(ns);

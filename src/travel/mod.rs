@@ -40,7 +40,7 @@ pub mod profile;
 
 use serde::Serialize;
 
-use crate::error::{Error, ParamError, SimError, UsageError};
+use crate::error::{Error, ModelError, ParamError, SimError, UsageError};
 use crate::metrics::fatigue::FatigueSpec;
 use crate::metrics::ride;
 pub use crate::metrics::ride::RideReport;
@@ -197,12 +197,17 @@ fn plan(p: &Params, opts: &TravelOptions) -> Result<Profile, Error> {
     Profile::new((z1 - z0).abs(), p.run.speed, p.run.accel, p.run.jerk)
 }
 
-/// Simulates a trip (see the module docs for the method and its assumptions).
-pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelResult, Error> {
+/// The motion of a trip, its step and its step count.
+struct TripPlan {
+    profile: Profile,
+    h: f64,
+    steps: u64,
+}
+
+fn trip_plan(p: &Params, opts: &TravelOptions) -> Result<TripPlan, Error> {
     let profile = plan(p, opts)?;
     let total = profile.duration + opts.tail;
-    let vmax = profile.peak_speed;
-    let h = trip_step(p, vmax);
+    let h = trip_step(p, profile.peak_speed);
     // Refuse a step the ride report cannot weight before any work is done.
     ride::wk_filter(h)?;
     let steps = (total / h).ceil() as u64;
@@ -215,7 +220,58 @@ pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelRe
         }
         .into());
     }
-    let trip = Trip::new(p, &profile, opts.dz, h, steps, opts.profile_inertia)?;
+    Ok(TripPlan { profile, h, steps })
+}
+
+/// A model that cannot be analysed at some car position of the trip, or a step count
+/// over the limit, with the key behind it where putting one key back to the paper
+/// preset lets the trip be built (the cause the fixed-position runs give too).
+fn blame_trip(p: &Params, opts: &TravelOptions, e: Error) -> Error {
+    let builds = |q: &Params| {
+        trip_plan(q, opts)
+            .and_then(|t| {
+                Trip::new(q, &t.profile, opts.dz, t.h, t.steps, opts.profile_inertia)?.start()
+            })
+            .is_ok()
+    };
+    match e {
+        Error::Model(m) => match crate::diagnose::cause_of(p, builds) {
+            Some(cause) => Error::Model(ModelError::Caused {
+                inner: Box::new(m),
+                cause,
+            }),
+            None => Error::Model(m),
+        },
+        Error::Sim(s @ SimError::TooManySteps { .. }) => match crate::diagnose::cause_of(p, builds)
+        {
+            Some(cause) => Error::Sim(SimError::Caused {
+                inner: Box::new(s),
+                cause,
+            }),
+            None => Error::Sim(s),
+        },
+        // An auto step too small for the ride report comes from the keys it is made of.
+        Error::Param(ParamError::Invalid { key, value, valid })
+            if key == "sim.dt" && p.sim.dt.is_none() =>
+        {
+            let valid = match crate::diagnose::cause_of(p, builds) {
+                Some(cause) => format!("{valid} (the auto step; {cause})"),
+                None => valid,
+            };
+            Error::Param(ParamError::Invalid { key, value, valid })
+        }
+        other => other,
+    }
+}
+
+/// Simulates a trip (see the module docs for the method and its assumptions).
+pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelResult, Error> {
+    let TripPlan { profile, h, steps } = trip_plan(p, opts).map_err(|e| blame_trip(p, opts, e))?;
+    let vmax = profile.peak_speed;
+    let trip = Trip::new(p, &profile, opts.dz, h, steps, opts.profile_inertia)
+        .map_err(|e| blame_trip(p, opts, e))?;
+    // The start state is checked here, where a failure can still be blamed on a key.
+    trip.start().map_err(|e| blame_trip(p, opts, e))?;
 
     let n = p.hoistway.segments as usize;
     let window_start = ((p.sim.settle / h).ceil() as u64).max(1);
@@ -275,6 +331,11 @@ pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelRe
             });
         }
     })?;
+    if let Some(&bad) = acc_z.iter().find(|a| !a.is_finite()) {
+        return Err(
+            crate::diagnose::overflow("the car's acceleration on the trip".into(), bad, p).into(),
+        );
+    }
     let (report, signals) = ride::ride_report_with(&acc_z, h, p.run.direction.sign(), &p.ride)?;
     for row in &mut history {
         let i = (row.t / h).round() as usize;

@@ -1,6 +1,6 @@
 //! The real executable: outputs, exports and the exit code 2 + message for bad input.
 
-use crate::common::{elevib, stderr};
+use crate::common::{elevib, err_with, stderr, write};
 
 /// Exit code 2, no panic, and every `needle` in the message.
 fn rejects(args: &[&str], needles: &[&str]) {
@@ -548,4 +548,98 @@ fn help_that_cannot_be_written_is_an_error() {
         assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
     }
     assert!(elevib(&["--help"]).status.success());
+}
+
+/// Extreme values of single keys, on `simulate --set` and in a sweep file: each is
+/// refused with exit 2 (never a panic, never a NaN with exit 0) by a message that names
+/// the key behind it.
+#[test]
+fn extreme_values_are_refused_naming_their_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = write(
+        dir.path(),
+        "wide.toml",
+        "name = \"wide\"\nscenario = \"eccentric\"\n[design]\nmethod = \"lhs\"\ncount = 4\n\
+         [[axis]]\nkey = \"car.load\"\ndist = \"lognormal\"\nmedian = 0.5\nsigma = 1e300\n",
+    );
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["simulate", "--set", "hoist_rope.diameter=4.9e-324"],
+            "hoist_rope.diameter",
+        ),
+        (
+            &["simulate", "--set", "sheave.radius=1.797e308"],
+            "sheave.radius",
+        ),
+        (
+            &["simulate", "--set", "hoistway.segments=0"],
+            "hoistway.segments",
+        ),
+        (&["simulate", "--set", "sim.dt=1e-12"], "sim.dt"),
+        (&["simulate", "--set", "sim.duration=1e9"], "sim.duration"),
+        (
+            &["simulate", "--set", "car.cabin_mass=-5"],
+            "car.cabin_mass",
+        ),
+        (
+            &["simulate", "--set", "counterweight.mass=-1"],
+            "counterweight.mass",
+        ),
+        (&["simulate", "--set", "machine.mass=1e308"], "machine.mass"),
+        (
+            &["simulate", "--set", "hoist_rope.density=1e-300"],
+            "hoist_rope.density",
+        ),
+        (
+            &[
+                "simulate",
+                "--scenario",
+                "travel",
+                "--set",
+                "car.hitch_k=1e-12",
+            ],
+            "car.hitch_k",
+        ),
+        (
+            &[
+                "simulate",
+                "--scenario",
+                "travel",
+                "--set",
+                "counterweight.mass=1e308",
+            ],
+            "counterweight.mass",
+        ),
+        (
+            &[
+                "simulate",
+                "--scenario",
+                "travel",
+                "--set",
+                "car.floor_c=1e308",
+            ],
+            "car.floor_c",
+        ),
+        (
+            &[
+                "simulate",
+                "--scenario",
+                "travel",
+                "--set",
+                "sheave.radius=1e-12",
+            ],
+            "sheave.radius",
+        ),
+        (&["sweep", &sweep, "--dry-run"], "car.load"),
+    ];
+    for (args, key) in cases {
+        let o = elevib(args);
+        assert_ne!(
+            o.status.code(),
+            Some(101),
+            "{args:?} panicked: {}",
+            stderr(&o)
+        );
+        err_with(&o, &[key]);
+    }
 }
