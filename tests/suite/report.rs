@@ -466,32 +466,54 @@ fn results_page_reads_labelled_axis_envelopes() {
     assert!(svg.contains("COLUMN-MEANING (m/s^2)"));
 }
 
-/// The value of an envelope polyline at x: the largest (`upper`) or smallest y of the
-/// segments over x, so a vertical step counts with its outer end.
-fn envelope_at(line: &[(f64, f64)], x: f64, upper: bool) -> Option<f64> {
-    let mut best: Option<f64> = None;
-    for w in line.windows(2) {
-        let ((xa, ya), (xb, yb)) = (w[0], w[1]);
-        if x < xa.min(xb) || x > xa.max(xb) {
-            continue;
-        }
-        let y = if xb == xa {
-            if upper {
-                ya.max(yb)
-            } else {
-                ya.min(yb)
-            }
-        } else {
-            ya + (yb - ya) * (x - xa) / (xb - xa)
-        };
-        best = Some(match best {
-            None => y,
-            Some(b) if upper => b.max(y),
-            Some(b) => b.min(y),
-        });
+/// Checks an envelope line against the rows `(x, y)` it bounds as properties of any
+/// envelope, without evaluating the line the way the code draws it: every vertex height
+/// is the y of a row within `reach` of the vertex along x (the line is made of the rows'
+/// extremes), and no row lies beyond every vertex within `reach` of it (above all of
+/// them for the upper line, below for the lower). `reach` is the width of a bin of a
+/// binned envelope, 0 for an exact one.
+fn check_envelope(line: &[(f64, f64)], rows: &[(f64, f64)], reach: f64, upper: bool, what: &str) {
+    let reach = reach * (1.0 + 1e-9) + 1e-12;
+    assert!(!line.is_empty(), "{what}: an empty envelope");
+    for &(vx, vy) in line {
+        assert!(
+            rows.iter()
+                .any(|&(x, y)| y == vy && (x - vx).abs() <= reach),
+            "{what}: vertex ({vx}, {vy}) is no row's value"
+        );
     }
-    // A one-vertex line (one distinct value) is that point.
-    best.or_else(|| line.iter().find(|p| p.0 == x).map(|p| p.1))
+    for &(x, y) in rows {
+        let near = line
+            .iter()
+            .filter(|v| (v.0 - x).abs() <= reach)
+            .map(|v| v.1);
+        let bound = if upper {
+            near.fold(f64::NEG_INFINITY, f64::max)
+        } else {
+            near.fold(f64::INFINITY, f64::min)
+        };
+        if upper {
+            assert!(
+                y <= bound,
+                "{what}: row ({x}, {y}) above the upper envelope"
+            );
+        } else {
+            assert!(
+                y >= bound,
+                "{what}: row ({x}, {y}) below the lower envelope"
+            );
+        }
+    }
+}
+
+/// The width of one of [`elevib::view::ENVELOPE_BINS`] equal bins over the rows' x.
+fn bin_width(rows: &[(f64, f64)]) -> f64 {
+    let (lo, hi) = rows
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| {
+            (a.min(r.0), b.max(r.0))
+        });
+    (hi - lo) / elevib::view::ENVELOPE_BINS as f64
 }
 
 /// Deterministic noise in [0, 1) (xorshift of the row number; independent of elevib).
@@ -572,15 +594,18 @@ fn sweep_plots_of_a_large_csv_hold_a_bounded_sample_and_an_exact_envelope() {
     let (eu, el) = ecc_env.lines();
     let mut hi = [f64::NEG_INFINITY; 50];
     let mut lo = [f64::INFINITY; 50];
+    let mut by_ecc = Vec::new();
     for i in 0..SYN_ROWS {
         let (_, e, m) = syn_row(i);
         let Some((y, _)) = m else { continue };
         let k = (i % 50) as usize;
         hi[k] = hi[k].max(y);
         lo[k] = lo[k].min(y);
-        assert!(y <= envelope_at(&eu, e, true).unwrap(), "row {i} above");
-        assert!(y >= envelope_at(&el, e, false).unwrap(), "row {i} below");
+        by_ecc.push((e, y));
     }
+    let reach = bin_width(&by_ecc);
+    check_envelope(&eu, &by_ecc, reach, true, "eccentricity, upper");
+    check_envelope(&el, &by_ecc, reach, false, "eccentricity, lower");
     for k in 0..50 {
         assert_eq!(su[k], (1.0 + k as f64 * 0.1, hi[k]), "upper at speed {k}");
         assert_eq!(sl[k], (1.0 + k as f64 * 0.1, lo[k]), "lower at speed {k}");
@@ -687,25 +712,19 @@ steps = 60
             lines.push((m, c, e.lines()));
         }
     }
-    let mut rows = 0;
-    for rec in rdr.records() {
-        let rec = rec.unwrap();
-        rows += 1;
-        for (m, xc, (upper, lower)) in &lines {
-            let mc = metric_cols.iter().find(|q| q.0 == *m).unwrap().1;
-            let x: f64 = rec[*xc].parse().unwrap();
-            let y: f64 = rec[mc].parse().unwrap();
-            assert!(
-                y <= envelope_at(upper, x, true).unwrap(),
-                "{m} above at {x}"
-            );
-            assert!(
-                y >= envelope_at(lower, x, false).unwrap(),
-                "{m} below at {x}"
-            );
-        }
+    let records: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    assert_eq!(records.len(), 6000);
+    for (m, xc, (upper, lower)) in &lines {
+        let mc = metric_cols.iter().find(|q| q.0 == *m).unwrap().1;
+        let rows: Vec<(f64, f64)> = records
+            .iter()
+            .map(|rec| (rec[*xc].parse().unwrap(), rec[mc].parse().unwrap()))
+            .collect();
+        // Speed is binned (100 values), the eccentricity exact (60 values).
+        let reach = if *xc == cs { bin_width(&rows) } else { 0.0 };
+        check_envelope(upper, &rows, reach, true, &format!("{m}, upper"));
+        check_envelope(lower, &rows, reach, false, &format!("{m}, lower"));
     }
-    assert_eq!(rows, 6000);
 }
 
 /// One element of an SVG: its tag name, attributes and text content.
