@@ -273,43 +273,6 @@ pub fn run_trip(params: &Params) -> Result<Metrics, Error> {
     Ok(crate::travel::simulate_travel_with(params, &opts)?.metrics)
 }
 
-/// The one place where a sweep batch meets the travel scenario: variants flagged in
-/// `travel` are trips (the car moves, so no fixed-position engine can integrate them) and
-/// run on the CPU through [`run_trip`], in parallel; the rest go to `engine` (the batch
-/// path, CPU or GPU) in one call. Results come back in input order.
-pub fn run_batch_split(
-    travel: &[bool],
-    params: &[Result<Params, String>],
-    engine: impl FnOnce(&[Result<Params, String>]) -> Vec<Result<Metrics, String>>,
-) -> Vec<Result<Metrics, String>> {
-    use rayon::prelude::*;
-    let is_trip = |i: usize| travel.get(i).copied().unwrap_or(false);
-    if !(0..params.len()).any(is_trip) {
-        return engine(params);
-    }
-    let (trips, rest): (Vec<_>, Vec<_>) = params.iter().enumerate().partition(|(i, _)| is_trip(*i));
-    let trip_results: Vec<Result<Metrics, String>> = trips
-        .par_iter()
-        .map(|(_, p)| match p {
-            Ok(p) => run_trip(p).map_err(|e| e.to_string()),
-            Err(e) => Err(e.clone()),
-        })
-        .collect();
-    let rest: Vec<Result<Params, String>> = rest.into_iter().map(|(_, p)| p.clone()).collect();
-    let mut rest_results = engine(&rest).into_iter();
-    let mut trip_results = trip_results.into_iter();
-    (0..params.len())
-        .map(|i| {
-            let next = if is_trip(i) {
-                trip_results.next()
-            } else {
-                rest_results.next()
-            };
-            next.unwrap_or_else(|| Err("internal: result count mismatch".into()))
-        })
-        .collect()
-}
-
 /// Convenience: simulate `params` under `scenario` (or its own `enabled` flags).
 pub fn simulate(params: &Params, scenario: Option<Scenario>) -> Result<Metrics, Error> {
     Ok(Prepared::new(&with_scenario(params, scenario))?.run())

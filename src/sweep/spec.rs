@@ -165,6 +165,15 @@ const METHOD_KEYS: &[(&str, &[&str])] = &[
 ];
 const BASE_KEYS: &[&str] = &["preset", "config"];
 
+/// A problem of a table of the sweep file: where (the file, a table of it), then what.
+fn in_file(place: &str, problem: impl Into<String>) -> Error {
+    UsageError::File {
+        place: place.to_string(),
+        problem: problem.into(),
+    }
+    .into()
+}
+
 fn check_keys(table: &toml::Table, allowed: &[&str], place: &str) -> Result<(), Error> {
     for k in table.keys() {
         if !allowed.contains(&k.as_str()) {
@@ -262,24 +271,24 @@ fn parse_dist(t: &toml::Table, place: &str, dist: &str) -> Result<Distribution, 
     let allowed = dist_keys(dist);
     for k in t.keys() {
         if !["key", "dist", "group"].contains(&k.as_str()) && !allowed.contains(&k.as_str()) {
-            return Err(Error::from(UsageError::File {
-                place: place.to_string(),
-                problem: format!(
+            return Err(in_file(
+                &place,
+                format!(
                     "`{k}` does not apply to dist = \"{dist}\", which takes {}",
                     allowed.join(", ")
                 ),
-            }));
+            ));
         }
     }
     let need = |k: &str| -> Result<f64, Error> {
         get_f64(t, k, place)?.ok_or_else(|| {
-            Error::from(UsageError::File {
-                place: place.to_string(),
-                problem: format!(
+            in_file(
+                &place,
+                format!(
                     "dist = \"{dist}\" needs `{k}` (it takes {})",
                     allowed.join(", ")
                 ),
-            })
+            )
         })
     };
     let (min, max) = (get_f64(t, "min", place)?, get_f64(t, "max", place)?);
@@ -315,35 +324,29 @@ fn parse_axis(t: &toml::Table, index: usize, method: &Method) -> Result<Axis, Er
     })?;
     let spec = keys::lookup(key)?;
     if !spec.is_numeric() {
-        return Err(Error::from(UsageError::File {
-            place: place.to_string(),
-            problem: format!(
+        return Err(in_file(
+            &place,
+            format!(
                 "`{key}` is not numeric ({}); put it in [set] instead",
                 spec.valid_text()
             ),
-        }));
+        ));
     }
     let place = format!("axis `{key}`");
     let grid = matches!(method, Method::Grid);
     let dist = get_str(t, "dist", &place)?;
     if let Some(d) = dist.filter(|d| *d != "uniform") {
         if !["normal", "lognormal", "triangular"].contains(&d) {
-            return Err(Error::from(UsageError::File {
- place: place.to_string(),
- problem: format!("dist `{d}` is not valid; use \"uniform\" (default), \"normal\", \"lognormal\" or \"triangular\""),
- }));
+            return Err(in_file(&place, format!("dist `{d}` is not valid; use \"uniform\" (default), \"normal\", \"lognormal\" or \"triangular\"")));
         }
         if t.contains_key("values") {
-            return Err(Error::from(UsageError::File {
-                place: place.to_string(),
-                problem: "give either `values` or a `dist`, not both".into(),
-            }));
+            return Err(in_file(
+                &place,
+                "give either `values` or a `dist`, not both",
+            ));
         }
         if grid {
-            return Err(Error::from(UsageError::File {
- place: place.to_string(),
- problem: format!("dist = \"{d}\" applies to sampled designs (lhs, sobol, saltelli, morris); a grid takes `values` or `min`/`max`/`steps`"),
- }));
+            return Err(in_file(&place, format!("dist = \"{d}\" applies to sampled designs (lhs, sobol, saltelli, morris); a grid takes `values` or `min`/`max`/`steps`")));
         }
         return Ok(Axis {
             key: key.to_string(),
@@ -352,34 +355,25 @@ fn parse_axis(t: &toml::Table, index: usize, method: &Method) -> Result<Axis, Er
     }
     for k in ["mean", "sd", "median", "sigma", "mode"] {
         if t.contains_key(k) {
-            return Err(Error::from(UsageError::File {
- place: place.to_string(),
- problem: format!("`{k}` belongs to a distribution; add dist = \"normal\", \"lognormal\" or \"triangular\""),
- }));
+            return Err(in_file(&place, format!("`{k}` belongs to a distribution; add dist = \"normal\", \"lognormal\" or \"triangular\"")));
         }
     }
     let values = if let Some(v) = t.get("values") {
         if t.contains_key("min") || t.contains_key("max") || t.contains_key("steps") {
-            return Err(Error::from(UsageError::File {
-                place: place.to_string(),
-                problem: "give either `values` or `min`/`max`/`steps`, not both".into(),
-            }));
+            return Err(in_file(
+                &place,
+                "give either `values` or `min`/`max`/`steps`, not both",
+            ));
         }
-        let arr = v.as_array().ok_or_else(|| {
-            Error::from(UsageError::File {
-                place: place.to_string(),
-                problem: "`values` must be an array of numbers".into(),
-            })
-        })?;
+        let arr = v
+            .as_array()
+            .ok_or_else(|| in_file(&place, "`values` must be an array of numbers"))?;
         let list = arr
             .iter()
             .map(|x| match x {
                 toml::Value::Float(f) => Ok(*f),
                 toml::Value::Integer(i) => Ok(*i as f64),
-                other => Err(Error::from(UsageError::File {
-                    place: place.to_string(),
-                    problem: format!("value {other} is not a number"),
-                })),
+                other => Err(in_file(&place, format!("value {other} is not a number"))),
             })
             .collect::<Result<Vec<f64>, Error>>()?;
         AxisValues::List(list)
@@ -399,16 +393,10 @@ fn parse_axis(t: &toml::Table, index: usize, method: &Method) -> Result<Axis, Er
         let steps = get_count(t, "steps", &place)?;
         let steps = match (grid, steps) {
             (true, None) => {
-                return Err(Error::from(UsageError::File {
- place: place.to_string(),
- problem: "a grid range needs `steps`, the number of values from min to max (>= 2), or give `values = [...]`".into(),
- }))
+                return Err(in_file(&place, "a grid range needs `steps`, the number of values from min to max (>= 2), or give `values = [...]`"))
             }
             (false, Some(_)) => {
-                return Err(Error::from(UsageError::File {
- place: place.to_string(),
- problem: format!("`steps` applies to grid designs only; method = \"{}\" samples [min, max] continuously, so remove `steps`", method.name()),
- }))
+                return Err(in_file(&place, format!("`steps` applies to grid designs only; method = \"{}\" samples [min, max] continuously, so remove `steps`", method.name())))
             }
             (_, steps) => steps.unwrap_or(0) as usize,
         };
@@ -416,10 +404,10 @@ fn parse_axis(t: &toml::Table, index: usize, method: &Method) -> Result<Axis, Er
             None | Some("linear") => Spacing::Linear,
             Some("log") => Spacing::Log,
             Some(other) => {
-                return Err(Error::from(UsageError::File {
-                    place: place.to_string(),
-                    problem: format!("spacing `{other}` is not valid; use \"linear\" or \"log\""),
-                }))
+                return Err(in_file(
+                    &place,
+                    format!("spacing `{other}` is not valid; use \"linear\" or \"log\""),
+                ))
             }
         };
         AxisValues::Range {
@@ -441,9 +429,9 @@ fn parse_method(t: &toml::Table) -> Result<Method, Error> {
     check_keys(t, DESIGN_KEYS, place)?;
     let name = get_str(t, "method", place)?.unwrap_or("grid");
     if !METHODS.contains(&name) {
-        return Err(Error::from(UsageError::File {
-            place: place.to_string(),
-            problem: format!(
+        return Err(in_file(
+            &place,
+            format!(
                 "method `{name}` is not valid; use {}",
                 METHODS
                     .iter()
@@ -451,7 +439,7 @@ fn parse_method(t: &toml::Table) -> Result<Method, Error> {
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
-        }));
+        ));
     }
     for (key, methods) in METHOD_KEYS {
         if t.contains_key(*key) && !methods.contains(&name) {
@@ -460,9 +448,9 @@ fn parse_method(t: &toml::Table) -> Result<Method, Error> {
             } else {
                 String::new()
             };
-            return Err(Error::from(UsageError::File {
-                place: place.to_string(),
-                problem: format!(
+            return Err(in_file(
+                &place,
+                format!(
                     "`{key}` applies to method = {} only, not {name}{what}",
                     methods
                         .iter()
@@ -470,19 +458,14 @@ fn parse_method(t: &toml::Table) -> Result<Method, Error> {
                         .collect::<Vec<_>>()
                         .join(" / ")
                 ),
-            }));
+            ));
         }
     }
     let seed = get_count(t, "seed", place)?.unwrap_or(0);
     let need = |key: &str, what: &str| -> Result<usize, Error> {
         get_count(t, key, place)?
             .map(|v| usize::try_from(v).unwrap_or(usize::MAX))
-            .ok_or_else(|| {
-                Error::from(UsageError::File {
-                    place: place.to_string(),
-                    problem: format!("method = \"{name}\" needs `{key}`, {what}"),
-                })
-            })
+            .ok_or_else(|| in_file(&place, format!("method = \"{name}\" needs `{key}`, {what}")))
     };
     Ok(match name {
         "lhs" => Method::Lhs {
@@ -545,14 +528,8 @@ fn parse_until(t: &toml::Table) -> Result<Option<Until>, Error> {
     let budget = get_count(t, "until_budget", place)?;
     match (ci, budget) {
         (None, None) => Ok(None),
-        (None, Some(b)) => Err(Error::from(UsageError::File {
- place: place.to_string(),
- problem: format!("until_budget = {b} limits how far until_ci grows the design; add until_ci = W, the widest interval to stop at (e.g. 0.05)"),
- })),
-        (Some(w), _) if !(w > 0.0 && w < 2.0) => Err(Error::from(UsageError::File {
- place: place.to_string(),
- problem: format!("until_ci = {w} is not valid; give the widest interval of an index to stop at, in (0, 2), e.g. 0.05"),
- })),
+        (None, Some(b)) => Err(in_file(&place, format!("until_budget = {b} limits how far until_ci grows the design; add until_ci = W, the widest interval to stop at (e.g. 0.05)"))),
+        (Some(w), _) if !(w > 0.0 && w < 2.0) => Err(in_file(&place, format!("until_ci = {w} is not valid; give the widest interval of an index to stop at, in (0, 2), e.g. 0.05"))),
         (Some(ci), budget) => Ok(Some(Until { ci, budget })),
     }
 }
@@ -569,16 +546,10 @@ fn parse_groups(
         let g = get_str(t, "group", &place)?;
         if let Some(g) = g {
             if !matches!(method, Method::Saltelli { .. } | Method::Morris { .. }) {
-                return Err(Error::from(UsageError::File {
- place: place.to_string(),
- problem: format!("`group` applies to method = \"saltelli\" (grouped Sobol indices) or \"morris\" (grouped screening), not {}; remove it or change the method", method.name()),
- }));
+                return Err(in_file(&place, format!("`group` applies to method = \"saltelli\" (grouped Sobol indices) or \"morris\" (grouped screening), not {}; remove it or change the method", method.name())));
             }
             if g.trim().is_empty() {
-                return Err(Error::from(UsageError::File {
- place: place.to_string(),
- problem: "group = \"\" names no group; give the group's name, or leave `group` out for an axis of its own".into(),
- }));
+                return Err(in_file(&place, "group = \"\" names no group; give the group's name, or leave `group` out for an axis of its own"));
             }
         }
         labels.push(g.map(str::to_string));
@@ -593,22 +564,16 @@ fn parse_sensitivity(t: &toml::Table) -> Result<super::analysis::Settings, Error
     check_keys(t, SENSITIVITY_KEYS, place)?;
     let mut s = super::analysis::Settings::default();
     if let Some(v) = t.get("metrics") {
-        let arr = v.as_array().ok_or_else(|| {
-            Error::from(UsageError::File {
-                place: place.to_string(),
-                problem: "`metrics` must be an array of metric names".into(),
-            })
-        })?;
+        let arr = v
+            .as_array()
+            .ok_or_else(|| in_file(&place, "`metrics` must be an array of metric names"))?;
         s.metrics = arr
             .iter()
             .map(|m| match m {
                 toml::Value::String(name) => {
                     super::analysis::check_metric(name).map(|c| c.name.to_string())
                 }
-                other => Err(Error::from(UsageError::File {
-                    place: place.to_string(),
-                    problem: format!("metric {other} must be a string"),
-                })),
+                other => Err(in_file(&place, format!("metric {other} must be a string"))),
             })
             .collect::<Result<_, _>>()?;
     }
@@ -651,12 +616,9 @@ impl SweepSpec {
         let mut base = Params::paper();
         let mut includes = Vec::new();
         if let Some(b) = table.get("base") {
-            let b = b.as_table().ok_or_else(|| {
-                Error::from(UsageError::File {
-                    place: origin.to_string(),
-                    problem: "[base] must be a table".into(),
-                })
-            })?;
+            let b = b
+                .as_table()
+                .ok_or_else(|| in_file(&origin, "[base] must be a table"))?;
             check_keys(b, BASE_KEYS, "[base]")?;
             if let Some(preset) = get_str(b, "preset", "[base]")? {
                 base = Params::preset(preset)?;
@@ -672,60 +634,47 @@ impl SweepSpec {
             }
         }
         if let Some(s) = table.get("set") {
-            let s = s.as_table().ok_or_else(|| {
-                Error::from(UsageError::File {
-                    place: origin.to_string(),
-                    problem: "[set] must be a table of parameter keys".into(),
-                })
-            })?;
+            let s = s
+                .as_table()
+                .ok_or_else(|| in_file(&origin, "[set] must be a table of parameter keys"))?;
             config::apply_table(&mut base, s, &[])?;
         }
 
         let scenarios = match (table.get("scenario"), table.get("scenarios")) {
             (Some(_), Some(_)) => {
-                return Err(Error::from(UsageError::File {
-                    place: origin.to_string(),
-                    problem: "give `scenario` or `scenarios`, not both".into(),
-                }))
+                return Err(in_file(&origin, "give `scenario` or `scenarios`, not both"))
             }
             (Some(toml::Value::String(s)), None) => vec![parse_scenario(s)?],
             (None, Some(toml::Value::Array(a))) if !a.is_empty() => a
                 .iter()
                 .map(|v| match v {
                     toml::Value::String(s) => parse_scenario(s),
-                    other => Err(Error::from(UsageError::File {
-                        place: origin.to_string(),
-                        problem: format!("scenario {other} must be a string"),
-                    })),
+                    other => Err(in_file(
+                        &origin,
+                        format!("scenario {other} must be a string"),
+                    )),
                 })
                 .collect::<Result<Vec<_>, _>>()?,
             (None, None) => {
-                return Err(Error::from(UsageError::File {
-                    place: origin.to_string(),
-                    problem: format!(
+                return Err(in_file(
+                    &origin,
+                    format!(
                         "no scenario; add e.g. scenario = \"eccentric\" (valid: {})",
                         Scenario::NAMES.join(", ")
                     ),
-                }))
+                ))
             }
             _ => {
-                return Err(Error::from(UsageError::File {
-                    place: origin.to_string(),
-                    problem:
-                        "`scenario` must be a string, `scenarios` a non-empty array of strings"
-                            .into(),
-                }))
+                return Err(in_file(
+                    &origin,
+                    "`scenario` must be a string, `scenarios` a non-empty array of strings",
+                ))
             }
         };
         let design_t = match table.get("design") {
             None => toml::Table::new(),
             Some(toml::Value::Table(t)) => t.clone(),
-            Some(_) => {
-                return Err(Error::from(UsageError::File {
-                    place: origin.to_string(),
-                    problem: "[design] must be a table".into(),
-                }))
-            }
+            Some(_) => return Err(in_file(&origin, "[design] must be a table")),
         };
         let method = parse_method(&design_t)?;
         let until = parse_until(&design_t)?;
@@ -743,12 +692,7 @@ impl SweepSpec {
                     })
                 })
                 .collect::<Result<Vec<_>, _>>()?,
-            Some(_) => {
-                return Err(Error::from(UsageError::File {
-                    place: origin.to_string(),
-                    problem: "use [[axis]] tables for the axes".into(),
-                }))
-            }
+            Some(_) => return Err(in_file(&origin, "use [[axis]] tables for the axes")),
         };
         let axes = tables
             .iter()
@@ -756,52 +700,36 @@ impl SweepSpec {
             .map(|(i, t)| parse_axis(t, i, &method))
             .collect::<Result<Vec<_>, _>>()?;
         let groups = parse_groups(&tables, &axes, &method)?;
-        let design = Design::with_groups(axes, method, groups).map_err(|e| {
-            Error::from(UsageError::File {
-                place: origin.to_string(),
-                problem: format!("{e}"),
-            })
-        })?;
+        let design = Design::with_groups(axes, method, groups)
+            .map_err(|e| in_file(&origin, format!("{e}")))?;
         check_spans(&design, &origin)?;
         // Any sweep can be analysed (the given-data methods take any sample).
         let analysis = match table.get("sensitivity") {
             None => super::analysis::Settings::default(),
             Some(toml::Value::Table(t)) => parse_sensitivity(t)?,
-            Some(_) => {
-                return Err(Error::from(UsageError::File {
-                    place: origin.to_string(),
-                    problem: "[sensitivity] must be a table".into(),
-                }))
-            }
+            Some(_) => return Err(in_file(&origin, "[sensitivity] must be a table")),
         };
         let limits = match table.get("limits") {
             None => Vec::new(),
             Some(toml::Value::Table(t)) => crate::decisions::parse_limits_table(t, &origin)?,
             Some(_) => {
-                return Err(Error::from(UsageError::File {
-                    place: origin.to_string(),
-                    problem: "[limits] must be a table, e.g. acc_wk_max_pp = {{ max = 0.25 }}"
-                        .into(),
-                }))
+                return Err(in_file(
+                    &origin,
+                    "[limits] must be a table, e.g. acc_wk_max_pp = { max = 0.25 }",
+                ))
             }
         };
         let objective = match table.get("objective") {
             None => None,
-            Some(toml::Value::String(s)) => {
-                Some(crate::decisions::Objective::parse(s).map_err(|e| {
-                    Error::from(UsageError::File {
-                        place: origin.to_string(),
-                        problem: format!("{e}"),
-                    })
-                })?)
-            }
+            Some(toml::Value::String(s)) => Some(
+                crate::decisions::Objective::parse(s)
+                    .map_err(|e| in_file(&origin, format!("{e}")))?,
+            ),
             Some(other) => {
-                return Err(Error::from(UsageError::File {
-                    place: origin.to_string(),
-                    problem: format!(
-                        "objective = {other} must be a string, e.g. \"min stress_max_mpa\""
-                    ),
-                }))
+                return Err(in_file(
+                    &origin,
+                    format!("objective = {other} must be a string, e.g. \"min stress_max_mpa\""),
+                ))
             }
         };
         let identity = Identity::new(hash.clone(), includes, &base);
@@ -923,8 +851,5 @@ fn check_name(name: &str, origin: &str) -> Result<(), Error> {
     }
     let shown: String = name.chars().take(40).collect();
     let more = if name.chars().count() > 40 { "..." } else { "" };
-    Err(Error::from(UsageError::File {
- place: origin.to_string(),
- problem: format!("name `{shown}{more}` must start with a letter or digit and hold only letters, digits, '-', '_' or '.', at most 100 characters (it names the results folder results/<name>)"),
- }))
+    Err(in_file(&origin, format!("name `{shown}{more}` must start with a letter or digit and hold only letters, digits, '-', '_' or '.', at most 100 characters (it names the results folder results/<name>)")))
 }
