@@ -272,7 +272,7 @@ fn parse_dist(t: &toml::Table, place: &str, dist: &str) -> Result<Distribution, 
     for k in t.keys() {
         if !["key", "dist", "group"].contains(&k.as_str()) && !allowed.contains(&k.as_str()) {
             return Err(in_file(
-                &place,
+                place,
                 format!(
                     "`{k}` does not apply to dist = \"{dist}\", which takes {}",
                     allowed.join(", ")
@@ -283,7 +283,7 @@ fn parse_dist(t: &toml::Table, place: &str, dist: &str) -> Result<Distribution, 
     let need = |k: &str| -> Result<f64, Error> {
         get_f64(t, k, place)?.ok_or_else(|| {
             in_file(
-                &place,
+                place,
                 format!(
                     "dist = \"{dist}\" needs `{k}` (it takes {})",
                     allowed.join(", ")
@@ -430,7 +430,7 @@ fn parse_method(t: &toml::Table) -> Result<Method, Error> {
     let name = get_str(t, "method", place)?.unwrap_or("grid");
     if !METHODS.contains(&name) {
         return Err(in_file(
-            &place,
+            place,
             format!(
                 "method `{name}` is not valid; use {}",
                 METHODS
@@ -449,7 +449,7 @@ fn parse_method(t: &toml::Table) -> Result<Method, Error> {
                 String::new()
             };
             return Err(in_file(
-                &place,
+                place,
                 format!(
                     "`{key}` applies to method = {} only, not {name}{what}",
                     methods
@@ -465,7 +465,7 @@ fn parse_method(t: &toml::Table) -> Result<Method, Error> {
     let need = |key: &str, what: &str| -> Result<usize, Error> {
         get_count(t, key, place)?
             .map(|v| usize::try_from(v).unwrap_or(usize::MAX))
-            .ok_or_else(|| in_file(&place, format!("method = \"{name}\" needs `{key}`, {what}")))
+            .ok_or_else(|| in_file(place, format!("method = \"{name}\" needs `{key}`, {what}")))
     };
     Ok(match name {
         "lhs" => Method::Lhs {
@@ -528,8 +528,8 @@ fn parse_until(t: &toml::Table) -> Result<Option<Until>, Error> {
     let budget = get_count(t, "until_budget", place)?;
     match (ci, budget) {
         (None, None) => Ok(None),
-        (None, Some(b)) => Err(in_file(&place, format!("until_budget = {b} limits how far until_ci grows the design; add until_ci = W, the widest interval to stop at (e.g. 0.05)"))),
-        (Some(w), _) if !(w > 0.0 && w < 2.0) => Err(in_file(&place, format!("until_ci = {w} is not valid; give the widest interval of an index to stop at, in (0, 2), e.g. 0.05"))),
+        (None, Some(b)) => Err(in_file(place, format!("until_budget = {b} limits how far until_ci grows the design; add until_ci = W, the widest interval to stop at (e.g. 0.05)"))),
+        (Some(w), _) if !(w > 0.0 && w < 2.0) => Err(in_file(place, format!("until_ci = {w} is not valid; give the widest interval of an index to stop at, in (0, 2), e.g. 0.05"))),
         (Some(ci), budget) => Ok(Some(Until { ci, budget })),
     }
 }
@@ -566,14 +566,14 @@ fn parse_sensitivity(t: &toml::Table) -> Result<super::analysis::Settings, Error
     if let Some(v) = t.get("metrics") {
         let arr = v
             .as_array()
-            .ok_or_else(|| in_file(&place, "`metrics` must be an array of metric names"))?;
+            .ok_or_else(|| in_file(place, "`metrics` must be an array of metric names"))?;
         s.metrics = arr
             .iter()
             .map(|m| match m {
                 toml::Value::String(name) => {
                     super::analysis::check_metric(name).map(|c| c.name.to_string())
                 }
-                other => Err(in_file(&place, format!("metric {other} must be a string"))),
+                other => Err(in_file(place, format!("metric {other} must be a string"))),
             })
             .collect::<Result<_, _>>()?;
     }
@@ -851,5 +851,5 @@ fn check_name(name: &str, origin: &str) -> Result<(), Error> {
     }
     let shown: String = name.chars().take(40).collect();
     let more = if name.chars().count() > 40 { "..." } else { "" };
-    Err(in_file(&origin, format!("name `{shown}{more}` must start with a letter or digit and hold only letters, digits, '-', '_' or '.', at most 100 characters (it names the results folder results/<name>)")))
+    Err(in_file(origin, format!("name `{shown}{more}` must start with a letter or digit and hold only letters, digits, '-', '_' or '.', at most 100 characters (it names the results folder results/<name>)")))
 }
