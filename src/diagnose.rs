@@ -9,7 +9,7 @@
 //! non-finite metric into an error naming the metric and the input furthest from the
 //! preset among the keys the run reads.
 
-use crate::error::{Error, ModelError, SimError};
+use crate::error::{compact, Error, ModelError, SimError};
 use crate::excitation::Scenario;
 use crate::metrics::Metrics;
 use crate::model::Model;
@@ -57,17 +57,6 @@ fn distance(a: f64, b: f64) -> f64 {
         } else {
             mag + ZERO
         }
-    }
-}
-
-/// A number as people write it: plain when short, else in exponent form (`1e-300`,
-/// not three hundred zeros).
-fn compact(x: f64) -> String {
-    let plain = format!("{x}");
-    if plain.len() <= 12 {
-        plain
-    } else {
-        format!("{x:e}")
     }
 }
 

@@ -21,6 +21,17 @@ pub fn shown(text: &str) -> String {
     format!("{head}... ({n} characters)")
 }
 
+/// A number as people write it: plain when short, else in exponent form (`1e-300`,
+/// not three hundred zeros).
+pub fn compact(x: f64) -> String {
+    let plain = format!("{x}");
+    if plain.len() <= 12 {
+        plain
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// A bad parameter, config file or override.
 #[derive(Debug, Error)]
 pub enum ParamError {

@@ -2,7 +2,7 @@
 //! and the checks that involve more than one key.
 
 use super::keys;
-use crate::error::ParamError;
+use crate::error::{compact, ParamError};
 
 /// Travel direction of the car (sets the sign of the braking force).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -543,7 +543,7 @@ impl Params {
             return Err(ParamError::Relation {
                 key: "hoistway.position".into(),
                 value: h.position.to_string(),
-                valid: format!("0 <= position <= hoistway.travel = {}", h.travel),
+                valid: format!("0 <= position <= hoistway.travel = {}", compact(h.travel)),
             });
         }
         // Rope lengths > 0 at the position are a geometry rule: model::geometry::validate
@@ -553,7 +553,7 @@ impl Params {
             return Err(ParamError::Relation {
                 key: "sim.settle".into(),
                 value: s.settle.to_string(),
-                valid: format!("0 <= settle < sim.duration = {}", s.duration),
+                valid: format!("0 <= settle < sim.duration = {}", compact(s.duration)),
             });
         }
         let b = &self.excitation.braking;
@@ -562,8 +562,9 @@ impl Params {
                 key: "excitation.braking.hold_end".into(),
                 value: b.hold_end.to_string(),
                 valid: format!(
-                    "rise ({}) <= hold_end <= end ({}), times from the braking start",
-                    b.rise, b.end
+                    "rise ({}) <= hold_end <= end ({}), times from the braking start (excitation.braking.rise, excitation.braking.end)",
+                    compact(b.rise),
+                    compact(b.end)
                 ),
             });
         }
@@ -574,7 +575,7 @@ impl Params {
                 value: r.joint_length.to_string(),
                 valid: format!(
                     "0 < joint_length < excitation.rail.rail_length = {}",
-                    r.rail_length
+                    compact(r.rail_length)
                 ),
             });
         }
