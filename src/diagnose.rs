@@ -9,7 +9,7 @@
 //! non-finite metric into an error naming the metric and the input furthest from the
 //! preset among the keys the run reads.
 
-use crate::error::{Error, ModelError, SimError};
+use crate::error::{compact, Error, ModelError, SimError};
 use crate::excitation::Scenario;
 use crate::metrics::Metrics;
 use crate::model::Model;
@@ -57,17 +57,6 @@ fn distance(a: f64, b: f64) -> f64 {
         } else {
             mag + ZERO
         }
-    }
-}
-
-/// A number as people write it: plain when short, else in exponent form (`1e-300`,
-/// not three hundred zeros).
-fn compact(x: f64) -> String {
-    let plain = format!("{x}");
-    if plain.len() <= 12 {
-        plain
-    } else {
-        format!("{x:e}")
     }
 }
 
@@ -213,6 +202,12 @@ pub fn check_finite(m: &Metrics, p: &Params) -> Result<(), SimError> {
     let Some((metric, value)) = first_non_finite(m) else {
         return Ok(());
     };
+    Err(overflow(metric, value, p))
+}
+
+/// The error of a run of `p` whose `metric` came out `value`, not finite, with the input
+/// furthest from the paper preset among those its scenario reads.
+pub fn overflow(metric: String, value: f64, p: &Params) -> SimError {
     let sc = scenario_of(p);
     let list = suspects(p, &Params::paper(), |k| sc.is_none_or(|s| s.affects(k)));
     let cause = match list.iter().find(|s| s.distance > 0.0).or(list.first()) {
@@ -222,11 +217,11 @@ pub fn check_finite(m: &Metrics, p: &Params) -> Result<(), SimError> {
         ),
         None => "the response overflowed f64".to_string(),
     };
-    Err(SimError::NonFinite {
+    SimError::NonFinite {
         metric,
         value: format!("{value}"),
         cause,
-    })
+    }
 }
 
 #[cfg(test)]

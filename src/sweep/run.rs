@@ -141,9 +141,11 @@ fn backend_for(opts: &SweepOptions, m: &Manifest, rows: u64) -> BackendChoice {
 /// `--precision f32` picks the CPU's f32 kernel; the GPU runs in f32 already.
 fn check_precision(opts: &SweepOptions) -> Result<(), Error> {
     if opts.precision == Precision::F32 && opts.backend == BackendChoice::Gpu {
-        return Err(Error::Usage(
-            "--precision f32 selects the CPU's f32 kernel, but --backend is gpu (which runs in f32 already): use --backend cpu or auto, or drop --precision".into(),
-        ));
+        return Err(crate::error::UsageError::Needs {
+            flag: "--precision f32".into(),
+            needs: "selects the CPU's f32 kernel, but --backend is gpu (which runs in f32 already): use --backend cpu or auto, or drop --precision".into(),
+        }
+        .into());
     }
     Ok(())
 }

@@ -40,7 +40,7 @@ pub mod profile;
 
 use serde::Serialize;
 
-use crate::error::{Error, ParamError, SimError};
+use crate::error::{Error, ModelError, ParamError, SimError, UsageError};
 use crate::metrics::fatigue::FatigueSpec;
 use crate::metrics::ride;
 pub use crate::metrics::ride::RideReport;
@@ -179,38 +179,35 @@ fn plan(p: &Params, opts: &TravelOptions) -> Result<Profile, Error> {
         Direction::Down => z1 < z0,
     };
     if !wanted {
-        return Err(Error::Usage(format!(
-            "run.direction = {} needs run.end_height ({z1}) {} run.start_height ({z0})",
-            if dir > 0.0 { "up" } else { "down" },
-            if dir > 0.0 { ">" } else { "<" }
-        )));
+        return Err(Error::from(ParamError::Relation {
+            key: "run.direction".into(),
+            value: (if dir > 0.0 { "up" } else { "down" }).into(),
+            valid: format!(
+                "run.end_height ({z1}) {} run.start_height ({z0})",
+                if dir > 0.0 { ">" } else { "<" }
+            ),
+        }));
     }
     if !(opts.dz.is_finite() && opts.dz > 0.0 && opts.tail.is_finite() && opts.tail >= 0.0) {
-        return Err(Error::Usage(format!(
-            "travel options: dz = {} must be > 0 and tail = {} >= 0",
-            opts.dz, opts.tail
-        )));
+        return Err(Error::from(UsageError::Argument {
+            what: "travel options".into(),
+            problem: format!("dz = {} must be > 0 and tail = {} >= 0", opts.dz, opts.tail),
+        }));
     }
     Profile::new((z1 - z0).abs(), p.run.speed, p.run.accel, p.run.jerk)
 }
 
-/// The steps a trip integrates, its step and about how many bytes its time-history CSV
-/// (every `opts.record_every`-th step) takes, before any work: what `--out` warns by.
-pub fn history_size(p: &Params, opts: &TravelOptions) -> Result<(u64, f64, u64), Error> {
-    let profile = plan(p, opts)?;
-    let h = trip_step(p, profile.peak_speed);
-    let steps = ((profile.duration + opts.tail) / h).ceil() as u64;
-    let rows = steps / (opts.record_every as u64).max(1) + 1;
-    // `{:e}` of an f64 is at most 24 characters and usually about 20, plus the comma.
-    Ok((steps, h, rows * travel_history_header().len() as u64 * 21))
+/// The motion of a trip, its step and its step count.
+struct TripPlan {
+    profile: Profile,
+    h: f64,
+    steps: u64,
 }
 
-/// Simulates a trip (see the module docs for the method and its assumptions).
-pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelResult, Error> {
+fn trip_plan(p: &Params, opts: &TravelOptions) -> Result<TripPlan, Error> {
     let profile = plan(p, opts)?;
     let total = profile.duration + opts.tail;
-    let vmax = profile.peak_speed;
-    let h = trip_step(p, vmax);
+    let h = trip_step(p, profile.peak_speed);
     // Refuse a step the ride report cannot weight before any work is done.
     ride::wk_filter(h)?;
     let steps = (total / h).ceil() as u64;
@@ -223,7 +220,71 @@ pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelRe
         }
         .into());
     }
-    let trip = Trip::new(p, &profile, opts.dz, h, steps, opts.profile_inertia)?;
+    Ok(TripPlan { profile, h, steps })
+}
+
+/// The steps a trip integrates, its step and about how many bytes its time-history CSV
+/// (every `opts.record_every`-th step) takes, before any work: what `--out` warns by.
+pub fn history_size(p: &Params, opts: &TravelOptions) -> Result<(u64, f64, u64), Error> {
+    let t = trip_plan(p, opts)?;
+    let rows = t.steps / (opts.record_every as u64).max(1) + 1;
+    // `{:e}` of an f64 is at most 24 characters and usually about 20, plus the comma.
+    Ok((
+        t.steps,
+        t.h,
+        rows * travel_history_header().len() as u64 * 21,
+    ))
+}
+
+/// A model that cannot be analysed at some car position of the trip, or a step count
+/// over the limit, with the key behind it where putting one key back to the paper
+/// preset lets the trip be built (the cause the fixed-position runs give too).
+fn blame_trip(p: &Params, opts: &TravelOptions, e: Error) -> Error {
+    let builds = |q: &Params| {
+        trip_plan(q, opts)
+            .and_then(|t| {
+                Trip::new(q, &t.profile, opts.dz, t.h, t.steps, opts.profile_inertia)?.start()
+            })
+            .is_ok()
+    };
+    match e {
+        Error::Model(m) => match crate::diagnose::cause_of(p, builds) {
+            Some(cause) => Error::Model(ModelError::Caused {
+                inner: Box::new(m),
+                cause,
+            }),
+            None => Error::Model(m),
+        },
+        Error::Sim(s @ SimError::TooManySteps { .. }) => match crate::diagnose::cause_of(p, builds)
+        {
+            Some(cause) => Error::Sim(SimError::Caused {
+                inner: Box::new(s),
+                cause,
+            }),
+            None => Error::Sim(s),
+        },
+        // An auto step too small for the ride report comes from the keys it is made of.
+        Error::Param(ParamError::Invalid { key, value, valid })
+            if key == "sim.dt" && p.sim.dt.is_none() =>
+        {
+            let valid = match crate::diagnose::cause_of(p, builds) {
+                Some(cause) => format!("{valid} (the auto step; {cause})"),
+                None => valid,
+            };
+            Error::Param(ParamError::Invalid { key, value, valid })
+        }
+        other => other,
+    }
+}
+
+/// Simulates a trip (see the module docs for the method and its assumptions).
+pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelResult, Error> {
+    let TripPlan { profile, h, steps } = trip_plan(p, opts).map_err(|e| blame_trip(p, opts, e))?;
+    let vmax = profile.peak_speed;
+    let trip = Trip::new(p, &profile, opts.dz, h, steps, opts.profile_inertia)
+        .map_err(|e| blame_trip(p, opts, e))?;
+    // The start state is checked here, where a failure can still be blamed on a key.
+    trip.start().map_err(|e| blame_trip(p, opts, e))?;
 
     let n = p.hoistway.segments as usize;
     let window_start = ((p.sim.settle / h).ceil() as u64).max(1);
@@ -283,6 +344,11 @@ pub fn simulate_travel_with(p: &Params, opts: &TravelOptions) -> Result<TravelRe
             });
         }
     })?;
+    if let Some(&bad) = acc_z.iter().find(|a| !a.is_finite()) {
+        return Err(
+            crate::diagnose::overflow("the car's acceleration on the trip".into(), bad, p).into(),
+        );
+    }
     let (report, signals) = ride::ride_report_with(&acc_z, h, p.run.direction.sign(), &p.ride)?;
     for row in &mut history {
         let i = (row.t / h).round() as usize;

@@ -13,10 +13,10 @@ pub fn run(a: PlotArgs) -> Result<()> {
         objective,
     } = a;
     if !dir.join("variants.csv").is_file() {
-        return Err(elevib::Error::Usage(format!(
-            "{} holds no variants.csv: give a sweep results folder",
-            dir.display()
-        ))
+        return Err(elevib::Error::from(elevib::error::FolderError::Unusable {
+            dir: dir.display().to_string(),
+            problem: "holds no variants.csv: give a sweep results folder".into(),
+        })
         .into());
     }
     let options = elevib::view::PlotOptions {

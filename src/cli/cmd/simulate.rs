@@ -27,9 +27,7 @@ pub fn run(a: SimulateArgs) -> Result<()> {
     } = a;
     if let (Some(dir), Some(id)) = (from, id) {
         if params.config.is_some() || !params.sets.is_empty() || scenario.is_some() {
-            return Err(elevib::Error::Usage(
-                "--from rebuilds the variant as its sweep ran it (sweep file, design point, scenario): drop --config, --set and --scenario".into(),
-            )
+            return Err(elevib::Error::from(UsageError::Needs { flag: "--from".into(), needs: "rebuilds the variant as its sweep ran it (sweep file, design point, scenario): drop --config, --set and --scenario".into() })
             .into());
         }
         return from_folder(&dir, id, json, out, cycles, yes, plot);
@@ -153,8 +151,10 @@ fn simulate(
             record_every: plan.sim.output_every,
             ..Default::default()
         };
-        if let Some(path) = &out {
-            let (steps, dt, bytes) = elevib::travel::history_size(&plan, &opts)?;
+        // A trip that cannot be planned is refused (naming its key) by the run below.
+        if let (Some(path), Ok((steps, dt, bytes))) =
+            (&out, elevib::travel::history_size(&plan, &opts))
+        {
             warn_large_out(path, bytes, steps, dt, opts.record_every as u64);
         }
         let r = elevib::travel::simulate_travel_with(&plan, &opts)?;

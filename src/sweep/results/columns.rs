@@ -74,6 +74,6 @@ pub fn columns(keys: &[String], set: MetricSet) -> Columns {
 
 pub fn write_columns(dir: &Path, keys: &[String], set: MetricSet) -> Result<(), Error> {
     let text = serde_json::to_string_pretty(&columns(keys, set))
-        .map_err(|e| Error::Usage(e.to_string()))?;
+        .map_err(|e| Error::serialising("columns.json", e))?;
     crate::io::write_atomic(&dir.join("columns.json"), text.as_bytes())
 }
