@@ -20,18 +20,29 @@ pub(super) const TRIP_INPUTS: usize = INPUTS + 1;
 /// The inertia channel (u = s'', the loop's nominal acceleration).
 const IN_INERTIA: usize = INPUTS;
 
+/// Most squarings of [`expm`]: a norm beyond 0.5 * 2^64 (a step about 1e19 times the
+/// fastest time scale) comes only from a mass, stiffness or damping far out of range.
+const MAX_SQUARINGS: i32 = 64;
+
 /// exp(a) by scaling and squaring of a degree-14 Taylor polynomial (||a / 2^s||_1 <= 0.5,
-/// truncation below 1e-16).
-pub(super) fn expm(a: &DMatrix<f64>) -> DMatrix<f64> {
+/// truncation below 1e-16); `None` when ||a||_1 is not finite or needs more than
+/// [`MAX_SQUARINGS`] squarings.
+pub(super) fn expm(a: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let norm = a
         .column_iter()
         .map(|c| c.iter().map(|x| x.abs()).sum::<f64>())
         .fold(0.0, f64::max);
+    if !norm.is_finite() {
+        return None;
+    }
     let s = if norm > 0.5 {
         (norm / 0.5).log2().ceil() as i32
     } else {
         0
     };
+    if s > MAX_SQUARINGS {
+        return None;
+    }
     let x = a / 2f64.powi(s);
     let n = a.nrows();
     let id = DMatrix::<f64>::identity(n, n);
@@ -42,7 +53,7 @@ pub(super) fn expm(a: &DMatrix<f64>) -> DMatrix<f64> {
     for _ in 0..s {
         e = &e * &e;
     }
-    e
+    Some(e)
 }
 
 /// The force direction of every trip input channel, n x TRIP_INPUTS: the four excitation
@@ -110,7 +121,11 @@ impl Band {
             .copy_from(&(&mb * (h * h)));
         g.view_mut((2 * n, 2 * n + TRIP_INPUTS), (TRIP_INPUTS, TRIP_INPUTS))
             .fill_with_identity();
-        let e = expm(&g);
+        let e = expm(&g).ok_or_else(|| ModelError::ComplexModes {
+            reason: format!(
+                "the exact step of the band at z = {z} m has a generator norm out of range (a mass, stiffness or damping far from any elevator's)"
+            ),
+        })?;
         let phi = e.view((0, 0), (2 * n, 2 * n)).into_owned();
         let e12 = e.view((0, 2 * n), (2 * n, TRIP_INPUTS)).into_owned();
         let e13 = e
@@ -386,11 +401,14 @@ mod tests {
     #[test]
     fn expm_matches_scalar_and_rotation() {
         let a = DMatrix::from_row_slice(2, 2, &[0.0, 3.0, -3.0, 0.0]);
-        let e = expm(&a);
+        let e = expm(&a).unwrap();
         assert!((e[(0, 0)] - 3f64.cos()).abs() < 1e-13);
         assert!((e[(0, 1)] - 3f64.sin()).abs() < 1e-13);
         let b = DMatrix::from_row_slice(1, 1, &[-70.0]);
-        assert!((expm(&b)[(0, 0)] / (-70f64).exp() - 1.0).abs() < 1e-9);
+        assert!((expm(&b).unwrap()[(0, 0)] / (-70f64).exp() - 1.0).abs() < 1e-9);
+        // A generator out of range is refused, not squared 2^31 times.
+        assert!(expm(&DMatrix::from_row_slice(1, 1, &[f64::INFINITY])).is_none());
+        assert!(expm(&DMatrix::from_row_slice(1, 1, &[1e300])).is_none());
     }
 
     #[test]

@@ -654,6 +654,17 @@ fn extreme_values_are_refused_naming_their_key() {
             "counterweight.mass",
         ),
         (&["simulate", "--set", "machine.mass=1e308"], "machine.mass"),
+        // A trip's band step out of range: refused at once, not squared for ever.
+        (
+            &[
+                "simulate",
+                "--scenario",
+                "travel",
+                "--set",
+                "machine.mass=5e-324",
+            ],
+            "machine.mass",
+        ),
         (
             &["simulate", "--set", "hoist_rope.density=1e-300"],
             "hoist_rope.density",
