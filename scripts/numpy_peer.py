@@ -30,7 +30,7 @@ Usage:
     taskset -c 1 python3 scripts/numpy_peer.py /tmp/peer [--repeats 3]
     # alternated with elevib, medians and ratios of one run:
     taskset -c 1 python3 scripts/numpy_peer.py /tmp/peer --elevib target/release/elevib \
-        --rounds 5 [--precision f64,f32]
+        --rounds 5 [--precision f64,f32,f64/avx2,f32/avx2]
 One thread: the BLAS thread count is pinned to 1 before numpy is imported (override with
 OPENBLAS_NUM_THREADS etc. if you want the library's default).
 """
@@ -166,11 +166,15 @@ class Batch:
         return worst
 
 
-def elevib_rate(binary, precision, variants):
-    """One `elevib bench --threads 1` run: its integrate-only variant-steps/s."""
+def elevib_rate(binary, run, variants):
+    """One `elevib bench --threads 1` run of `run` ("f64" or "f64/avx2": the precision and
+    optionally the CPU kernel): its integrate-only variant-steps/s."""
+    precision, _, kernel = run.partition("/")
     cmd = [binary, "bench", "--threads", "1", "--variants", str(variants), "--repeats", "3", "--json"]
     if precision != "f64":
         cmd += ["--precision", precision]
+    if kernel:
+        cmd += ["--cpu-kernel", kernel]
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     return json.loads(out)["cpu"]["integrate_only"]["variant_steps_per_s"]
 
@@ -181,7 +185,11 @@ def main():
     ap.add_argument("--repeats", type=int, default=3, help="timed runs per round (median)")
     ap.add_argument("--elevib", help="elevib binary to alternate with (bench --threads 1)")
     ap.add_argument("--rounds", type=int, default=3, help="alternated rounds with --elevib")
-    ap.add_argument("--precision", default="f64", help="elevib precisions, comma-separated")
+    ap.add_argument(
+        "--precision",
+        default="f64",
+        help="elevib runs, comma-separated: a precision, optionally /KERNEL (f64,f32,f64/avx2)",
+    )
     a = ap.parse_args()
     batch = Batch(a.folder)
     n_var = len(batch.variants)

@@ -37,6 +37,8 @@ pub struct BenchSpec {
     pub segments: u32,
     /// The CPU kernel's lane scalar.
     pub precision: Precision,
+    /// The CPU kernel ([`Kernel::best`] unless named).
+    pub kernel: Kernel,
 }
 
 impl Default for BenchSpec {
@@ -48,6 +50,7 @@ impl Default for BenchSpec {
             repeats: 3,
             segments: 5,
             precision: Precision::F64,
+            kernel: Kernel::best(),
         }
     }
 }
@@ -113,6 +116,8 @@ pub struct BenchReport {
     pub threads: usize,
     /// The CPU kernel's lane scalar (`f64`, `f32`).
     pub precision: &'static str,
+    /// The CPU kernel ([`Kernel::name`]).
+    pub kernel: &'static str,
     /// Build + integrate (what a sweep pays).
     pub end_to_end: Timing,
     /// Integration with all metrics, variants already prepared.
@@ -140,21 +145,26 @@ pub struct BatchPhases {
 }
 
 /// The CPU's model name: Linux's /proc/cpuinfo `model name` (x86) or `Model` / `Hardware`
-/// (Arm boards), else the architecture and "unknown CPU". Plus the logical core count.
+/// (Arm boards), else the architecture and "unknown CPU"; on x86 its family and model
+/// numbers (a virtual machine's name is often only "AMD EPYC", which spans Zen 1 to 5).
+/// Plus the logical core count.
 pub fn cpu_model() -> String {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let name = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|info| {
-            ["model name", "Model", "Hardware"].iter().find_map(|key| {
-                info.lines().find_map(|l| {
-                    let (k, v) = l.split_once(':')?;
-                    (k.trim() == *key && !v.trim().is_empty()).then(|| v.trim().to_string())
-                })
-            })
+    let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let field = |key: &str| {
+        info.lines().find_map(|l| {
+            let (k, v) = l.split_once(':')?;
+            (k.trim() == key && !v.trim().is_empty()).then(|| v.trim().to_string())
         })
+    };
+    let name = ["model name", "Model", "Hardware"]
+        .iter()
+        .find_map(|key| field(key))
         .unwrap_or_else(|| format!("unknown {} CPU", std::env::consts::ARCH));
-    format!("{name}, {cores} logical cores")
+    match (field("cpu family"), field("model")) {
+        (Some(f), Some(m)) => format!("{name} (family {f}, model {m}), {cores} logical cores"),
+        _ => format!("{name}, {cores} logical cores"),
+    }
 }
 
 /// An observer that only keeps the outputs alive (so the compiler cannot drop their sums):
@@ -275,7 +285,7 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
     let mut e2e = Vec::new();
     for _ in 0..reps {
         let t = Instant::now();
-        let out = cpu::run_all_in(&params, spec.precision);
+        let out = cpu::run_prepared_on(&cpu::prepare_all(&params), spec.kernel, spec.precision);
         e2e.push(t.elapsed().as_secs_f64());
         if let Some(Err(e)) = out.iter().find(|r| r.is_err()) {
             return Err(Error::from(UsageError::Argument {
@@ -305,7 +315,7 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
             .par_iter()
             .map_init(
                 || (Accumulator::new(), Scratch::default()),
-                |(acc, scratch), p| p.run_in(Kernel::best(), spec.precision, acc, scratch).steps,
+                |(acc, scratch), p| p.run_in(spec.kernel, spec.precision, acc, scratch).steps,
             )
             .sum();
         integ.push(t.elapsed().as_secs_f64());
@@ -318,7 +328,7 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
             .par_iter()
             .for_each_init(Scratch::default, |scratch, p| {
                 let _ = integrate::run_precision(
-                    Kernel::best(),
+                    spec.kernel,
                     spec.precision,
                     &p.packed,
                     scratch,
@@ -348,6 +358,7 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
         dt_s,
         threads: rayon::current_num_threads(),
         precision: spec.precision.name(),
+        kernel: spec.kernel.name(),
         end_to_end: Timing {
             median_s: e,
             variant_steps_per_s: total_steps / e,

@@ -94,12 +94,21 @@ pub fn run_prepared_in(
     prepared: &[Result<Prepared, VariantError>],
     precision: Precision,
 ) -> Vec<Result<Metrics, VariantError>> {
+    run_prepared_on(prepared, Kernel::best(), precision)
+}
+
+/// [`run_prepared_in`] on a chosen kernel (`elevib bench --cpu-kernel`).
+pub fn run_prepared_on(
+    prepared: &[Result<Prepared, VariantError>],
+    kernel: Kernel,
+    precision: Precision,
+) -> Vec<Result<Metrics, VariantError>> {
     prepared
         .par_iter()
         .map_init(
             || (Accumulator::new(), Scratch::default()),
             |(acc, scratch), p| match p {
-                Ok(p) => Ok(p.run_in(Kernel::best(), precision, acc, scratch)),
+                Ok(p) => Ok(p.run_in(kernel, precision, acc, scratch)),
                 Err(e) => Err(e.clone()),
             },
         )

@@ -135,7 +135,7 @@ pub struct SweepArgs {
     /// auto: a hardware GPU when a probe on the sweep's first variant shows it faster than the CPU, else the CPU; gpu: any adapter (lavapipe too); cpu.
     #[arg(long, default_value = "auto", value_name = "auto|gpu|cpu")]
     pub backend: String,
-    /// The CPU kernel's arithmetic: f64, or f32 for screening (eight lanes per AVX2 vector, about twice the rate; every metric within the GPU path's tolerance table of f64, see docs/model.md).
+    /// The CPU kernel's arithmetic: f64, or f32 for screening (twice the lanes per vector: eight per AVX2 vector, sixteen per AVX-512 one; every metric within the GPU path's tolerance table of f64, see docs/model.md).
     #[arg(long, default_value = "f64", value_name = "f64|f32")]
     pub precision: String,
     /// Overwrite an existing results folder.
@@ -225,7 +225,10 @@ pub struct BenchArgs {
     /// cpu, or gpu (prints the GPU figure beside the CPU one).
     #[arg(long, default_value = "cpu", value_name = "cpu|gpu")]
     pub backend: String,
-    /// The CPU kernel's arithmetic: f64, or f32 for screening (eight lanes per AVX2 vector, about twice the rate; every metric within the GPU path's tolerance table of f64, see docs/model.md).
+    /// The CPU kernel: auto (the fastest this CPU runs: avx512, else avx2, else portable), or one of them by name (to compare them on one machine).
+    #[arg(long, default_value = "auto", value_name = "auto|avx512|avx2|portable")]
+    pub cpu_kernel: String,
+    /// The CPU kernel's arithmetic: f64, or f32 for screening (twice the lanes per vector: eight per AVX2 vector, sixteen per AVX-512 one; every metric within the GPU path's tolerance table of f64, see docs/model.md).
     #[arg(long, default_value = "f64", value_name = "f64|f32")]
     pub precision: String,
     /// Variants in the batch.

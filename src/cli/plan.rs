@@ -85,6 +85,32 @@ pub fn precision(s: &str) -> Result<elevib::integrate::Precision, elevib::Error>
     })
 }
 
+/// `--cpu-kernel auto|avx512|avx2|portable` of the bench: a named kernel must be one
+/// this CPU runs.
+pub fn cpu_kernel(s: &str) -> Result<elevib::integrate::Kernel, elevib::Error> {
+    use elevib::integrate::Kernel;
+    let valid = || {
+        let here: Vec<&str> = Kernel::ALL
+            .iter()
+            .filter(|k| k.available())
+            .map(|k| k.name())
+            .collect();
+        format!("use auto or a kernel this CPU runs: {}", here.join(", "))
+    };
+    let kernel = match s {
+        "auto" => return Ok(Kernel::best()),
+        _ => Kernel::ALL.into_iter().find(|k| k.name() == s),
+    };
+    match kernel {
+        Some(k) if k.available() => Ok(k),
+        _ => Err(elevib::Error::from(elevib::error::UsageError::Flag {
+            flag: "--cpu-kernel".into(),
+            value: s.to_string(),
+            valid: valid(),
+        })),
+    }
+}
+
 /// `--backend auto|gpu|cpu` of a sweep.
 pub fn backend_choice(s: &str) -> Result<elevib::backend::BackendChoice, elevib::Error> {
     elevib::backend::BackendChoice::parse(s).ok_or_else(|| {

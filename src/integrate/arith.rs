@@ -1,20 +1,21 @@
 //! Where the two kernels differ: a * b + c fused (one rounding, AVX2 + FMA) or not
-//! ([`Madd`], [`Fused`], [`Plain`]), in either lane scalar.
+//! ([`Madd`], [`Fused`], [`Plain`]), in any lane format.
 
-use super::lanes::Lane;
+use super::lanes::{Lane, Scalar};
 
 /// a * b + c, fused or not: where the two kernels differ.
 pub(super) trait Madd {
-    fn madd<T: Lane>(a: T, b: T, c: T) -> T;
+    fn madd<S: Scalar>(a: S, b: S, c: S) -> S;
 }
 
-/// One rounding (`mul_add` becomes one vfmadd inside `run_fma`; outside a function
-/// compiled with FMA it would be a slow library call, so only `run_fma` uses it).
+/// One rounding (`mul_add` becomes one vfmadd inside `run_fma` and `run_avx512`;
+/// outside a function compiled with FMA it would be a slow library call, so only they
+/// use it).
 pub(super) struct Fused;
 
 impl Madd for Fused {
     #[inline(always)]
-    fn madd<T: Lane>(a: T, b: T, c: T) -> T {
+    fn madd<S: Scalar>(a: S, b: S, c: S) -> S {
         a.fused(b, c)
     }
 }
@@ -23,7 +24,7 @@ pub(super) struct Plain;
 
 impl Madd for Plain {
     #[inline(always)]
-    fn madd<T: Lane>(a: T, b: T, c: T) -> T {
+    fn madd<S: Scalar>(a: S, b: S, c: S) -> S {
         a * b + c
     }
 }

@@ -6,7 +6,9 @@
 
 use super::arith::{Fused, Plain};
 use super::jumps::take_jumps;
-use super::lanes::{carry, Lane, Lanes, Line, Precision, Views, CHUNK};
+use super::lanes::{
+    carry, F32x16, F32x8, F64x4, F64x8, Lane, Lanes, Line, Precision, Views, CHUNK,
+};
 use super::observer::{Observer, Rows, SteadyOutputs};
 use super::product::{Product, Simd, Wanted};
 use super::recursion::{advance, Forcing};
@@ -61,32 +63,55 @@ impl Scratch {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct BadPacking;
 
-/// Which arithmetic the step loop uses: `Fma` fuses every a * b + c (one rounding) and
-/// needs AVX2 + FMA; `Portable` is plain multiply and add, compiled for the baseline
-/// target. Both run the same loop; they agree to round-off (a test holds them to 1e-12).
+/// Which arithmetic the step loop uses: `Portable` is plain multiply and add, compiled
+/// for the baseline target, four f64 (eight f32) lanes to a group; `Fma` fuses every
+/// a * b + c (one rounding) with the same groups and needs AVX2 + FMA; `Avx512` fuses
+/// too, with eight f64 (sixteen f32) lanes to a group, and needs AVX-512F as well. All
+/// run the same loop; they agree to round-off (a test holds them to 1e-12): the wider
+/// groups add a slot's contributions to an output in another order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kernel {
     Portable,
     Fma,
+    Avx512,
 }
 
 impl Kernel {
+    pub const ALL: [Kernel; 3] = [Kernel::Avx512, Kernel::Fma, Kernel::Portable];
+
     /// The fastest kernel this CPU runs.
     pub fn best() -> Kernel {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                return Kernel::Fma;
-            }
-        }
-        Kernel::Portable
+        [Kernel::Avx512, Kernel::Fma]
+            .into_iter()
+            .find(|k| k.available())
+            .unwrap_or(Kernel::Portable)
     }
 
     /// Whether this CPU can run the kernel.
     pub fn available(self) -> bool {
-        self == Kernel::Portable || Kernel::best() == Kernel::Fma
+        #[cfg(target_arch = "x86_64")]
+        {
+            let fma = std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma");
+            match self {
+                Kernel::Portable => true,
+                Kernel::Fma => fma,
+                Kernel::Avx512 => fma && std::arch::is_x86_feature_detected!("avx512f"),
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            self == Kernel::Portable
+        }
+    }
+
+    /// The kernel's name in figures (`elevib bench`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Portable => "portable",
+            Kernel::Fma => "avx2",
+            Kernel::Avx512 => "avx512",
+        }
     }
 }
 
@@ -118,37 +143,73 @@ pub fn run_precision<O: Observer>(
     scratch: &mut Scratch,
     obs: &mut O,
 ) -> Result<(), BadPacking> {
-    match precision {
-        Precision::F64 => run_in::<f64, O>(kernel, packed, scratch, obs),
-        Precision::F32 => run_in::<f32, O>(kernel, packed, scratch, obs),
+    let layout = Layout::from_header(packed).ok_or(BadPacking)?;
+    let wide = kernel == Kernel::Avx512 && kernel.available();
+    match (precision, wide) {
+        (Precision::F64, false) => run_narrow::<F64x4, O>(kernel, packed, layout, scratch, obs),
+        (Precision::F32, false) => run_narrow::<F32x8, O>(kernel, packed, layout, scratch, obs),
+        (Precision::F64, true) => run_wide::<F64x8, O>(packed, layout, scratch, obs),
+        (Precision::F32, true) => run_wide::<F32x16, O>(packed, layout, scratch, obs),
     }
+    Ok(())
 }
 
-fn run_in<T: Simd, O: Observer>(
+/// A run in an AVX2 format: fused where the CPU has AVX2 + FMA and the kernel asks for
+/// it, else portable.
+fn run_narrow<T: Simd, O: Observer>(
     kernel: Kernel,
     packed: &[f64],
+    layout: Layout,
     scratch: &mut Scratch,
     obs: &mut O,
-) -> Result<(), BadPacking> {
-    let layout = Layout::from_header(packed).ok_or(BadPacking)?;
+) {
     #[cfg(target_arch = "x86_64")]
     {
-        if kernel == Kernel::Fma && kernel.available() {
+        if kernel != Kernel::Portable && Kernel::Fma.available() {
             // SAFETY: the CPU supports the features the function was compiled for.
             unsafe { run_fma::<T, O>(packed, layout, scratch, obs) };
-            return Ok(());
+            return;
         }
     }
     let _ = kernel;
     run_body::<Plain, T, O>(packed, layout, scratch, obs);
-    Ok(())
+}
+
+/// A run in an AVX-512 format (only where the CPU has AVX-512F: `run_precision`).
+fn run_wide<T: Simd, O: Observer>(
+    packed: &[f64],
+    layout: Layout,
+    scratch: &mut Scratch,
+    obs: &mut O,
+) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `run_precision` calls this only where the CPU has AVX-512F, AVX2 and FMA.
+    unsafe {
+        run_avx512::<T, O>(packed, layout, scratch, obs)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    run_body::<Plain, T, O>(packed, layout, scratch, obs);
 }
 
 /// The loop compiled with AVX2 + FMA (4-wide f64 or 8-wide f32 lanes, fused
-/// multiply-add). AVX-512 is not enabled: this loop runs slower with it (1.7x on Zen 4).
+/// multiply-add). AVX-512 is not enabled here: the 4-wide loop runs slower with it
+/// (1.7x on Zen 4); the AVX-512 kernel is [`run_avx512`], with its own formats.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn run_fma<T: Simd, O: Observer>(
+    packed: &[f64],
+    layout: Layout,
+    scratch: &mut Scratch,
+    obs: &mut O,
+) {
+    run_body::<Fused, T, O>(packed, layout, scratch, obs)
+}
+
+/// The loop compiled with AVX-512F (8-wide f64 or 16-wide f32 lanes, fused
+/// multiply-add): half the vector instructions of [`run_fma`] per variant-step.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,avx512f")]
+unsafe fn run_avx512<T: Simd, O: Observer>(
     packed: &[f64],
     layout: Layout,
     scratch: &mut Scratch,
@@ -298,7 +359,11 @@ fn run_body<A: Product, T: Simd, O: Observer>(
     scratch.lanes.prepare::<T>(d, l);
     let x_len = T::view(&scratch.lanes).groups() * (CHUNK + 1);
     scratch.x.clear();
-    scratch.x.resize(x_len.div_ceil(2), Line::default());
+    let group_bytes = std::mem::size_of::<T::Group>();
+    scratch.x.resize(
+        (x_len * group_bytes).div_ceil(std::mem::size_of::<Line>()),
+        Line::default(),
+    );
     scratch.y.clear();
     scratch.y.resize(CHUNK * scratch.lanes.wide.ystride, 0.0);
     scratch.u.clear();

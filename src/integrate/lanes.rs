@@ -1,8 +1,9 @@
 //! The step loop's view of one variant ([`Lanes`]): slots in lane order (complex pairs
 //! as two rows, real slots as one), the shifted state's step coefficients, the output
-//! weights by block, the chunk buffer's geometry ([`CHUNK`], [`Line`]); and the lane
-//! scalar ([`Lane`]: f64 four to a vector, f32 eight, the f32 view rounded once from the
-//! f64 one, [`Views`]).
+//! weights by block, the chunk buffer's geometry ([`CHUNK`], [`Line`]); the lane scalar
+//! ([`Scalar`]) and the lane formats ([`Lane`]: f64 four or eight to a vector, f32 eight
+//! or sixteen); and a variant's views ([`Views`]: every other format regrouped and
+//! rounded once from the f64 four-lane one).
 
 use crate::excitation::{Excitation, INPUTS};
 use crate::reduced::complex_modes::C64;
@@ -16,42 +17,26 @@ pub(super) const CHUNK: usize = 48;
 /// Outputs of one register block of the stresses (four per segment, so no padding).
 pub(super) const QUAD: usize = 4;
 
-/// The scalar of the state recursion and the output product: f64 (four lanes to an AVX2
-/// vector) or f32 (eight). The coefficients are computed in f64 and rounded once per
-/// variant ([`Views::prepare`]); the inputs, the feedthrough and the outputs the
-/// observer reads stay f64.
-pub(super) trait Lane:
+/// The scalar of the state recursion and the output product: f64, or f32 for screening.
+/// The coefficients are computed in f64 and rounded once per variant
+/// ([`Views::prepare`]); the inputs, the feedthrough and the outputs the observer reads
+/// stay f64.
+pub(super) trait Scalar:
     Copy
     + Default
     + std::fmt::Debug
     + std::ops::Add<Output = Self>
     + std::ops::Mul<Output = Self>
+    + bytemuck::Pod
     + 'static
 {
-    /// Rows per lane group: one AVX2 vector.
-    const LANES: usize;
-    /// A lane group's state at one step (two to a [`Line`]).
-    type Group: Copy
-        + Default
-        + std::fmt::Debug
-        + bytemuck::Pod
-        + std::ops::Index<usize, Output = Self>
-        + std::ops::IndexMut<usize>;
     fn from_f64(x: f64) -> Self;
     fn to_f64(self) -> f64;
     /// a * b + c with one rounding.
     fn fused(self, b: Self, c: Self) -> Self;
-    /// The group with each pair of lanes (0, 1), (2, 3).. swapped.
-    fn swap_pairs(g: &Self::Group) -> Self::Group;
-    /// The lanes' sum, in the order the AVX2 reductions of the product add them.
-    fn sum(g: &Self::Group) -> Self;
-    /// This scalar's view of the variant.
-    fn view(v: &Views) -> &Lanes<Self>;
 }
 
-impl Lane for f64 {
-    const LANES: usize = 4;
-    type Group = [f64; 4];
+impl Scalar for f64 {
     #[inline(always)]
     fn from_f64(x: f64) -> f64 {
         x
@@ -64,22 +49,9 @@ impl Lane for f64 {
     fn fused(self, b: f64, c: f64) -> f64 {
         self.mul_add(b, c)
     }
-    #[inline(always)]
-    fn swap_pairs(g: &[f64; 4]) -> [f64; 4] {
-        [g[1], g[0], g[3], g[2]]
-    }
-    #[inline(always)]
-    fn sum(a: &[f64; 4]) -> f64 {
-        (a[0] + a[1]) + (a[2] + a[3])
-    }
-    fn view(v: &Views) -> &Lanes<f64> {
-        &v.wide
-    }
 }
 
-impl Lane for f32 {
-    const LANES: usize = 8;
-    type Group = [f32; 8];
+impl Scalar for f32 {
     #[inline(always)]
     fn from_f64(x: f64) -> f32 {
         x as f32
@@ -92,18 +64,95 @@ impl Lane for f32 {
     fn fused(self, b: f32, c: f32) -> f32 {
         self.mul_add(b, c)
     }
-    #[inline(always)]
-    fn swap_pairs(g: &[f32; 8]) -> [f32; 8] {
-        [g[1], g[0], g[3], g[2], g[5], g[4], g[7], g[6]]
-    }
-    #[inline(always)]
-    fn sum(a: &[f32; 8]) -> f32 {
-        ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
-    }
-    fn view(v: &Views) -> &Lanes<f32> {
-        &v.narrow
-    }
 }
+
+/// A lane format of the step loop: its scalar ([`Scalar`]) and how many rows one vector
+/// holds. [`F64x4`] and [`F32x8`] fill an AVX2 vector (the portable and the AVX2
+/// kernels), [`F64x8`] and [`F32x16`] an AVX-512 one (the AVX-512 kernel).
+pub(super) trait Lane: Copy + Default + std::fmt::Debug + 'static {
+    type S: Scalar;
+    /// Rows per lane group: one vector.
+    const LANES: usize;
+    /// A lane group's state at one step.
+    type Group: Copy
+        + Default
+        + std::fmt::Debug
+        + bytemuck::Pod
+        + std::ops::Index<usize, Output = Self::S>
+        + std::ops::IndexMut<usize>;
+    /// The group with each pair of lanes (0, 1), (2, 3).. swapped.
+    #[inline(always)]
+    fn swap_pairs(g: &Self::Group) -> Self::Group {
+        let mut out = *g;
+        for l in (0..Self::LANES).step_by(2) {
+            out[l] = g[l + 1];
+            out[l + 1] = g[l];
+        }
+        out
+    }
+    /// The lanes' sum, in the order the vector reductions of the product add them: the
+    /// halves of a vector wider than AVX2's first, then pairs, then the pairs' sums.
+    #[inline(always)]
+    fn sum(a: &Self::Group) -> Self::S {
+        let width = 32 / std::mem::size_of::<Self::S>();
+        let folded: [Self::S; 8] = std::array::from_fn(|l| {
+            if l >= width {
+                Self::S::default()
+            } else if Self::LANES > width {
+                a[l] + a[l + width]
+            } else {
+                a[l]
+            }
+        });
+        let f = &folded;
+        match width {
+            4 => (f[0] + f[1]) + (f[2] + f[3]),
+            _ => ((f[0] + f[1]) + (f[2] + f[3])) + ((f[4] + f[5]) + (f[6] + f[7])),
+        }
+    }
+    /// This format's view of the variant.
+    fn view(v: &Views) -> &Lanes<Self>;
+    fn view_mut(v: &mut Views) -> &mut Lanes<Self>;
+}
+
+/// Defines a lane format: its marker type, scalar, width and view.
+macro_rules! lane_format {
+    ($(#[$doc:meta])* $name:ident, $s:ty, $n:literal, $field:ident) => {
+        $(#[$doc])*
+        #[derive(Debug, Default, Clone, Copy)]
+        pub(super) struct $name;
+
+        impl Lane for $name {
+            type S = $s;
+            const LANES: usize = $n;
+            type Group = [$s; $n];
+            fn view(v: &Views) -> &Lanes<Self> {
+                &v.$field
+            }
+            fn view_mut(v: &mut Views) -> &mut Lanes<Self> {
+                &mut v.$field
+            }
+        }
+    };
+}
+
+lane_format!(
+    /// f64, four to an AVX2 vector: the portable and the AVX2 kernels, and the view
+    /// every run converts its modal state through.
+    F64x4, f64, 4, wide
+);
+lane_format!(
+    /// f32, eight to an AVX2 vector.
+    F32x8, f32, 8, f32x8
+);
+lane_format!(
+    /// f64, eight to an AVX-512 vector.
+    F64x8, f64, 8, f64x8
+);
+lane_format!(
+    /// f32, sixteen to an AVX-512 vector.
+    F32x16, f32, 16, f32x16
+);
 
 /// Which scalar the step loop runs in: f64, or f32 for screening (eight lanes to an AVX2
 /// vector; held to the GPU path's tolerances).
@@ -133,28 +182,33 @@ impl Precision {
     }
 }
 
-/// A variant's lane views: the f64 one ([`Lanes::pack`]; its shift A1 also converts the
-/// f32 state), and the f32 one rounded from it where the run is in f32.
+/// A variant's lane views: the f64 four-lane one ([`Lanes::pack`]; its shift A1 also
+/// converts the state of every other format), and the one of the run's format regrouped
+/// from it where that is another.
 #[derive(Debug, Default, Clone)]
 pub(super) struct Views {
-    pub(super) wide: Lanes<f64>,
-    pub(super) narrow: Lanes<f32>,
+    pub(super) wide: Lanes<F64x4>,
+    pub(super) f32x8: Lanes<F32x8>,
+    pub(super) f64x8: Lanes<F64x8>,
+    pub(super) f32x16: Lanes<F32x16>,
 }
 
 impl Views {
     /// Packs the variant `d` for a run in `T`.
     pub(super) fn prepare<T: Lane>(&mut self, d: &[f64], l: Layout) {
         self.wide.pack(d, l);
-        if T::LANES != f64::LANES {
-            self.narrow.round_from(&self.wide);
+        if std::any::TypeId::of::<T>() != std::any::TypeId::of::<F64x4>() {
+            let wide = std::mem::take(&mut self.wide);
+            T::view_mut(self).regroup_from(&wide);
+            self.wide = wide;
         }
     }
 }
 
-/// Two lane groups on one cache line: the chunk buffer's storage ([`Scratch::x`]). A
-/// `Vec<Group>` is aligned to 16 bytes only, so every other 4-wide load or store of a
-/// group straddled two lines (an extra load or store each, in the product's and the
-/// recursion's inner loops). Both groups' sizes are 32 bytes (`[f64; 4]`, `[f32; 8]`).
+/// One cache line of the chunk buffer ([`Scratch::x`]): two AVX2 lane groups or one
+/// AVX-512 group. A `Vec<Group>` is aligned to 16 bytes only, so every other 4-wide load
+/// or store of a group straddled two lines (an extra load or store each, in the
+/// product's and the recursion's inner loops).
 #[derive(Debug, Default, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C, align(64))]
 pub(super) struct Line([f64; 8]);
@@ -281,7 +335,7 @@ impl<T: Lane> Lanes<T> {
     }
 }
 
-impl Lanes<f64> {
+impl Lanes<F64x4> {
     /// Builds the lane view of the packed variant `d`.
     pub(super) fn pack(&mut self, d: &[f64], l: Layout) {
         let (s, stride) = (l.slots, l.cz_stride());
@@ -291,8 +345,8 @@ impl Lanes<f64> {
         let c = self.order.len();
         self.order.extend((0..s).filter(|j| !complex(j)));
         self.complex = c;
-        self.pair_groups = (2 * c).div_ceil(f64::LANES);
-        self.groups = (s + c).div_ceil(f64::LANES);
+        self.pair_groups = (2 * c).div_ceil(F64x4::LANES);
+        self.groups = (s + c).div_ceil(F64x4::LANES);
         let active = Excitation::from_header(d).active();
         self.inputs.clear();
         self.inputs.extend((0..INPUTS).filter(|&i| active[i]));
@@ -312,7 +366,7 @@ impl Lanes<f64> {
         w.clear();
         w.resize(blocks * groups, Weights::default());
         for (r, j, part) in self.rows() {
-            let (g, lane) = (r / f64::LANES, r % f64::LANES);
+            let (g, lane) = (r / F64x4::LANES, r % F64x4::LANES);
             let cg = &mut coef[g];
             cg.p[0][lane] = d[l.p_re() + j];
             cg.p[1][lane] = match part {
@@ -354,7 +408,7 @@ impl Lanes<f64> {
                 *dk = d[l.d() + i * o + k];
                 for (g, a) in a1.iter().enumerate() {
                     let wg = &w[b * groups + g][kk];
-                    *dk += (0..f64::LANES).map(|r| wg[r] * a[i][r]).sum::<f64>();
+                    *dk += (0..F64x4::LANES).map(|r| wg[r] * a[i][r]).sum::<f64>();
                 }
             }
         }
@@ -377,7 +431,7 @@ impl Lanes<f64> {
         for (r, j, part) in self.rows() {
             let (at, lane) = Lanes::<T>::at(r, t);
             let z = if part == Row::Im { zim[j] } else { zre[j] };
-            x[at][lane] = T::from_f64(z - self.shift(r, u));
+            x[at][lane] = T::S::from_f64(z - self.shift(r, u));
         }
     }
 
@@ -406,7 +460,7 @@ impl Lanes<f64> {
 
     /// A1 u on row r.
     pub(super) fn shift(&self, r: usize, u: &[f64; INPUTS]) -> f64 {
-        let (g, lane) = (r / f64::LANES, r % f64::LANES);
+        let (g, lane) = (r / F64x4::LANES, r % F64x4::LANES);
         self.inputs
             .iter()
             .map(|&i| self.a1[g][i][lane] * u[i])
@@ -414,10 +468,10 @@ impl Lanes<f64> {
     }
 }
 
-impl Lanes<f32> {
-    /// The f32 view of the f64 view `wide`: the same rows, eight to a group, every
-    /// coefficient rounded once (the feedthrough stays f64).
-    pub(super) fn round_from(&mut self, wide: &Lanes<f64>) {
+impl<T: Lane> Lanes<T> {
+    /// The view of `wide` in format `T`: the same rows, `T::LANES` to a group, every
+    /// coefficient rounded once to `T::S` (the feedthrough stays f64).
+    pub(super) fn regroup_from(&mut self, wide: &Lanes<F64x4>) {
         self.order.clone_from(&wide.order);
         self.inputs.clone_from(&wide.inputs);
         self.d.clone_from(&wide.d);
@@ -425,8 +479,8 @@ impl Lanes<f32> {
         self.stress_quads = wide.stress_quads;
         self.ystride = wide.ystride;
         let c = wide.complex;
-        self.pair_groups = (2 * c).div_ceil(f32::LANES);
-        self.groups = (wide.order.len() + c).div_ceil(f32::LANES);
+        self.pair_groups = (2 * c).div_ceil(T::LANES);
+        self.groups = (wide.order.len() + c).div_ceil(T::LANES);
         let (groups, blocks) = (self.groups, 1 + self.stress_quads);
         self.a1.clear();
         self.coef.clear();
@@ -434,22 +488,23 @@ impl Lanes<f32> {
         self.w.clear();
         self.w.resize(blocks * groups, Weights::default());
         let (wg, ng) = (wide.groups, groups);
+        let round = T::S::from_f64;
         for (r, _, _) in wide.rows() {
-            let (g, lane) = (r / f32::LANES, r % f32::LANES);
-            let (gw, lw) = (r / f64::LANES, r % f64::LANES);
+            let (g, lane) = (r / T::LANES, r % T::LANES);
+            let (gw, lw) = (r / F64x4::LANES, r % F64x4::LANES);
             let (to, from) = (&mut self.coef[g], &wide.coef[gw]);
             for (p, q) in to.p.iter_mut().zip(&from.p) {
-                p[lane] = q[lw] as f32;
+                p[lane] = round(q[lw]);
             }
             for (a, b) in to.a.iter_mut().zip(&from.a) {
                 for (p, q) in a.iter_mut().zip(b) {
-                    p[lane] = q[lw] as f32;
+                    p[lane] = round(q[lw]);
                 }
             }
             for b in 0..blocks {
                 let (to, from) = (&mut self.w[b * ng + g], &wide.w[b * wg + gw]);
                 for (p, q) in to.iter_mut().zip(from.iter()) {
-                    p[lane] = q[lw] as f32;
+                    p[lane] = round(q[lw]);
                 }
             }
         }

@@ -7,10 +7,12 @@
 //! product for all the chunk's outputs (the feedthrough added before each block is
 //! stored; only the outputs the observer reads), over output weights repacked per variant
 //! into the worker's [`Scratch`] (real slots give one row, complex slots two). Where the CPU has
-//! AVX2 + FMA ([`Kernel`]) both use fused multiply-add, the product as intrinsics.
+//! AVX2 + FMA ([`Kernel`]) both use fused multiply-add, the product as intrinsics; where it
+//! also has AVX-512F, with eight f64 (sixteen f32) rows to a vector (the lane formats of
+//! `lanes`).
 //!
 //! One concept per file: the step loop and the per-worker buffers (`kernel`), the
-//! observer seam ([`observer`]), the lane view of a variant (`lanes`), the state
+//! observer seam ([`observer`]), the lane formats and the lane view of a variant (`lanes`), the state
 //! recursion (`recursion`), the output product (`product`), fused or plain arithmetic
 //! (`arith`), the initial state ([`steady_state`]: the exact periodic steady state of the
 //! RK4 recursion under the eccentric input, or rest) and the jump step (`jumps`: an input

@@ -1,10 +1,12 @@
 //! The outputs of a chunk of steps: one register-blocked product of the buffered states
 //! and the output weights, the feedthrough added before each block is stored
-//! ([`chunk_outputs`], and [`chunk_outputs_fma`] with intrinsics), in either lane scalar
-//! ([`Simd`]: the AVX2 vector of each and its reductions).
+//! ([`chunk_outputs`], and [`chunk_outputs_fma`] with intrinsics), in any lane format
+//! ([`Simd`]: the AVX2 or AVX-512 vector of each and its reductions).
 
 use super::arith::{madd_lanes, Fused, Madd, Plain};
-use super::lanes::{block_start, Lane, Lanes, Weights, CHUNK, QUAD};
+use super::lanes::{
+    block_start, F32x16, F32x8, F64x4, F64x8, Lane, Lanes, Scalar, Weights, CHUNK, QUAD,
+};
 use crate::excitation::INPUTS;
 use crate::reduced::layout::OUT_STRESS;
 
@@ -57,8 +59,9 @@ impl Product for Fused {
         want: (Wanted, usize),
         y: &mut [f64],
     ) {
-        // SAFETY: `Fused` is only used by `run_fma`, which runs only where the CPU has
-        // AVX2 and FMA (`Kernel::available`).
+        // SAFETY: `Fused` is only used by `run_fma` and `run_avx512`, which run only
+        // where the CPU has AVX2 and FMA, and AVX-512F for the AVX-512 formats
+        // (`Kernel::available`); this is inlined into them.
         unsafe { chunk_outputs_fma::<T>(lanes, x, u, want, y) }
     }
 }
@@ -163,20 +166,20 @@ impl<T: Lane> Block<'_, T> {
     }
 }
 
-/// The lane scalars' AVX2 vectors for [`block_fma`]: load, fused multiply-add, and the
+/// The lane formats' vectors for [`block_fma`]: load, fused multiply-add, and the
 /// reductions of one, two or four accumulators to outputs (the lanes' sum in the order of
 /// [`Lane::sum`], widened to f64, plus the feedthrough).
 pub(super) trait Simd: Lane {
     #[cfg(target_arch = "x86_64")]
     type V: Copy;
     /// # Safety
-    /// AVX2 + FMA (all the methods).
+    /// AVX2 + FMA, and AVX-512F for the AVX-512 formats (all the methods).
     #[cfg(target_arch = "x86_64")]
     unsafe fn zero() -> Self::V;
     /// # Safety
     /// `p` points at a whole group.
     #[cfg(target_arch = "x86_64")]
-    unsafe fn load(p: *const Self) -> Self::V;
+    unsafe fn load(p: *const Self::S) -> Self::V;
     #[cfg(target_arch = "x86_64")]
     unsafe fn fmadd(a: Self::V, b: Self::V, c: Self::V) -> Self::V;
     /// The sums of four accumulators, widened to f64 lane k for accumulator k.
@@ -191,7 +194,7 @@ pub(super) trait Simd: Lane {
 }
 
 #[cfg(target_arch = "x86_64")]
-impl Simd for f64 {
+impl Simd for F64x4 {
     type V = std::arch::x86_64::__m256d;
     #[inline(always)]
     unsafe fn zero() -> Self::V {
@@ -233,11 +236,8 @@ impl Simd for f64 {
     }
 }
 
-#[cfg(not(target_arch = "x86_64"))]
-impl Simd for f64 {}
-
 #[cfg(target_arch = "x86_64")]
-impl Simd for f32 {
+impl Simd for F32x8 {
     type V = std::arch::x86_64::__m256;
     #[inline(always)]
     unsafe fn zero() -> Self::V {
@@ -278,14 +278,101 @@ impl Simd for f32 {
     }
 }
 
-#[cfg(not(target_arch = "x86_64"))]
-impl Simd for f32 {}
-
-/// [`chunk_outputs`] with AVX2 + FMA intrinsics (LLVM vectorises the portable loop
-/// across the outputs, shuffles per multiply-add, instead of across the lanes): the same
-/// blocks, the same operations in the same order.
+/// The AVX-512 formats reduce each accumulator to an AVX2 vector first (its two halves
+/// added, as [`Lane::sum`] does) and then as the AVX2 format of their scalar.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
+impl Simd for F64x8 {
+    type V = std::arch::x86_64::__m512d;
+    #[inline(always)]
+    unsafe fn zero() -> Self::V {
+        std::arch::x86_64::_mm512_setzero_pd()
+    }
+    #[inline(always)]
+    unsafe fn load(p: *const f64) -> Self::V {
+        std::arch::x86_64::_mm512_loadu_pd(p)
+    }
+    #[inline(always)]
+    unsafe fn fmadd(a: Self::V, b: Self::V, c: Self::V) -> Self::V {
+        std::arch::x86_64::_mm512_fmadd_pd(a, b, c)
+    }
+    #[inline(always)]
+    unsafe fn sum4(a: [Self::V; 4]) -> std::arch::x86_64::__m256d {
+        F64x4::sum4(a.map(|v| fold_pd(v)))
+    }
+    #[inline(always)]
+    unsafe fn sum2(a: [Self::V; 2]) -> std::arch::x86_64::__m128d {
+        F64x4::sum2(a.map(|v| fold_pd(v)))
+    }
+    #[inline(always)]
+    unsafe fn sum1(a: Self::V) -> f64 {
+        F64x4::sum1(fold_pd(a))
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Simd for F32x16 {
+    type V = std::arch::x86_64::__m512;
+    #[inline(always)]
+    unsafe fn zero() -> Self::V {
+        std::arch::x86_64::_mm512_setzero_ps()
+    }
+    #[inline(always)]
+    unsafe fn load(p: *const f32) -> Self::V {
+        std::arch::x86_64::_mm512_loadu_ps(p)
+    }
+    #[inline(always)]
+    unsafe fn fmadd(a: Self::V, b: Self::V, c: Self::V) -> Self::V {
+        std::arch::x86_64::_mm512_fmadd_ps(a, b, c)
+    }
+    #[inline(always)]
+    unsafe fn sum4(a: [Self::V; 4]) -> std::arch::x86_64::__m256d {
+        F32x8::sum4(a.map(|v| fold_ps(v)))
+    }
+    #[inline(always)]
+    unsafe fn sum2(a: [Self::V; 2]) -> std::arch::x86_64::__m128d {
+        F32x8::sum2(a.map(|v| fold_ps(v)))
+    }
+    #[inline(always)]
+    unsafe fn sum1(a: Self::V) -> f64 {
+        F32x8::sum1(fold_ps(a))
+    }
+}
+
+/// The low half of an AVX-512 vector plus its high half.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn fold_pd(v: std::arch::x86_64::__m512d) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::*;
+    _mm256_add_pd(_mm512_castpd512_pd256(v), _mm512_extractf64x4_pd::<1>(v))
+}
+
+/// [`fold_pd`] of f32 lanes (the high half taken through the f64 view: AVX-512F alone).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn fold_ps(v: std::arch::x86_64::__m512) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::*;
+    let hi = _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(v)));
+    _mm256_add_ps(_mm512_castps512_ps256(v), hi)
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+impl Simd for F64x4 {}
+#[cfg(not(target_arch = "x86_64"))]
+impl Simd for F32x8 {}
+#[cfg(not(target_arch = "x86_64"))]
+impl Simd for F64x8 {}
+#[cfg(not(target_arch = "x86_64"))]
+impl Simd for F32x16 {}
+
+/// [`chunk_outputs`] with AVX2 + FMA or AVX-512 intrinsics (LLVM vectorises the portable
+/// loop across the outputs, shuffles per multiply-add, instead of across the lanes): the
+/// same blocks, the same operations in the same order. Inlined into the kernel's entry
+/// (`run_fma`, `run_avx512`), whose target features it then has.
+///
+/// # Safety
+/// The CPU has the features of `T`'s vectors (see [`Simd`]).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
 unsafe fn chunk_outputs_fma<T: Simd>(
     lanes: &Lanes<T>,
     x: &[T::Group],
@@ -308,7 +395,7 @@ unsafe fn chunk_outputs_fma<T: Simd>(
 /// feedthrough of every output is then M fused multiply-adds at fixed offsets, with no
 /// loop or branch on the input count per output row.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
+#[inline(always)]
 unsafe fn chunk_outputs_m<T: Simd, const M: usize>(
     lanes: &Lanes<T>,
     x: &[T::Group],
@@ -332,8 +419,8 @@ unsafe fn chunk_outputs_m<T: Simd, const M: usize>(
             && block_start(1 + quads) <= ys
     );
     let (xp, wp, dp, up, yp) = (
-        x.as_ptr().cast::<T>(),
-        lanes.w.as_ptr().cast::<T>(),
+        x.as_ptr().cast::<T::S>(),
+        lanes.w.as_ptr().cast::<T::S>(),
         lanes.d.as_ptr(),
         u.as_ptr().cast::<f64>(),
         y.as_mut_ptr(),
@@ -394,15 +481,14 @@ struct Feed<const M: usize> {
 /// twelve accumulators either way.
 ///
 /// # Safety
-/// AVX2 + FMA; `groups` groups of weights from `wq`, states of steps t0 + 1..=t0 + S
+/// The features of `T`'s vectors; `groups` groups of weights from `wq`, states of steps t0 + 1..=t0 + S
 /// of every group in `x`, K feedthrough values per active input and S steps of inputs in
 /// `f`, and S rows of K outputs from `y` in bounds.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[inline]
+#[inline(always)]
 unsafe fn block_fma<T: Simd, const S: usize, const K: usize, const M: usize>(
-    wq: *const T,
-    x: *const T,
+    wq: *const T::S,
+    x: *const T::S,
     groups: usize,
     t0: usize,
     f: &Feed<M>,

@@ -2,7 +2,7 @@
 //! group, [`PASS`] groups at a time with their state in registers ([`advance`]).
 
 use super::arith::Madd;
-use super::lanes::{Lane, Lanes, CHUNK};
+use super::lanes::{Lane, Lanes, Scalar, CHUNK};
 use crate::excitation::INPUTS;
 
 /// Lane groups the state recursion advances together (see [`advance_passes`]).
@@ -100,7 +100,7 @@ fn advance_groups<A: Madd, T: Lane, const M: usize, const G: usize, const PAIRS:
         // The step's forcing values read (and rounded) once for all G groups (in the
         // loop below LLVM reloads them per group: it cannot tell the stores to `rows` do
         // not touch `f`).
-        let ft: [[T; 2]; M] = std::array::from_fn(|m| ft[m].map(T::from_f64));
+        let ft: [[T::S; 2]; M] = std::array::from_fn(|m| ft[m].map(<T::S as Scalar>::from_f64));
         for k in 0..G {
             let ([pa, pb], xv) = (&c[k].p, &v[k]);
             let mut fo = T::Group::default();

@@ -106,10 +106,10 @@ fn within_tolerance(what: &str, narrow: &Metrics, wide: &Metrics) {
     }
 }
 
-/// Both f32 kernels (fused and portable) on every scenario (input jumps, real slots) and
-/// n = 1, 5, 12, against the f64 kernel.
+/// Every f32 kernel (portable, AVX2 and, where the CPU has it, AVX-512) on every scenario
+/// (input jumps, real slots) and n = 1, 5, 12, against the f64 kernel.
 #[test]
-fn both_f32_kernels_are_within_the_gpu_tolerances_on_every_scenario() {
+fn every_f32_kernel_is_within_the_gpu_tolerances_on_every_scenario() {
     use elevib::integrate::{Kernel, Scratch};
     for (i, p) in kernel_batch().iter().enumerate() {
         let wide = p.run_on(
@@ -117,7 +117,7 @@ fn both_f32_kernels_are_within_the_gpu_tolerances_on_every_scenario() {
             &mut p.accumulator(),
             &mut Scratch::default(),
         );
-        for kernel in [Kernel::Portable, Kernel::Fma]
+        for kernel in [Kernel::Portable, Kernel::Fma, Kernel::Avx512]
             .into_iter()
             .filter(|k| k.available())
         {
@@ -233,6 +233,11 @@ fn a_bad_precision_names_the_flag_the_value_and_what_is_valid() {
     err_with(
         &elevib(&["bench", "--variants", "1", "--precision", "half"]),
         &["--precision", "half", "f64 or f32"],
+    );
+    // A CPU kernel is named from those this CPU runs (the portable one runs everywhere).
+    err_with(
+        &elevib(&["bench", "--variants", "1", "--cpu-kernel", "sse9"]),
+        &["--cpu-kernel", "sse9", "auto", "portable"],
     );
     err_with(
         &elevib(&[

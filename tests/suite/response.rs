@@ -879,14 +879,19 @@ impl Observer for AllOutputs {
     }
 }
 
-/// Outputs within 1e-12 of their peaks (measured: 1.3e-14; the difference grows with the
-/// run's length, 1.7e-12 after 715 000 steps at n = 5 at the bottom of the hoistway).
-/// Metrics within 1e-10 (measured 1e-11): the Wk P-P picks half-cycles of the weighted
-/// signal, which moves round-off by more than the outputs' own difference.
+/// Each fused kernel (AVX2 + FMA, and AVX-512 where the CPU has it) against the portable
+/// one. Outputs within 1e-12 of their peaks (measured: 1.3e-14; the difference grows
+/// with the run's length, 1.7e-12 after 715 000 steps at n = 5 at the bottom of the
+/// hoistway). Metrics within 1e-10 (measured 1e-11): the Wk P-P picks half-cycles of the
+/// weighted signal, which moves round-off by more than the outputs' own difference.
 #[test]
-fn fma_and_portable_kernels_agree_on_a_batch() {
+fn fused_and_portable_kernels_agree_on_a_batch() {
     use elevib::integrate::Kernel;
-    if !Kernel::Fma.available() {
+    let fused: Vec<Kernel> = [Kernel::Fma, Kernel::Avx512]
+        .into_iter()
+        .filter(|k| k.available())
+        .collect();
+    if fused.is_empty() {
         eprintln!("no AVX2 + FMA on this CPU: only the portable kernel exists");
         return;
     }
@@ -902,40 +907,47 @@ fn fma_and_portable_kernels_agree_on_a_batch() {
         })
         .sum::<usize>();
     assert!(real > 0, "the batch must contain real eigenvalues");
-    let (mut worst_y, mut worst_m) = (0.0_f64, (0.0_f64, ""));
-    for (i, p) in batch.iter().enumerate() {
-        let mut ys = Vec::new();
-        for kernel in [Kernel::Portable, Kernel::Fma] {
-            let mut keep = Keep {
-                every: 1,
-                rows: vec![],
-            };
-            integrate::run_kernel(kernel, &p.packed, &mut Scratch::default(), &mut keep).unwrap();
-            ys.push(keep.rows);
+    for kernel in fused {
+        let (mut worst_y, mut worst_m) = (0.0_f64, (0.0_f64, ""));
+        for (i, p) in batch.iter().enumerate() {
+            let mut ys = Vec::new();
+            for k in [Kernel::Portable, kernel] {
+                let mut keep = Keep {
+                    every: 1,
+                    rows: vec![],
+                };
+                integrate::run_kernel(k, &p.packed, &mut Scratch::default(), &mut keep).unwrap();
+                ys.push(keep.rows);
+            }
+            assert_eq!(ys[0].len(), ys[1].len());
+            worst_y = worst_y.max(worst_output_rel(&ys[1], &ys[0]));
+            let m: Vec<Metrics> = [Kernel::Portable, kernel]
+                .map(|k| p.run_on(k, &mut p.accumulator(), &mut Scratch::default()))
+                .into();
+            let w = worst_rel(&m[1], &m[0]);
+            assert!(
+                w.0 <= 1e-10,
+                "{kernel:?}, variant {i}: metric {} differs by {:e}",
+                w.1,
+                w.0
+            );
+            if w.0 > worst_m.0 {
+                worst_m = w;
+            }
         }
-        assert_eq!(ys[0].len(), ys[1].len());
-        worst_y = worst_y.max(worst_output_rel(&ys[1], &ys[0]));
-        let m: Vec<Metrics> = [Kernel::Portable, Kernel::Fma]
-            .map(|k| p.run_on(k, &mut p.accumulator(), &mut Scratch::default()))
-            .into();
-        let w = worst_rel(&m[1], &m[0]);
-        assert!(
-            w.0 <= 1e-10,
-            "variant {i}: metric {} differs by {:e}",
-            w.1,
-            w.0
+        eprintln!(
+            "{kernel:?} vs portable: outputs {worst_y:e} of their peaks, metrics {worst_m:?}"
         );
-        if w.0 > worst_m.0 {
-            worst_m = w;
-        }
+        assert!(
+            worst_y <= 1e-12,
+            "{kernel:?}: outputs differ by {worst_y:e} of their peaks"
+        );
+        // The two paths are not the same arithmetic (else the test would prove nothing).
+        assert!(
+            worst_y > 0.0,
+            "{kernel:?} and portable gave bit-identical outputs"
+        );
     }
-    eprintln!("FMA vs portable: outputs {worst_y:e} of their peaks, metrics {worst_m:?}");
-    assert!(
-        worst_y <= 1e-12,
-        "outputs differ by {worst_y:e} of their peaks"
-    );
-    // The two paths are not the same arithmetic (else the test would prove nothing).
-    assert!(worst_y > 0.0, "FMA and portable gave bit-identical outputs");
 }
 
 /// Skipping the outputs the accumulator does not read (the stresses before the window, the
@@ -945,7 +957,7 @@ fn fma_and_portable_kernels_agree_on_a_batch() {
 #[test]
 fn skipping_outputs_the_metrics_do_not_read_changes_no_metric() {
     use elevib::integrate::Kernel;
-    let kernels = [Kernel::Portable, Kernel::Fma];
+    let kernels = [Kernel::Portable, Kernel::Fma, Kernel::Avx512];
     for p in kernel_batch() {
         for &kernel in kernels.iter().filter(|k| k.available()) {
             let skipped = p.run_on(kernel, &mut p.accumulator(), &mut Scratch::default());

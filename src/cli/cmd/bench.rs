@@ -27,6 +27,7 @@ fn gpu_line(g: &elevib::bench::GpuTiming, cpu_rate: Option<f64>) -> String {
 pub fn run(a: BenchArgs) -> Result<()> {
     let BenchArgs {
         backend,
+        cpu_kernel,
         precision,
         variants,
         duration,
@@ -40,6 +41,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
     } = a;
     set_threads(threads)?;
     let precision = plan::precision(&precision)?;
+    let cpu_kernel = plan::cpu_kernel(&cpu_kernel)?;
     if sensitivity {
         return bench_sensitivity(repeats, json);
     }
@@ -55,6 +57,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
         repeats,
         segments,
         precision,
+        kernel: cpu_kernel,
     };
     let gpu_opts = gpu_options(&kernel, None, None)?;
     let gpu = match backend.as_str() {
@@ -99,8 +102,8 @@ pub fn run(a: BenchArgs) -> Result<()> {
         };
         outln!("cpu: {}", cpu.cpu_model);
         outln!(
-            "bench: {} variants x {} steps (paper model, n = {}, eccentric, {step}), CPU kernel in {}, median of {repeats}",
-            cpu.variants, cpu.steps_per_variant, cpu.segments, cpu.precision
+            "bench: {} variants x {} steps (paper model, n = {}, eccentric, {step}), CPU kernel {} in {}, median of {repeats}",
+            cpu.variants, cpu.steps_per_variant, cpu.segments, cpu.kernel, cpu.precision
         );
         outln!(
             "cpu  end-to-end      {:.3e} variant-steps/s ({:.3} s; {} threads, {:.3e} per core)",
