@@ -201,10 +201,19 @@ fn run_locked(
         why,
         sample,
     } = engine::choose(engine, backend, opts.gpu, spec, next, rep)?;
+    // The CPU kernel is said, not compared: AVX2 and AVX-512 rows agree to round-off
+    // (1e-12), as the portable kernel's always have.
+    let adapter = match engine {
+        Engine::Cpu => format!(
+            "{backend_name}, {} kernel",
+            crate::integrate::Kernel::best().name()
+        ),
+        Engine::Accelerated(_) => backend_name.clone(),
+    };
     let maker = Maker {
         build,
         backend: engine.class(opts.precision),
-        adapter: backend_name.clone(),
+        adapter,
     };
     manifest.parts = parts_with(&manifest, totals.rows, &maker, opts)?;
     rep.started(&Started {

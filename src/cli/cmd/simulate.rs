@@ -103,10 +103,21 @@ fn from_folder(
                     rows.display()
                 )]
             } else {
+                let kernel = elevib::integrate::Kernel::best().name();
+                let made_by = r.manifest.last_maker().map(|m| m.adapter.as_str());
                 let gpu = if r.manifest.backend.starts_with("gpu") {
                     " (the folder ran on the GPU; the CPU agrees within the README's tolerances)"
+                        .to_string()
                 } else {
-                    ""
+                    match made_by {
+                        Some(a)
+                            if a.contains(" kernel")
+                                && !a.contains(&format!("{kernel} kernel")) =>
+                        {
+                            format!(" (the folder's rows came from {a}, this run from the {kernel} kernel: CPU kernels agree to about 1e-12)")
+                        }
+                        _ => String::new(),
+                    }
                 };
                 let mut v = vec![format!(
                     "row: differs from the row of variant {id} in {} in {} columns{gpu}:",
