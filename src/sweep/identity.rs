@@ -60,6 +60,11 @@ pub struct Maker {
     pub backend: BackendClass,
     /// The backend as the run named it (`cpu`, `gpu (NVIDIA H100, vulkan)`).
     pub adapter: String,
+    /// The CPU kernel of a CPU run (`avx512`, `avx2`, `portable`; absent where an older
+    /// elevib did not record it). Said, not compared: the CPU kernels' rows agree to
+    /// round-off (about 1e-12).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cpu_kernel: Option<String>,
 }
 
 impl Maker {
@@ -74,11 +79,15 @@ impl std::fmt::Display for Maker {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "build {} on {} ({})",
+            "build {} on {} ({}",
             self.build,
             self.backend.name(),
             self.adapter
-        )
+        )?;
+        match &self.cpu_kernel {
+            Some(k) => write!(f, ", {k} kernel)"),
+            None => write!(f, ")"),
+        }
     }
 }
 

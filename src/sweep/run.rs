@@ -201,19 +201,12 @@ fn run_locked(
         why,
         sample,
     } = engine::choose(engine, backend, opts.gpu, spec, next, rep)?;
-    // The CPU kernel is said, not compared: AVX2 and AVX-512 rows agree to round-off
-    // (1e-12), as the portable kernel's always have.
-    let adapter = match engine {
-        Engine::Cpu => format!(
-            "{backend_name}, {} kernel",
-            crate::integrate::Kernel::best().name()
-        ),
-        Engine::Accelerated(_) => backend_name.clone(),
-    };
     let maker = Maker {
         build,
         backend: engine.class(opts.precision),
-        adapter,
+        adapter: backend_name.clone(),
+        cpu_kernel: matches!(engine, Engine::Cpu)
+            .then(|| crate::integrate::Kernel::best().name().to_string()),
     };
     manifest.parts = parts_with(&manifest, totals.rows, &maker, opts)?;
     rep.started(&Started {

@@ -104,18 +104,18 @@ fn from_folder(
                 )]
             } else {
                 let kernel = elevib::integrate::Kernel::best().name();
-                let made_by = r.manifest.last_maker().map(|m| m.adapter.as_str());
+                let made_on = r
+                    .manifest
+                    .last_maker()
+                    .and_then(|m| m.cpu_kernel.as_deref());
                 let gpu = if r.manifest.backend.starts_with("gpu") {
                     " (the folder ran on the GPU; the CPU agrees within the README's tolerances)"
                         .to_string()
                 } else {
-                    match made_by {
-                        Some(a)
-                            if a.contains(" kernel")
-                                && !a.contains(&format!("{kernel} kernel")) =>
-                        {
-                            format!(" (the folder's rows came from {a}, this run from the {kernel} kernel: CPU kernels agree to about 1e-12)")
-                        }
+                    match made_on {
+                        Some(k) if k != kernel => format!(
+                            " (the folder's rows came from the {k} CPU kernel, this run from the {kernel} one: CPU kernels agree to about 1e-12)"
+                        ),
                         _ => String::new(),
                     }
                 };
