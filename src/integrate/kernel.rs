@@ -77,11 +77,13 @@ pub enum Kernel {
 }
 
 impl Kernel {
+    /// Every kernel, fastest first.
     pub const ALL: [Kernel; 3] = [Kernel::Avx512, Kernel::Fma, Kernel::Portable];
 
     /// The fastest kernel this CPU runs.
     pub fn best() -> Kernel {
-        [Kernel::Avx512, Kernel::Fma]
+        // ALL is fastest first and ends with the portable kernel, which every CPU runs.
+        Kernel::ALL
             .into_iter()
             .find(|k| k.available())
             .unwrap_or(Kernel::Portable)

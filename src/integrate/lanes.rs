@@ -94,20 +94,20 @@ pub(super) trait Lane: Copy + Default + std::fmt::Debug + 'static {
     /// halves of a vector wider than AVX2's first, then pairs, then the pairs' sums.
     #[inline(always)]
     fn sum(a: &Self::Group) -> Self::S {
+        // Lanes of an AVX2 vector: four f64 or eight f32.
         let width = 32 / std::mem::size_of::<Self::S>();
-        let folded: [Self::S; 8] = std::array::from_fn(|l| {
-            if l >= width {
-                Self::S::default()
-            } else if Self::LANES > width {
+        let lane = |l: usize| {
+            if Self::LANES > width {
                 a[l] + a[l + width]
             } else {
                 a[l]
             }
-        });
-        let f = &folded;
-        match width {
-            4 => (f[0] + f[1]) + (f[2] + f[3]),
-            _ => ((f[0] + f[1]) + (f[2] + f[3])) + ((f[4] + f[5]) + (f[6] + f[7])),
+        };
+        let pair = |l: usize| lane(l) + lane(l + 1);
+        if width == 4 {
+            pair(0) + pair(2)
+        } else {
+            (pair(0) + pair(2)) + (pair(4) + pair(6))
         }
     }
     /// This format's view of the variant.
@@ -154,7 +154,7 @@ lane_format!(
     F32x16, f32, 16, f32x16
 );
 
-/// Which scalar the step loop runs in: f64, or f32 for screening (eight lanes to an AVX2
+/// Which scalar the step loop runs in: f64, or f32 for screening (twice the lanes to a
 /// vector; held to the GPU path's tolerances).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Precision {
