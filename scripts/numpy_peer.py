@@ -168,7 +168,9 @@ class Batch:
 
 def elevib_rate(binary, run, variants):
     """One `elevib bench --threads 1` run of `run` ("f64" or "f64/avx2": the precision and
-    optionally the CPU kernel): its integrate-only variant-steps/s."""
+    optionally the CPU kernel): its integrate-only variant-steps/s, and the rate it would
+    have with its integrate phase at the floor (the useful multiply-adds at the core's
+    peak, `floor` in the bench report) and its metrics as they are."""
     precision, _, kernel = run.partition("/")
     cmd = [binary, "bench", "--threads", "1", "--variants", str(variants), "--repeats", "3", "--json"]
     if precision != "f64":
@@ -176,7 +178,11 @@ def elevib_rate(binary, run, variants):
     if kernel:
         cmd += ["--cpu-kernel", kernel]
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-    return json.loads(out)["cpu"]["integrate_only"]["variant_steps_per_s"]
+    cpu = json.loads(out)["cpu"]
+    only = cpu["integrate_only"]
+    vsteps = only["variant_steps_per_s"] * only["median_s"]
+    ceiling = vsteps / (cpu["floor"]["floor_s"] + cpu["phases"]["metrics_s"])
+    return only["variant_steps_per_s"], ceiling
 
 
 def main():
@@ -199,11 +205,13 @@ def main():
     )
     precisions = a.precision.split(",")
     rounds = a.rounds if a.elevib else 1
-    peer, ours = [], {p: [] for p in precisions}
+    peer, ours, ceilings = [], {p: [] for p in precisions}, {p: [] for p in precisions}
     for r in range(rounds):
         if a.elevib:
             for p in precisions:
-                ours[p].append(elevib_rate(a.elevib, p, n_var))
+                rate, ceiling = elevib_rate(a.elevib, p, n_var)
+                ours[p].append(rate)
+                ceilings[p].append(ceiling)
         times = []
         for _ in range(a.repeats):
             sec, vsteps, ymax, ymin = batch.run()
@@ -224,6 +232,11 @@ def main():
         print(
             f"elevib {p} integrate only: median {m:.3e} variant-steps/s; ratio of the medians "
             f"{m / med:.2f}x, median of the rounds' ratios {statistics.median(ratios):.2f}x"
+        )
+        c = statistics.median(ceilings[p])
+        print(
+            f"elevib {p} with its integrate phase at the FMA floor and its metrics as measured: "
+            f"{c:.3e} variant-steps/s, {c / med:.2f}x (the most a faster step loop alone can give)"
         )
 
 

@@ -129,7 +129,30 @@ pub struct BenchReport {
     pub prepare: PreparePhases,
     /// The batch's wall time split by phase (all threads).
     pub phases: BatchPhases,
+    /// The integrate phase against the core's fused multiply-add peak.
+    pub floor: Floor,
 }
+
+/// The integrate phase ([`BatchPhases::integrate_s`]) against the time of its useful
+/// arithmetic at this core's peak (see `integrate::peak`): a ratio of two figures of one
+/// run, so a loaded machine moves it far less than either time.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct Floor {
+    /// Multiply-adds per integrated variant-step (mean over the batch's variants):
+    /// `integrate::multiply_adds_per_step`.
+    pub multiply_adds_per_step: f64,
+    /// Fused multiply-adds per second of one thread in the kernel's vector format
+    /// (`integrate::fma_peak`), median over the repeats.
+    pub fma_per_s: f64,
+    /// The integrate phase's multiply-adds at that peak on every thread, s.
+    pub floor_s: f64,
+    /// `floor_s / integrate_s`: the share of the peak the integrate phase reaches.
+    pub fraction_of_peak: f64,
+}
+
+/// Iterations of one peak probe: about 8e8 scalar fused multiply-adds, some 15 ms in
+/// AVX-512 and 100 ms in the portable kernel's plain arithmetic.
+const PEAK_ITERATIONS: u64 = 1 << 23;
 
 /// What a sweep of the batch pays per phase, s, medians over the repeats, all threads:
 /// `prepare` (models, modes, packing: `cpu::prepare_all`), `integrate` (the RK4 recursion
@@ -350,13 +373,27 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
     let (e, i) = (median(e2e), median(integ));
     let integrate_s = median(bare);
     let prepare_s = median(prep_t);
+    let multiply_adds: f64 = prepared
+        .iter()
+        .map(|p| {
+            let per_step = integrate::multiply_adds_per_step(&p.packed).unwrap_or(0);
+            per_step as f64 * p.grid.integrated() as f64
+        })
+        .sum();
+    let fma_per_s = median(
+        (0..reps)
+            .map(|_| integrate::fma_peak(spec.kernel, spec.precision, PEAK_ITERATIONS))
+            .collect(),
+    );
+    let threads = rayon::current_num_threads();
+    let floor_s = multiply_adds / (fma_per_s * threads as f64);
     Ok(BenchReport {
         cpu_model: cpu_model(),
         variants: spec.variants,
         segments: spec.segments,
         steps_per_variant: (total_steps / spec.variants as f64).round() as u64,
         dt_s,
-        threads: rayon::current_num_threads(),
+        threads,
         precision: spec.precision.name(),
         kernel: spec.kernel.name(),
         end_to_end: Timing {
@@ -374,6 +411,12 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
             integrate_s,
             metrics_s: (i - integrate_s).max(0.0),
             write_s: median(write),
+        },
+        floor: Floor {
+            multiply_adds_per_step: multiply_adds / total_steps,
+            fma_per_s,
+            floor_s,
+            fraction_of_peak: floor_s / integrate_s,
         },
     })
 }

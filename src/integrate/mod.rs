@@ -15,14 +15,17 @@
 //! observer seam ([`observer`]), the lane formats and the lane view of a variant (`lanes`), the state
 //! recursion (`recursion`), the output product (`product`), fused or plain arithmetic
 //! (`arith`), the initial state ([`steady_state`]: the exact periodic steady state of the
-//! RK4 recursion under the eccentric input, or rest) and the jump step (`jumps`: an input
-//! jump inside a step is integrated exactly, the continuous rest of the input by RK4).
+//! RK4 recursion under the eccentric input, or rest), the jump step (`jumps`: an input
+//! jump inside a step is integrated exactly, the continuous rest of the input by RK4) and
+//! the floor a kernel is judged against (`peak`: the multiply-adds a step needs, the
+//! core's fused multiply-add peak).
 
 mod arith;
 mod jumps;
 mod kernel;
 mod lanes;
 pub mod observer;
+mod peak;
 mod product;
 mod recursion;
 mod steady;
@@ -30,4 +33,5 @@ mod steady;
 pub use kernel::{run, run_kernel, run_precision, BadPacking, Kernel, Scratch};
 pub use lanes::Precision;
 pub use observer::{Observer, Rows, SteadyOutputs};
+pub use peak::{fma_peak, multiply_adds_per_step};
 pub use steady::steady_state;

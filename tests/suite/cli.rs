@@ -444,12 +444,25 @@ fn bench_names_the_cpu_and_reports_phases() {
         assert!(s.is_finite() && s >= 0.0, "{phase}: {s}");
     }
     assert!(cpu["phases"]["integrate_s"].as_f64().unwrap() > 0.0);
+    // The floor: the paper model at n = 5 under the eccentric input has 25 complex slots
+    // (50 state rows) and 21 outputs the metrics read: 50 x 21 for the product, 2 x 50
+    // for the recursion and 2 x 50 for the one input's forcing.
+    let floor = &cpu["floor"];
+    assert_eq!(floor["multiply_adds_per_step"].as_f64(), Some(1250.0));
+    for key in ["fma_per_s", "floor_s", "fraction_of_peak"] {
+        let x = floor[key].as_f64().unwrap();
+        assert!(x.is_finite() && x > 0.0, "{key}: {x}");
+    }
     let o = elevib(&[&["bench"][..], &small].concat());
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.starts_with(&format!("cpu: {model}\n")), "{text}");
     for phase in ["prepare", "integrate", "metrics", "write"] {
         assert!(text.contains(&format!(" {phase} ")), "{phase} in {text}");
     }
+    assert!(
+        text.contains("cpu  floor: 1250 multiply-adds per variant-step"),
+        "{text}"
+    );
 }
 
 /// Whether `text` holds a NaN or infinity as a word.
