@@ -141,10 +141,11 @@ pub struct Floor {
     /// Multiply-adds per integrated variant-step (mean over the batch's variants):
     /// `integrate::multiply_adds_per_step`.
     pub multiply_adds_per_step: f64,
-    /// Fused multiply-adds per second of one thread in the kernel's vector format
-    /// (`integrate::fma_peak`), median over the repeats.
+    /// Multiply-adds per second of the batch's threads together in the kernel's vector
+    /// format (`integrate::fma_peak` on every thread at once, summed; fused except in the
+    /// portable kernel), median over the repeats.
     pub fma_per_s: f64,
-    /// The integrate phase's multiply-adds at that peak on every thread, s.
+    /// The integrate phase's multiply-adds at that peak, s.
     pub floor_s: f64,
     /// `floor_s / integrate_s`: the share of the peak the integrate phase reaches.
     pub fraction_of_peak: f64,
@@ -380,13 +381,21 @@ pub fn cpu(spec: &BenchSpec) -> Result<BenchReport, Error> {
             per_step as f64 * p.grid.integrated() as f64
         })
         .sum();
+    // Every thread of the pool probes at once and the rates add up: threads that share a
+    // core's units (SMT siblings, a VM's vCPUs on one core) share its peak too.
     let fma_per_s = median(
         (0..reps)
-            .map(|_| integrate::fma_peak(spec.kernel, spec.precision, PEAK_ITERATIONS))
+            .map(|_| {
+                rayon::broadcast(|_| {
+                    integrate::fma_peak(spec.kernel, spec.precision, PEAK_ITERATIONS)
+                })
+                .iter()
+                .sum()
+            })
             .collect(),
     );
     let threads = rayon::current_num_threads();
-    let floor_s = multiply_adds / (fma_per_s * threads as f64);
+    let floor_s = multiply_adds / fma_per_s;
     Ok(BenchReport {
         cpu_model: cpu_model(),
         variants: spec.variants,

@@ -136,8 +136,12 @@ pub fn run(a: BenchArgs) -> Result<()> {
             part(b.write_s)
         );
         let f = &cpu.floor;
+        let probed = match cpu.threads {
+            1 => "one thread".to_string(),
+            n => format!("{n} threads at once"),
+        };
         outln!(
-            "cpu  floor: {:.0} multiply-adds per variant-step at this core's peak of {:.3e} fused multiply-adds/s ({} {}, one thread): integrate {:.3} s at the peak against {:.3} s measured ({:.0} % of the peak)",
+            "cpu  floor: {:.0} multiply-adds per variant-step at the peak of {:.3e} multiply-adds/s ({} {}, {probed}): integrate {:.3} s at the peak against {:.3} s measured ({:.0} % of the peak)",
             f.multiply_adds_per_step, f.fma_per_s, cpu.kernel, cpu.precision, f.floor_s, b.integrate_s,
             100.0 * f.fraction_of_peak
         );
