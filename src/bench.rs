@@ -129,12 +129,12 @@ pub struct BenchReport {
     pub prepare: PreparePhases,
     /// The batch's wall time split by phase (all threads).
     pub phases: BatchPhases,
-    /// The integrate phase against the core's fused multiply-add peak.
+    /// The integrate phase against the multiply-add peak of the batch's threads.
     pub floor: Floor,
 }
 
 /// The integrate phase ([`BatchPhases::integrate_s`]) against the time of its useful
-/// arithmetic at this core's peak (see `integrate::peak`): a ratio of two figures of one
+/// arithmetic at the threads' peak (see `integrate::peak`): a ratio of two figures of one
 /// run, so a loaded machine moves it far less than either time.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct Floor {
