@@ -2,12 +2,16 @@
 //! variants of one model run in step with each other, lane l of every vector being
 //! variant l, so the product's weights are broadcast operands and no accumulator needs
 //! a horizontal sum (elevib's kernel puts a variant's state rows in the lanes instead).
-//! Only the recursion and the output product, of the shapes of the paper model at n = 5
-//! (50 state rows as 25 complex pairs, 21 outputs padded to 24), on made-up stable
-//! coefficients and a fixed forcing: no inputs computed per step, no feedthrough, no
-//! metrics. It prints ns per variant-step, the recursion alone, the product alone and
-//! both, in f64 (eight lanes) and f32 (sixteen), built for AVX-512F where the CPU has it
-//! and for AVX2 + FMA otherwise (docs/performance.md, "The floor").
+//! The recursion and the output product, of the shapes of the paper model at n = 5 (50
+//! state rows as 25 complex pairs, 21 outputs padded to 24), on made-up stable
+//! coefficients and a fixed forcing: no inputs computed per step, no feedthrough. It
+//! prints ns per variant-step, the recursion alone, the product alone and both, in f64
+//! (eight lanes) and f32 (sixteen), built for AVX-512F where the CPU has it and for AVX2 +
+//! FMA otherwise; the floor of the n = 5 model at this core's peak, measured in the same
+//! run (`elevib::integrate::fma_peak`); then the hot part of the metrics across eight f64
+//! lanes on a synthetic chunk (`lanes8::Metrics`, AVX-512 only: the Wk-like sections,
+//! the extremes, the mean square, the reversal tests; not the rainflow counting, the P-P
+//! half-cycles or the spectrum). See docs/performance.md, "The floor".
 //!
 //! `cargo run --release --example lockstep_sketch`
 
@@ -189,6 +193,126 @@ fn chunk<T: Scalar, const L: usize>(
     }
 }
 
+/// The per-step metrics of one chunk across eight f64 lanes (the metrics' scalar in every
+/// precision), in AVX-512 intrinsics (plain loops over lanes inside the loop over outputs
+/// were vectorised across the outputs instead, with gathers): the cabin acceleration
+/// (output 0) through four Wk-like second-order sections, skewed as `WkFilter::run` skews
+/// them, its extremes and mean square; every stress (outputs 1..OUTPUTS) widening its
+/// extremes and testing for a reversal (a change against the direction so far), the steps
+/// with a reversal in any lane counted (the rainflow counting a reversal starts would run
+/// per lane, a few times a period). Plain multiplies and adds, as today's accumulator, so
+/// a lane would give its variant's bits.
+#[cfg(target_arch = "x86_64")]
+mod lanes8 {
+    use super::{CHUNK, OUTPUTS, OUTPUTS_PADDED};
+    use std::arch::x86_64::*;
+
+    pub const L: usize = 8;
+    const STRESSES: usize = OUTPUTS - 1;
+
+    pub struct Metrics {
+        /// Per section: b0, b1, b2, a1, a2 (made-up, stable).
+        coef: [[f64; 5]; 4],
+        state: [[[f64; L]; 3]; 4],
+        cabin: [[f64; L]; 3],
+        stress: [[[f64; L]; 4]; STRESSES],
+        offset: [f64; STRESSES],
+        pub reversals: u64,
+    }
+
+    impl Metrics {
+        pub fn new() -> Metrics {
+            let section = |k: usize| {
+                let r = 0.9 - 0.05 * k as f64;
+                [0.1, 0.05, 0.02, -2.0 * r * 0.95, r * r]
+            };
+            let stress = [
+                [f64::NEG_INFINITY; L],
+                [f64::INFINITY; L],
+                [0.0; L],
+                [1.0; L],
+            ];
+            Metrics {
+                coef: std::array::from_fn(section),
+                state: [[[0.0; L]; 3]; 4],
+                cabin: [[f64::NEG_INFINITY; L], [f64::INFINITY; L], [0.0; L]],
+                stress: [stress; STRESSES],
+                offset: std::array::from_fn(|k| 1e8 + 1e6 * k as f64),
+                reversals: 0,
+            }
+        }
+
+        /// The metrics of the chunk's rows `y[t * OUTPUTS_PADDED + k]`.
+        ///
+        /// # Safety
+        /// The CPU has AVX-512F.
+        #[target_feature(enable = "avx512f")]
+        pub unsafe fn observe(&mut self, y: &[[f64; L]]) {
+            let ld = |a: &[f64; L]| _mm512_loadu_pd(a.as_ptr());
+            let st = |a: &mut [f64; L], v: __m512d| _mm512_storeu_pd(a.as_mut_ptr(), v);
+            let c: [[__m512d; 5]; 4] = self.coef.map(|s| s.map(|x| _mm512_set1_pd(x)));
+            let mut s0: [__m512d; 4] = std::array::from_fn(|k| ld(&self.state[k][0]));
+            let mut s1: [__m512d; 4] = std::array::from_fn(|k| ld(&self.state[k][1]));
+            let mut out: [__m512d; 4] = std::array::from_fn(|k| ld(&self.state[k][2]));
+            let [mut hi, mut lo, mut sq] = self.cabin.each_ref().map(ld);
+            let zero = _mm512_setzero_pd();
+            let one = _mm512_set1_pd(1.0);
+            let sign = _mm512_set1_pd(-0.0);
+            for row in y.chunks_exact(OUTPUTS_PADDED).take(CHUNK) {
+                let a = ld(&row[0]);
+                let input = [a, out[0], out[1], out[2]];
+                for k in 0..4 {
+                    let [b0, b1, b2, a1, a2] = c[k];
+                    let yk = _mm512_add_pd(_mm512_mul_pd(b0, input[k]), s0[k]);
+                    let n0 = _mm512_sub_pd(_mm512_mul_pd(b1, input[k]), _mm512_mul_pd(a1, yk));
+                    s0[k] = _mm512_add_pd(n0, s1[k]);
+                    s1[k] = _mm512_sub_pd(_mm512_mul_pd(b2, input[k]), _mm512_mul_pd(a2, yk));
+                    out[k] = yk;
+                }
+                hi = _mm512_max_pd(hi, a);
+                lo = _mm512_min_pd(lo, a);
+                sq = _mm512_add_pd(sq, _mm512_mul_pd(a, a));
+                let mut any: __mmask8 = 0;
+                for (k, v) in row[1..OUTPUTS].iter().enumerate() {
+                    let v = ld(v);
+                    let [h, w, last, dir] = &mut self.stress[k];
+                    st(h, _mm512_max_pd(ld(h), v));
+                    st(w, _mm512_min_pd(ld(w), v));
+                    let s = _mm512_add_pd(v, _mm512_set1_pd(self.offset[k]));
+                    let d = _mm512_sub_pd(s, ld(last));
+                    let dr = ld(dir);
+                    any |= _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_mul_pd(d, dr), zero);
+                    // sign(d) where d moved, else the old direction.
+                    let moved = _mm512_cmp_pd_mask::<_CMP_NEQ_OQ>(d, zero);
+                    let signed = _mm512_castsi512_pd(_mm512_or_si512(
+                        _mm512_castpd_si512(one),
+                        _mm512_and_si512(_mm512_castpd_si512(d), _mm512_castpd_si512(sign)),
+                    ));
+                    st(dir, _mm512_mask_blend_pd(moved, dr, signed));
+                    st(last, s);
+                }
+                // The rare branch: a reversal in some lane (counted, not counted through).
+                if any != 0 {
+                    self.reversals += 1;
+                }
+            }
+            for k in 0..4 {
+                st(&mut self.state[k][0], s0[k]);
+                st(&mut self.state[k][1], s1[k]);
+                st(&mut self.state[k][2], out[k]);
+            }
+            let [h, w, q] = &mut self.cabin;
+            st(h, hi);
+            st(w, lo);
+            st(q, sq);
+        }
+
+        pub fn sink(&self) -> f64 {
+            self.cabin[2][0] + self.stress[0][0][0]
+        }
+    }
+}
+
 /// `STEPS` steps of L variants; returns one output, so nothing is optimised away.
 #[inline(always)]
 fn run<T: Scalar, const L: usize>(m: &Model<T>, parts: Parts) -> f64 {
@@ -257,6 +381,35 @@ fn time<T: Scalar, const L: usize>(parts: Parts) -> f64 {
     best * 1e9
 }
 
+/// The fastest of [`RUNS`] runs of the metrics over `STEPS` steps of eight f64 lanes, on
+/// one synthetic chunk (sines of about a hundred steps' period, a phase per output and
+/// lane), ns per variant-step; `None` without AVX-512F.
+fn time_metrics() -> Option<f64> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        use lanes8::{Metrics, L};
+        let y: Vec<[f64; L]> = (0..CHUNK * OUTPUTS_PADDED)
+            .map(|i| {
+                let (t, k) = (i / OUTPUTS_PADDED, i % OUTPUTS_PADDED);
+                std::array::from_fn(|l| (0.06 * t as f64 + k as f64 + 0.3 * l as f64).sin() * 1e6)
+            })
+            .collect();
+        let mut best = f64::MAX;
+        for _ in 0..RUNS {
+            let mut m = Metrics::new();
+            let start = Instant::now();
+            for _ in 0..STEPS / CHUNK {
+                // SAFETY: the CPU has AVX-512F (checked above).
+                unsafe { m.observe(std::hint::black_box(&y)) };
+            }
+            std::hint::black_box((m.sink(), m.reversals));
+            best = best.min(start.elapsed().as_secs_f64() / (STEPS * L) as f64);
+        }
+        return Some(best * 1e9);
+    }
+    None
+}
+
 fn main() {
     println!(
         "lockstep_sketch: {ROWS} rows, {OUTPUTS} outputs, {STEPS} steps, fastest of {RUNS}; ns per variant-step"
@@ -275,5 +428,24 @@ fn main() {
             time::<f64, 8>(parts),
             time::<f32, 16>(parts)
         );
+    }
+    // The floor of the n = 5 model (integrate::multiply_adds_per_step: 1 250
+    // multiply-adds a variant-step) at this core's peak, measured now: the share of it
+    // moves less with the load than the times do.
+    let kernel = elevib::integrate::Kernel::best();
+    let floor = |p| 1250.0 / elevib::integrate::fma_peak(kernel, p, 1 << 23) * 1e9;
+    let (f64_floor, f32_floor) = (
+        floor(elevib::integrate::Precision::F64),
+        floor(elevib::integrate::Precision::F32),
+    );
+    println!(
+        "    floor: f64 x 8 lanes {f64_floor:6.2}, f32 x 16 lanes {f32_floor:6.2} (the n = 5 model's 1 250 multiply-adds at the {} peak)",
+        kernel.name()
+    );
+    match time_metrics() {
+        Some(ns) => println!(
+            "  metrics: f64 x 8 lanes {ns:6.2} (f32 runs widen to f64: the same per variant)"
+        ),
+        None => println!("  metrics: not timed (the sketch of them needs AVX-512F)"),
     }
 }
