@@ -296,12 +296,30 @@ impl Simd for F64x8 {
         std::arch::x86_64::_mm512_fmadd_pd(a, b, c)
     }
     #[inline(always)]
-    unsafe fn sum4(a: [Self::V; 4]) -> std::arch::x86_64::__m256d {
-        F64x4::sum4(a.map(|v| fold_pd(v)))
+    unsafe fn sum4([a0, a1, a2, a3]: [Self::V; 4]) -> std::arch::x86_64::__m256d {
+        use std::arch::x86_64::*;
+        // The additions of `Lane::sum`, in its order, four accumulators at a time (a fold
+        // of each to an AVX2 vector and then `F64x4::sum4` did the same additions in five
+        // more instructions). Halves: [a0 lane(0..4), a1 lane(0..4)], lane(l) = a[l] + a[l + 4].
+        let halves = |a: __m512d, b: __m512d| {
+            _mm512_add_pd(
+                _mm512_shuffle_f64x2::<0x44>(a, b),
+                _mm512_shuffle_f64x2::<0xEE>(a, b),
+            )
+        };
+        let (v01, v23) = (halves(a0, a1), halves(a2, a3));
+        // Pairs lane(0) + lane(1), lane(2) + lane(3): [a0 p0, a2 p0, a0 p2, a2 p2, a1 p0,
+        // a3 p0, a1 p2, a3 p2].
+        let w = _mm512_add_pd(_mm512_unpacklo_pd(v01, v23), _mm512_unpackhi_pd(v01, v23));
+        // p0 + p2, the 128-bit halves of each 256-bit half swapped: a0, a2 at 0, 1 and a1,
+        // a3 at 4, 5.
+        let s = _mm512_add_pd(w, _mm512_shuffle_f64x2::<0xB1>(w, w));
+        let r = _mm512_permutexvar_pd(_mm512_set_epi64(0, 0, 0, 0, 5, 1, 4, 0), s);
+        _mm512_castpd512_pd256(r)
     }
     #[inline(always)]
     unsafe fn sum2(a: [Self::V; 2]) -> std::arch::x86_64::__m128d {
-        F64x4::sum2(a.map(|v| fold_pd(v)))
+        F64x4::sum2([fold_pd(a[0]), fold_pd(a[1])])
     }
     #[inline(always)]
     unsafe fn sum1(a: Self::V) -> f64 {
@@ -325,12 +343,33 @@ impl Simd for F32x16 {
         std::arch::x86_64::_mm512_fmadd_ps(a, b, c)
     }
     #[inline(always)]
-    unsafe fn sum4(a: [Self::V; 4]) -> std::arch::x86_64::__m256d {
-        F32x8::sum4(a.map(|v| fold_ps(v)))
+    unsafe fn sum4([a0, a1, a2, a3]: [Self::V; 4]) -> std::arch::x86_64::__m256d {
+        use std::arch::x86_64::*;
+        // The additions of `Lane::sum`, in its order, four accumulators at a time (as
+        // `F64x8::sum4`). Halves: [a0 lane(0..8), a1 lane(0..8)], lane(l) = a[l] + a[l + 8].
+        let halves = |a: __m512, b: __m512| {
+            _mm512_add_ps(
+                _mm512_shuffle_f32x4::<0x44>(a, b),
+                _mm512_shuffle_f32x4::<0xEE>(a, b),
+            )
+        };
+        let (v01, v23) = (halves(a0, a1), halves(a2, a3));
+        // Pairs p(2j) = lane(2j) + lane(2j + 1), per 128-bit lane: [a0 p0, a0 p2, a2 p0,
+        // a2 p2], [a0 p4, a0 p6, a2 p4, a2 p6], then the same of a1, a3.
+        let w = _mm512_add_ps(
+            _mm512_shuffle_ps::<0x88>(v01, v23),
+            _mm512_shuffle_ps::<0xDD>(v01, v23),
+        );
+        // p0 + p2 and p4 + p6 (neighbours swapped), then their sum (128-bit lanes
+        // swapped): a0, a2, a1, a3 at 0, 2, 8, 10.
+        let q = _mm512_add_ps(w, _mm512_shuffle_ps::<0xB1>(w, w));
+        let s = _mm512_add_ps(q, _mm512_shuffle_f32x4::<0xB1>(q, q));
+        let idx = _mm512_set_epi32(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 10, 2, 8, 0);
+        _mm256_cvtps_pd(_mm512_castps512_ps128(_mm512_permutexvar_ps(idx, s)))
     }
     #[inline(always)]
     unsafe fn sum2(a: [Self::V; 2]) -> std::arch::x86_64::__m128d {
-        F32x8::sum2(a.map(|v| fold_ps(v)))
+        F32x8::sum2([fold_ps(a[0]), fold_ps(a[1])])
     }
     #[inline(always)]
     unsafe fn sum1(a: Self::V) -> f64 {
@@ -475,6 +514,11 @@ struct Feed<const M: usize> {
     pub(super) stride: usize,
 }
 
+/// No closures here or in the [`Simd`] methods (`array::map`, `array::from_fn`): where
+/// LLVM declines to inline one, its body is compiled without the kernel's target
+/// features and every intrinsic in it becomes a call (an f32 AVX-512 build once ran 20x
+/// slower so).
+///
 /// [`Block::run`] with intrinsics, from raw pointers: `wq` the block's weights of
 /// group 0, `y` the first output of step t0 (the row stride is the feedthrough's). S <= K
 /// keeps the states in registers and streams the weights, S > K the other way round:
@@ -501,7 +545,10 @@ unsafe fn block_fma<T: Simd, const S: usize, const K: usize, const M: usize>(
         let xg = x.add((g * (CHUNK + 1) + 1 + t0) * n);
         let wg = wq.add(g * QUAD * n);
         if S <= K {
-            let xv: [T::V; S] = std::array::from_fn(|t| T::load(xg.add(t * n)));
+            let mut xv = [T::zero(); S];
+            for (t, v) in xv.iter_mut().enumerate() {
+                *v = T::load(xg.add(t * n));
+            }
             for k in 0..K {
                 let wv = T::load(wg.add(k * n));
                 for (a, &v) in acc.iter_mut().zip(&xv) {
@@ -509,7 +556,10 @@ unsafe fn block_fma<T: Simd, const S: usize, const K: usize, const M: usize>(
                 }
             }
         } else {
-            let wv: [T::V; K] = std::array::from_fn(|k| T::load(wg.add(k * n)));
+            let mut wv = [T::zero(); K];
+            for (k, w) in wv.iter_mut().enumerate() {
+                *w = T::load(wg.add(k * n));
+            }
             for (t, a) in acc.iter_mut().enumerate() {
                 let v = T::load(xg.add(t * n));
                 for (ak, &w) in a.iter_mut().zip(&wv) {
@@ -517,6 +567,23 @@ unsafe fn block_fma<T: Simd, const S: usize, const K: usize, const M: usize>(
                 }
             }
         }
+    }
+    if K == 1 && S.is_multiple_of(4) {
+        // One output at S steps (the cabin alone): four steps' sums at once, each the
+        // additions of `sum1` in its order, then each step's feedthrough as below.
+        for t4 in (0..S).step_by(4) {
+            let mut v = [0.0; 4];
+            let four = [acc[t4][0], acc[t4 + 1][0], acc[t4 + 2][0], acc[t4 + 3][0]];
+            _mm256_storeu_pd(v.as_mut_ptr(), T::sum4(four));
+            for (j, vj) in v.iter_mut().enumerate() {
+                let ut = f.u.add((t4 + j) * INPUTS);
+                for (m, &i) in f.inputs.iter().enumerate() {
+                    *vj = (*f.d.add(m * stride)).mul_add(*ut.add(i), *vj);
+                }
+                *y.add((t4 + j) * stride) = *vj;
+            }
+        }
+        return;
     }
     for (t, a) in acc.iter().enumerate() {
         let (out, ut) = (y.add(t * stride), f.u.add(t * INPUTS));
@@ -545,6 +612,68 @@ unsafe fn block_fma<T: Simd, const S: usize, const K: usize, const M: usize>(
                 *out = v;
             }
             _ => unreachable!("register blocks are 4, 2 or 1 outputs wide"),
+        }
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+
+    /// Accumulators of awkward values (sums that round differently in another order).
+    fn groups<T: Lane>(seed: u64) -> [T::Group; 4] {
+        let mut x = seed;
+        std::array::from_fn(|_| {
+            let mut g = T::Group::default();
+            for l in 0..T::LANES {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let v = ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10f64.powi((l % 7) as i32);
+                g[l] = <T::S as Scalar>::from_f64(v);
+            }
+            g
+        })
+    }
+
+    /// `sum4`, `sum2` and `sum1` of every format are `Lane::sum` of each accumulator,
+    /// bit for bit (the portable kernel's order), so the blocks of every width agree.
+    fn sums_are_the_lane_sum<T: Simd>() {
+        for seed in 0..200 {
+            let g = groups::<T>(seed);
+            let want: Vec<f64> = g.iter().map(|a| T::sum(a).to_f64()).collect();
+            // SAFETY: the callers run this only where the CPU has `T`'s features.
+            let (four, two, one) = unsafe {
+                let v = g.map(|a| T::load(&a[0]));
+                let (mut four, mut two) = ([0.0; 4], [0.0; 2]);
+                std::arch::x86_64::_mm256_storeu_pd(four.as_mut_ptr(), T::sum4(v));
+                std::arch::x86_64::_mm_storeu_pd(two.as_mut_ptr(), T::sum2([v[0], v[1]]));
+                (four, two, T::sum1(v[2]))
+            };
+            for k in 0..4 {
+                assert_eq!(
+                    four[k].to_bits(),
+                    want[k].to_bits(),
+                    "sum4 {k}, seed {seed}"
+                );
+            }
+            for k in 0..2 {
+                assert_eq!(two[k].to_bits(), want[k].to_bits(), "sum2 {k}, seed {seed}");
+            }
+            assert_eq!(one.to_bits(), want[2].to_bits(), "sum1, seed {seed}");
+        }
+    }
+
+    #[test]
+    fn every_format_reduces_in_the_order_of_the_lane_sum() {
+        if super::super::Kernel::Fma.available() {
+            // SAFETY of the calls inside: AVX2 and FMA are present.
+            sums_are_the_lane_sum::<F64x4>();
+            sums_are_the_lane_sum::<F32x8>();
+        }
+        if super::super::Kernel::Avx512.available() {
+            sums_are_the_lane_sum::<F64x8>();
+            sums_are_the_lane_sum::<F32x16>();
         }
     }
 }

@@ -100,7 +100,11 @@ fn advance_groups<A: Madd, T: Lane, const M: usize, const G: usize, const PAIRS:
         // The step's forcing values read (and rounded) once for all G groups (in the
         // loop below LLVM reloads them per group: it cannot tell the stores to `rows` do
         // not touch `f`).
-        let ft: [[T::S; 2]; M] = std::array::from_fn(|m| ft[m].map(<T::S as Scalar>::from_f64));
+        let mut fs = [[T::S::default(); 2]; M];
+        for (f, &[f0, fh]) in fs.iter_mut().zip(ft.iter()) {
+            *f = [T::S::from_f64(f0), T::S::from_f64(fh)];
+        }
+        let ft = fs;
         for k in 0..G {
             let ([pa, pb], xv) = (&c[k].p, &v[k]);
             let mut fo = T::Group::default();

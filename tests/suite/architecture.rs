@@ -610,3 +610,32 @@ fn the_checker_sees_a_circle_a_climb_and_a_layer_inversion() {
     assert_eq!(bad.len(), 1, "{bad:?}");
     assert!(bad[0].starts_with("b.rs (b) -> a/mod.rs (a)"), "{bad:?}");
 }
+
+/// Every vector intrinsic of the CPU kernels is inlined into its target-featured entry.
+/// An intrinsic left as a function of its own (where LLVM declines to inline a closure
+/// around it, e.g. one passed to `array::map`) runs as a call per use, compiled without
+/// the kernel's features: an f32 AVX-512 build once ran 20x slower so, with every other
+/// test passing. `nm` lists the binary's functions; none may be an AVX, AVX2, AVX-512 or
+/// FMA intrinsic. (A debug build inlines nothing, so the check is for release builds.)
+#[cfg(target_arch = "x86_64")]
+#[test]
+#[cfg_attr(debug_assertions, ignore = "a debug build inlines no intrinsic")]
+fn no_vector_intrinsic_is_left_out_of_line_in_the_binary() {
+    let bin = env!("CARGO_BIN_EXE_elevib");
+    let o = std::process::Command::new("nm")
+        .arg("-C")
+        .arg(bin)
+        .output()
+        .expect("nm (binutils) runs: .ci/run installs it");
+    assert!(o.status.success(), "nm -C {bin} failed");
+    let symbols = String::from_utf8_lossy(&o.stdout);
+    let out_of_line: Vec<&str> = symbols
+        .lines()
+        .filter(|l| l.contains("core_arch::x86::avx") || l.contains("core_arch::x86::fma::"))
+        .collect();
+    assert!(
+        out_of_line.is_empty(),
+        "vector intrinsics compiled as functions of their own (each use a call, without the \
+         kernel's target features): {out_of_line:#?}"
+    );
+}
