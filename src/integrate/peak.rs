@@ -77,17 +77,19 @@ fn probe_in(kernel: Kernel, precision: Precision, iterations: u64) -> usize {
 const B: f64 = 0.999_999;
 const C: f64 = 1e-9;
 
+/// A group with `v` in every lane.
+fn splat<T: Lane>(v: f64) -> T::Group {
+    let mut g = T::Group::default();
+    for l in 0..T::LANES {
+        g[l] = <T::S as Scalar>::from_f64(v);
+    }
+    g
+}
+
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 unsafe fn probe_vec<T: Simd>(iterations: u64) -> usize {
-    let group = |v: f64| -> T::Group {
-        let mut g = T::Group::default();
-        for l in 0..T::LANES {
-            g[l] = <T::S as Scalar>::from_f64(v);
-        }
-        g
-    };
-    let (b, c) = (group(B), group(C));
+    let (b, c) = (splat::<T>(B), splat::<T>(C));
     let (b, c) = (T::load(&b[0]), T::load(&c[0]));
     let mut acc = [T::zero(); CHAINS];
     for _ in 0..iterations {
@@ -112,14 +114,7 @@ unsafe fn probe_avx512<T: Simd>(iterations: u64) -> usize {
 }
 
 fn probe_plain<T: Lane>(iterations: u64) -> usize {
-    let group = |v: f64| -> T::Group {
-        let mut g = T::Group::default();
-        for l in 0..T::LANES {
-            g[l] = <T::S as Scalar>::from_f64(v);
-        }
-        g
-    };
-    let (b, c) = (group(B), group(C));
+    let (b, c) = (splat::<T>(B), splat::<T>(C));
     let mut acc = [T::Group::default(); CHAINS];
     for _ in 0..iterations {
         for a in acc.iter_mut() {
