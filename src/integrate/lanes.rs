@@ -73,6 +73,11 @@ pub(super) trait Lane: Copy + Default + std::fmt::Debug + 'static {
     type S: Scalar;
     /// Rows per lane group: one vector.
     const LANES: usize;
+    /// Whether the product computes the stresses as outer products (see
+    /// [`Lanes::wt`]): the sixteen-lane format, whose horizontal sums cost about as much
+    /// as its multiply-adds. (In F64x8 the outer products measured within a few per cent
+    /// of the sums, faster at n = 5 and 40, slower at 20: not worth new round-off.)
+    const OUTER: bool;
     /// A lane group's state at one step.
     type Group: Copy
         + Default
@@ -117,7 +122,7 @@ pub(super) trait Lane: Copy + Default + std::fmt::Debug + 'static {
 
 /// Defines a lane format: its marker type, scalar, width and view.
 macro_rules! lane_format {
-    ($(#[$doc:meta])* $name:ident, $s:ty, $n:literal, $field:ident) => {
+    ($(#[$doc:meta])* $name:ident, $s:ty, $n:literal, $outer:literal, $field:ident) => {
         $(#[$doc])*
         #[derive(Debug, Default, Clone, Copy)]
         pub(super) struct $name;
@@ -125,6 +130,7 @@ macro_rules! lane_format {
         impl Lane for $name {
             type S = $s;
             const LANES: usize = $n;
+            const OUTER: bool = $outer;
             type Group = [$s; $n];
             fn view(v: &Views) -> &Lanes<Self> {
                 &v.$field
@@ -139,19 +145,19 @@ macro_rules! lane_format {
 lane_format!(
     /// f64, four to an AVX2 vector: the portable and the AVX2 kernels, and the view
     /// every run converts its modal state through.
-    F64x4, f64, 4, wide
+    F64x4, f64, 4, false, wide
 );
 lane_format!(
     /// f32, eight to an AVX2 vector.
-    F32x8, f32, 8, f32x8
+    F32x8, f32, 8, false, f32x8
 );
 lane_format!(
     /// f64, eight to an AVX-512 vector.
-    F64x8, f64, 8, f64x8
+    F64x8, f64, 8, false, f64x8
 );
 lane_format!(
     /// f32, sixteen to an AVX-512 vector.
-    F32x16, f32, 16, f32x16
+    F32x16, f32, 16, true, f32x16
 );
 
 /// Which scalar the step loop runs in: f64, or f32 for screening (twice the lanes to a
@@ -288,7 +294,20 @@ pub(super) struct Lanes<T: Lane> {
     /// and pad outputs); y = sum over rows of w x, w = cz_re on a real-part or real
     /// slot's row and -cz_im on an imaginary-part row.
     pub(super) w: Vec<Weights<T::Group>>,
+    /// The stress weights by row, for the outer-product formats ([`Lane::OUTER`]; empty
+    /// in the others): `wt[r * wt_vectors + v][l]` is the weight on row r of stress
+    /// output `OUT_STRESS + v * LANES + l`, for the stresses that fill whole vectors, so
+    /// one step's stresses are sums over rows of a broadcast state times these vectors,
+    /// with no horizontal sums.
+    pub(super) wt: Vec<Aligned<T::Group>>,
+    /// Vectors of [`Lanes::wt`] per row.
+    pub(super) wt_vectors: usize,
 }
+
+/// One vector of [`Lanes::wt`], cache-line aligned for the reason given at [`Line`].
+#[derive(Debug, Default, Clone, Copy)]
+#[repr(C, align(64))]
+pub(super) struct Aligned<G>(pub(super) G);
 
 /// What one step of a lane group needs, row by row: `p` = [pa, pb], and per active input
 /// (the first `inputs.len()` entries of `a`, in input order) the weights of the shifted
@@ -508,13 +527,38 @@ impl<T: Lane> Lanes<T> {
                 }
             }
         }
+        self.transpose_stress_weights();
+    }
+
+    /// Fills [`Lanes::wt`] from [`Lanes::w`] (the same rounded values) for the
+    /// outer-product formats; empties it for the others.
+    fn transpose_stress_weights(&mut self) {
+        self.wt.clear();
+        self.wt_vectors = 0;
+        if !T::OUTER {
+            return;
+        }
+        // Whole vectors only: the stresses left over run as the other formats' quads.
+        let groups = self.groups;
+        let nv = QUAD * self.stress_quads / T::LANES;
+        let stresses = nv * T::LANES;
+        let rows = self.order.len() + self.complex;
+        self.wt_vectors = nv;
+        self.wt.resize(rows * nv, Aligned::default());
+        for r in 0..rows {
+            let (g, lane) = (r / T::LANES, r % T::LANES);
+            for s in 0..stresses {
+                let (b, kk) = block_of(OUT_STRESS + s);
+                self.wt[r * nv + s / T::LANES].0[s % T::LANES] = self.w[b * groups + g][kk][lane];
+            }
+        }
     }
 }
 
 /// The output block of output `k` and its place in it: block 0 holds the
 /// accelerations (outputs before `OUT_STRESS`), block 1 + q the stresses
 /// `OUT_STRESS + 4 q..`.
-fn block_of(k: usize) -> (usize, usize) {
+pub(super) fn block_of(k: usize) -> (usize, usize) {
     match k.checked_sub(OUT_STRESS) {
         None => (0, k),
         Some(s) => (1 + s / QUAD, s % QUAD),

@@ -1,7 +1,8 @@
 //! The outputs of a chunk of steps: one register-blocked product of the buffered states
 //! and the output weights, the feedthrough added before each block is stored
 //! ([`chunk_outputs`], and [`chunk_outputs_fma`] with intrinsics), in any lane format
-//! ([`Simd`]: the AVX2 or AVX-512 vector of each and its reductions).
+//! ([`Simd`]: the AVX2 or AVX-512 vector of each and its reductions); in the
+//! sixteen-lane format the stresses as outer products instead ([`outer_stresses`]).
 
 use super::arith::{madd_lanes, Fused, Madd, Plain};
 use super::lanes::{
@@ -30,7 +31,7 @@ const _: () = assert!(
 
 /// The output product of the two kernels: [`chunk_outputs`], which the fused one
 /// computes with intrinsics ([`chunk_outputs_fma`]), the same operations in the same
-/// order.
+/// order but for the stresses of the outer-product format ([`Lane::OUTER`]).
 pub(super) trait Product: Madd {
     /// The outputs of a chunk ([`chunk_outputs`]).
     #[inline(always)]
@@ -191,6 +192,44 @@ pub(super) trait Simd: Lane {
     /// The sum of one accumulator, widened to f64.
     #[cfg(target_arch = "x86_64")]
     unsafe fn sum1(a: Self::V) -> f64;
+    /// The scalar at `p` in every lane.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn splat(p: *const Self::S) -> Self::V;
+    /// The lanes of `a` widened to f64, plus the feedthrough of each active input in
+    /// input order (a fused multiply-add each: `d` from the first output, a row of
+    /// `stride` per input; `u` the step's inputs), stored at `y`.
+    #[cfg(target_arch = "x86_64")]
+    unsafe fn store_outputs<const M: usize>(a: Self::V, f: &Feed<M>, y: *mut f64);
+}
+
+/// [`Simd::store_outputs`] of eight f64 lanes with AVX-512.
+///
+/// # Safety
+/// AVX-512F; eight values of `f.d` (per input) and of `y` in bounds.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn store8<const M: usize>(a: std::arch::x86_64::__m512d, f: &Feed<M>, y: *mut f64) {
+    use std::arch::x86_64::*;
+    let mut v = a;
+    for (m, &i) in f.inputs.iter().enumerate() {
+        let d = _mm512_loadu_pd(f.d.add(m * f.stride));
+        v = _mm512_fmadd_pd(d, _mm512_set1_pd(*f.u.add(i)), v);
+    }
+    _mm512_storeu_pd(y, v);
+}
+
+/// [`Simd::store_outputs`] lane by lane, from the vector stored to `lanes` (the formats
+/// that do not take the outer product: never called, kept so the method is total).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn store_lanes<S: Scalar, const M: usize>(lanes: &[S], f: &Feed<M>, y: *mut f64) {
+    for (k, &a) in lanes.iter().enumerate() {
+        let mut v = a.to_f64();
+        for (m, &i) in f.inputs.iter().enumerate() {
+            v = (*f.d.add(m * f.stride + k)).mul_add(*f.u.add(i), v);
+        }
+        *y.add(k) = v;
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -234,6 +273,16 @@ impl Simd for F64x4 {
             _mm256_extractf128_pd::<1>(h),
         ))
     }
+    #[inline(always)]
+    unsafe fn splat(p: *const f64) -> Self::V {
+        std::arch::x86_64::_mm256_broadcast_sd(&*p)
+    }
+    #[inline(always)]
+    unsafe fn store_outputs<const M: usize>(a: Self::V, f: &Feed<M>, y: *mut f64) {
+        let mut l = [0.0; 4];
+        std::arch::x86_64::_mm256_storeu_pd(l.as_mut_ptr(), a);
+        store_lanes(&l, f, y);
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -275,6 +324,16 @@ impl Simd for F32x8 {
         let h = _mm256_hadd_ps(h0, h0);
         let s = _mm_add_ps(_mm256_castps256_ps128(h), _mm256_extractf128_ps::<1>(h));
         _mm_cvtss_f32(s) as f64
+    }
+    #[inline(always)]
+    unsafe fn splat(p: *const f32) -> Self::V {
+        std::arch::x86_64::_mm256_broadcast_ss(&*p)
+    }
+    #[inline(always)]
+    unsafe fn store_outputs<const M: usize>(a: Self::V, f: &Feed<M>, y: *mut f64) {
+        let mut l = [0.0; 8];
+        std::arch::x86_64::_mm256_storeu_ps(l.as_mut_ptr(), a);
+        store_lanes(&l, f, y);
     }
 }
 
@@ -324,6 +383,14 @@ impl Simd for F64x8 {
     #[inline(always)]
     unsafe fn sum1(a: Self::V) -> f64 {
         F64x4::sum1(fold_pd(a))
+    }
+    #[inline(always)]
+    unsafe fn splat(p: *const f64) -> Self::V {
+        std::arch::x86_64::_mm512_set1_pd(*p)
+    }
+    #[inline(always)]
+    unsafe fn store_outputs<const M: usize>(a: Self::V, f: &Feed<M>, y: *mut f64) {
+        store8(a, f, y);
     }
 }
 
@@ -375,6 +442,26 @@ impl Simd for F32x16 {
     unsafe fn sum1(a: Self::V) -> f64 {
         F32x8::sum1(fold_ps(a))
     }
+    #[inline(always)]
+    unsafe fn splat(p: *const f32) -> Self::V {
+        std::arch::x86_64::_mm512_set1_ps(*p)
+    }
+    #[inline(always)]
+    unsafe fn store_outputs<const M: usize>(a: Self::V, f: &Feed<M>, y: *mut f64) {
+        use std::arch::x86_64::*;
+        // Each half widened to eight f64 lanes (the high half through the f64 view:
+        // AVX-512F alone).
+        let lo = _mm512_cvtps_pd(_mm512_castps512_ps256(a));
+        store8(lo, f, y);
+        let hi = _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(a)));
+        let g = Feed {
+            d: f.d.add(8),
+            u: f.u,
+            inputs: f.inputs,
+            stride: f.stride,
+        };
+        store8(_mm512_cvtps_pd(hi), &g, y.add(8));
+    }
 }
 
 /// The low half of an AVX-512 vector plus its high half.
@@ -405,8 +492,10 @@ impl Simd for F32x16 {}
 
 /// [`chunk_outputs`] with AVX2 + FMA or AVX-512 intrinsics (LLVM vectorises the portable
 /// loop across the outputs, shuffles per multiply-add, instead of across the lanes): the
-/// same blocks, the same operations in the same order. Inlined into the kernel's entry
-/// (`run_fma`, `run_avx512`), whose target features it then has.
+/// same blocks, the same operations in the same order, but for the stresses that fill
+/// whole vectors in a format of [`Lane::OUTER`] ([`outer_stresses`]: the same sums in
+/// row order, so other round-off). Inlined into the kernel's entry (`run_fma`,
+/// `run_avx512`), whose target features it then has.
 ///
 /// # Safety
 /// The CPU has the features of `T`'s vectors (see [`Simd`]).
@@ -456,6 +545,10 @@ unsafe fn chunk_outputs_m<T: Simd, const M: usize>(
             && inputs.iter().all(|&i| i < INPUTS)
             && y.len() >= steps * ys
             && block_start(1 + quads) <= ys
+            && (!T::OUTER
+                || (lanes.order.len() + lanes.complex <= groups * T::LANES
+                    && lanes.wt.len() >= (lanes.order.len() + lanes.complex) * lanes.wt_vectors
+                    && lanes.wt_vectors * T::LANES <= quads * QUAD))
     );
     let (xp, wp, dp, up, yp) = (
         x.as_ptr().cast::<T::S>(),
@@ -494,10 +587,117 @@ unsafe fn chunk_outputs_m<T: Simd, const M: usize>(
             let (w, f, yt) = at(0, t0);
             block_fma::<T, PRODUCT_STEPS, 1, M>(w, xp, groups, t0, &f, yt);
         }
-        for q in 0..quads {
+        // The stresses that fill whole vectors as outer products, the quads after them
+        // (fewer than a vector's worth) as the accelerations.
+        let mut outer = 0;
+        if T::OUTER && quads > 0 && lanes.wt_vectors > 0 {
+            let (_, f, yt) = at(1, t0);
+            outer_stresses::<T, M>(lanes, xp, t0, &f, yt);
+            outer = lanes.wt_vectors * T::LANES / QUAD;
+        }
+        for q in outer..quads {
             for t in (t0..t0 + PRODUCT_STEPS).step_by(STEP_BLOCK) {
                 let (w, f, yt) = at(1 + q, t);
                 block_fma::<T, STEP_BLOCK, QUAD, M>(w, xp, groups, t, &f, yt);
+            }
+        }
+    }
+}
+
+/// The stresses of the chunk's steps t0..t0 + [`PRODUCT_STEPS`] as outer products, for
+/// the formats of [`Lane::OUTER`]: each step's stresses are the sum over rows r of the
+/// state's row r (one broadcast) times row r of [`Lanes::wt`] (whole vectors of
+/// outputs), in row order, so no accumulator needs a horizontal sum. `f` and `y` are the
+/// feedthrough and the outputs of the first stress at step t0. Register blocks of two
+/// output vectors by twelve steps: 24 accumulators of the 32 vector registers, two
+/// loads of weights and twelve broadcasts per 24 multiply-adds.
+///
+/// # Safety
+/// As [`chunk_outputs_m`], which checked the bounds.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn outer_stresses<T: Simd, const M: usize>(
+    lanes: &Lanes<T>,
+    x: *const T::S,
+    t0: usize,
+    f: &Feed<M>,
+    y: *mut f64,
+) {
+    let (nv, n) = (lanes.wt_vectors, T::LANES);
+    let rows = lanes.order.len() + lanes.complex;
+    let wt = lanes.wt.as_ptr().cast::<T::S>();
+    for v0 in (0..nv).step_by(2) {
+        let b = OuterBlock {
+            wt: wt.add(v0 * n),
+            nv,
+            rows,
+            x,
+            t: t0,
+            feed: Feed {
+                d: f.d.add(v0 * n),
+                u: f.u,
+                inputs: f.inputs,
+                stride: f.stride,
+            },
+            y: y.add(v0 * n),
+        };
+        if nv - v0 == 1 {
+            b.run::<T, PRODUCT_STEPS, 1>();
+        } else {
+            b.run::<T, PRODUCT_STEPS, 2>();
+        }
+    }
+}
+
+/// One register block of [`outer_stresses`]: output vectors from `wt` (row 0; `nv`
+/// vectors a row) at the chunk's steps t.., their feedthrough and outputs at step t.
+#[cfg(target_arch = "x86_64")]
+struct OuterBlock<S, const M: usize> {
+    wt: *const S,
+    nv: usize,
+    rows: usize,
+    x: *const S,
+    t: usize,
+    feed: Feed<M>,
+    y: *mut f64,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<S: Scalar, const M: usize> OuterBlock<S, M> {
+    /// V output vectors at ST steps.
+    ///
+    /// # Safety
+    /// The features of `T`'s vectors; the rows' weights, the states of steps t + 1..=t +
+    /// ST, and the block's feedthrough and outputs in bounds.
+    #[inline(always)]
+    unsafe fn run<T: Simd<S = S>, const ST: usize, const V: usize>(&self) {
+        let n = T::LANES;
+        let mut acc = [[T::zero(); V]; ST];
+        for r in 0..self.rows {
+            let (g, lane) = (r / n, r % n);
+            let xr = self.x.add((g * (CHUNK + 1) + 1 + self.t) * n + lane);
+            let wr = self.wt.add(r * self.nv * n);
+            let mut wv = [T::zero(); V];
+            for (j, w) in wv.iter_mut().enumerate() {
+                *w = T::load(wr.add(j * n));
+            }
+            for (s, a) in acc.iter_mut().enumerate() {
+                let b = T::splat(xr.add(s * n));
+                for (aj, &w) in a.iter_mut().zip(&wv) {
+                    *aj = T::fmadd(w, b, *aj);
+                }
+            }
+        }
+        for (s, a) in acc.iter().enumerate() {
+            let ut = self.feed.u.add(s * INPUTS);
+            for (j, &aj) in a.iter().enumerate() {
+                let f = Feed {
+                    d: self.feed.d.add(j * n),
+                    u: ut,
+                    inputs: self.feed.inputs,
+                    stride: self.feed.stride,
+                };
+                T::store_outputs(aj, &f, self.y.add(s * self.feed.stride + j * n));
             }
         }
     }
@@ -507,7 +707,7 @@ unsafe fn chunk_outputs_m<T: Simd, const M: usize>(
 /// (`d`, a row of `stride` per active input) times the inputs of its first step (`u`,
 /// [`INPUTS`] per step).
 #[cfg(target_arch = "x86_64")]
-struct Feed<const M: usize> {
+pub(super) struct Feed<const M: usize> {
     pub(super) d: *const f64,
     pub(super) u: *const f64,
     pub(super) inputs: [usize; M],
@@ -662,6 +862,128 @@ mod tests {
             }
             assert_eq!(one.to_bits(), want[2].to_bits(), "sum1, seed {seed}");
         }
+    }
+
+    /// A made-up variant's lane view in F64x4 (the view every format regroups from): 45
+    /// rows (20 complex slots, 5 real), the cabin, the frame and 13 stress quads (three
+    /// whole sixteen-lane vectors and one quad over), two active inputs; awkward
+    /// weights, feedthrough, states and inputs.
+    fn made_up_view() -> (Lanes<F64x4>, Vec<f64>) {
+        let mut seed = 7u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (slots, complex, quads) = (25, 20, 13);
+        let mut v = Lanes::<F64x4> {
+            order: (0..slots).collect(),
+            complex,
+            stress_quads: quads,
+            inputs: vec![0, 2],
+            ..Default::default()
+        };
+        let rows = slots + complex;
+        v.groups = rows.div_ceil(4);
+        v.pair_groups = (2 * complex).div_ceil(4);
+        v.ystride = block_start(1 + quads).next_multiple_of(QUAD);
+        v.coef = vec![Default::default(); v.groups];
+        v.w = vec![Weights::default(); (1 + quads) * v.groups];
+        for b in 0..=quads {
+            let outputs = if b == 0 { OUT_STRESS } else { QUAD };
+            for r in 0..rows {
+                for k in 0..outputs {
+                    v.w[b * v.groups + r / 4][k][r % 4] = next() * 10f64.powi((r % 5) as i32);
+                }
+            }
+        }
+        let outputs = block_start(1 + quads);
+        v.d = vec![0.0; 2 * v.ystride];
+        for m in 0..2 {
+            for k in 0..outputs {
+                v.d[m * v.ystride + k] = 100.0 * next();
+            }
+        }
+        let states: Vec<f64> = (0..rows * (CHUNK + 1)).map(|_| next()).collect();
+        (v, states)
+    }
+
+    /// The chunk's outputs in `T` by the fused kernel's product.
+    ///
+    /// # Safety
+    /// AVX2, FMA and AVX-512F.
+    #[target_feature(enable = "avx2,fma,avx512f")]
+    unsafe fn fused_outputs<T: Simd>(
+        lanes: &Lanes<T>,
+        x: &[T::Group],
+        u: &[[f64; INPUTS]],
+        y: &mut [f64],
+    ) {
+        let want = Wanted {
+            stresses: true,
+            frame: true,
+        };
+        <Fused as Product>::chunk_outputs::<T>(lanes, x, u, (want, CHUNK), y);
+    }
+
+    /// The sixteen-lane format's product (stresses as outer products over rows, the
+    /// quad left over and the accelerations as lane sums) against the same sums in f64
+    /// straight from the weights: within f32 round-off of the sum of the terms' sizes at
+    /// every output and step, the feedthrough included (it is of the terms' size here).
+    #[test]
+    fn the_outer_product_gives_every_output_of_the_sixteen_lane_format() {
+        if !super::super::Kernel::Avx512.available() {
+            eprintln!("no AVX-512F on this CPU: the sixteen-lane product does not run");
+            return;
+        }
+        let (wide, states) = made_up_view();
+        let mut lanes = Lanes::<F32x16>::default();
+        lanes.regroup_from(&wide);
+        assert_eq!(
+            lanes.wt_vectors, 3,
+            "three whole vectors of the 52 stresses"
+        );
+        let rows = wide.order.len() + wide.complex;
+        let mut x = vec![[0f32; 16]; lanes.groups * (CHUNK + 1)];
+        for r in 0..rows {
+            for t in 0..=CHUNK {
+                let (at, lane) = Lanes::<F32x16>::at(r, t);
+                x[at][lane] = states[r * (CHUNK + 1) + t] as f32;
+            }
+        }
+        let u: Vec<[f64; INPUTS]> = (0..CHUNK)
+            .map(|t| std::array::from_fn(|i| ((t * 7 + i * 3) % 11) as f64 - 5.0))
+            .collect();
+        let ys = lanes.ystride;
+        let mut y = vec![f64::NAN; CHUNK * ys];
+        // SAFETY: AVX-512F is present (checked above).
+        unsafe { fused_outputs(&lanes, &x, &u, &mut y) };
+        let mut worst = 0.0_f64;
+        for t in 0..CHUNK {
+            for k in 0..block_start(1 + wide.stress_quads) {
+                let (b, kk) = super::super::lanes::block_of(k);
+                let (mut sum, mut size) = (0.0, 0.0);
+                for r in 0..rows {
+                    let w = lanes.w[b * lanes.groups + r / 16][kk][r % 16] as f64;
+                    let term = w * x[Lanes::<F32x16>::at(r, t + 1).0][r % 16] as f64;
+                    (sum, size) = (sum + term, size + term.abs());
+                }
+                for (m, &i) in wide.inputs.iter().enumerate() {
+                    let term = wide.d[m * ys + k] * u[t][i];
+                    (sum, size) = (sum + term, size + term.abs());
+                }
+                let err = (y[t * ys + k] - sum).abs() / size;
+                assert!(
+                    err < 1e-5,
+                    "output {k} at step {t}: {} against {sum}",
+                    y[t * ys + k]
+                );
+                worst = worst.max(err);
+            }
+        }
+        // f32 sums, so not the f64 ones.
+        assert!(worst > 0.0);
     }
 
     #[test]
