@@ -192,17 +192,25 @@ pub(super) trait Simd: Lane {
     /// The sum of one accumulator, widened to f64.
     #[cfg(target_arch = "x86_64")]
     unsafe fn sum1(a: Self::V) -> f64;
-    /// The scalar at `p` in every lane.
+    /// The stresses that fill whole vectors as outer products ([`outer_stresses`]),
+    /// where the format takes them ([`Lane::OUTER`]); the other formats have none and
+    /// run every stress quad as lane sums.
+    ///
+    /// # Safety
+    /// As [`chunk_outputs_m`], which checked the bounds.
     #[cfg(target_arch = "x86_64")]
-    unsafe fn splat(p: *const Self::S) -> Self::V;
-    /// The lanes of `a` widened to f64, plus the feedthrough of each active input in
-    /// input order (a fused multiply-add each: `d` from the first output, a row of
-    /// `stride` per input; `u` the step's inputs), stored at `y`.
-    #[cfg(target_arch = "x86_64")]
-    unsafe fn store_outputs<const M: usize>(a: Self::V, f: &Feed<M>, y: *mut f64);
+    #[inline(always)]
+    unsafe fn outer_stresses<const M: usize>(
+        _lanes: &Lanes<Self>,
+        _x: *const Self::S,
+        _t0: usize,
+        _f: &Feed<M>,
+        _y: *mut f64,
+    ) {
+    }
 }
 
-/// [`Simd::store_outputs`] of eight f64 lanes with AVX-512.
+/// Eight f64 outputs `a` plus their feedthrough (see [`OuterBlock::run`]), stored at `y`.
 ///
 /// # Safety
 /// AVX-512F; eight values of `f.d` (per input) and of `y` in bounds.
@@ -216,20 +224,6 @@ unsafe fn store8<const M: usize>(a: std::arch::x86_64::__m512d, f: &Feed<M>, y: 
         v = _mm512_fmadd_pd(d, _mm512_set1_pd(*f.u.add(i)), v);
     }
     _mm512_storeu_pd(y, v);
-}
-
-/// [`Simd::store_outputs`] lane by lane, from the vector stored to `lanes` (the formats
-/// that do not take the outer product: never called, kept so the method is total).
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-unsafe fn store_lanes<S: Scalar, const M: usize>(lanes: &[S], f: &Feed<M>, y: *mut f64) {
-    for (k, &a) in lanes.iter().enumerate() {
-        let mut v = a.to_f64();
-        for (m, &i) in f.inputs.iter().enumerate() {
-            v = (*f.d.add(m * f.stride + k)).mul_add(*f.u.add(i), v);
-        }
-        *y.add(k) = v;
-    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -273,16 +267,6 @@ impl Simd for F64x4 {
             _mm256_extractf128_pd::<1>(h),
         ))
     }
-    #[inline(always)]
-    unsafe fn splat(p: *const f64) -> Self::V {
-        std::arch::x86_64::_mm256_broadcast_sd(&*p)
-    }
-    #[inline(always)]
-    unsafe fn store_outputs<const M: usize>(a: Self::V, f: &Feed<M>, y: *mut f64) {
-        let mut l = [0.0; 4];
-        std::arch::x86_64::_mm256_storeu_pd(l.as_mut_ptr(), a);
-        store_lanes(&l, f, y);
-    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -324,16 +308,6 @@ impl Simd for F32x8 {
         let h = _mm256_hadd_ps(h0, h0);
         let s = _mm_add_ps(_mm256_castps256_ps128(h), _mm256_extractf128_ps::<1>(h));
         _mm_cvtss_f32(s) as f64
-    }
-    #[inline(always)]
-    unsafe fn splat(p: *const f32) -> Self::V {
-        std::arch::x86_64::_mm256_broadcast_ss(&*p)
-    }
-    #[inline(always)]
-    unsafe fn store_outputs<const M: usize>(a: Self::V, f: &Feed<M>, y: *mut f64) {
-        let mut l = [0.0; 8];
-        std::arch::x86_64::_mm256_storeu_ps(l.as_mut_ptr(), a);
-        store_lanes(&l, f, y);
     }
 }
 
@@ -383,14 +357,6 @@ impl Simd for F64x8 {
     #[inline(always)]
     unsafe fn sum1(a: Self::V) -> f64 {
         F64x4::sum1(fold_pd(a))
-    }
-    #[inline(always)]
-    unsafe fn splat(p: *const f64) -> Self::V {
-        std::arch::x86_64::_mm512_set1_pd(*p)
-    }
-    #[inline(always)]
-    unsafe fn store_outputs<const M: usize>(a: Self::V, f: &Feed<M>, y: *mut f64) {
-        store8(a, f, y);
     }
 }
 
@@ -443,24 +409,14 @@ impl Simd for F32x16 {
         F32x8::sum1(fold_ps(a))
     }
     #[inline(always)]
-    unsafe fn splat(p: *const f32) -> Self::V {
-        std::arch::x86_64::_mm512_set1_ps(*p)
-    }
-    #[inline(always)]
-    unsafe fn store_outputs<const M: usize>(a: Self::V, f: &Feed<M>, y: *mut f64) {
-        use std::arch::x86_64::*;
-        // Each half widened to eight f64 lanes (the high half through the f64 view:
-        // AVX-512F alone).
-        let lo = _mm512_cvtps_pd(_mm512_castps512_ps256(a));
-        store8(lo, f, y);
-        let hi = _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(a)));
-        let g = Feed {
-            d: f.d.add(8),
-            u: f.u,
-            inputs: f.inputs,
-            stride: f.stride,
-        };
-        store8(_mm512_cvtps_pd(hi), &g, y.add(8));
+    unsafe fn outer_stresses<const M: usize>(
+        lanes: &Lanes<Self>,
+        x: *const f32,
+        t0: usize,
+        f: &Feed<M>,
+        y: *mut f64,
+    ) {
+        outer_stresses(lanes, x, t0, f, y);
     }
 }
 
@@ -592,7 +548,7 @@ unsafe fn chunk_outputs_m<T: Simd, const M: usize>(
         let mut outer = 0;
         if T::OUTER && quads > 0 && lanes.wt_vectors > 0 {
             let (_, f, yt) = at(1, t0);
-            outer_stresses::<T, M>(lanes, xp, t0, &f, yt);
+            T::outer_stresses::<M>(lanes, xp, t0, &f, yt);
             outer = lanes.wt_vectors * T::LANES / QUAD;
         }
         for q in outer..quads {
@@ -604,8 +560,8 @@ unsafe fn chunk_outputs_m<T: Simd, const M: usize>(
     }
 }
 
-/// The stresses of the chunk's steps t0..t0 + [`PRODUCT_STEPS`] as outer products, for
-/// the formats of [`Lane::OUTER`]: each step's stresses are the sum over rows r of the
+/// The stresses of the chunk's steps t0..t0 + [`PRODUCT_STEPS`] as outer products, in
+/// the sixteen-lane format ([`Lane::OUTER`]): each step's stresses are the sum over rows r of the
 /// state's row r (one broadcast) times row r of [`Lanes::wt`] (whole vectors of
 /// outputs), in row order, so no accumulator needs a horizontal sum. `f` and `y` are the
 /// feedthrough and the outputs of the first stress at step t0. Register blocks of two
@@ -616,16 +572,16 @@ unsafe fn chunk_outputs_m<T: Simd, const M: usize>(
 /// As [`chunk_outputs_m`], which checked the bounds.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn outer_stresses<T: Simd, const M: usize>(
-    lanes: &Lanes<T>,
-    x: *const T::S,
+unsafe fn outer_stresses<const M: usize>(
+    lanes: &Lanes<F32x16>,
+    x: *const f32,
     t0: usize,
     f: &Feed<M>,
     y: *mut f64,
 ) {
-    let (nv, n) = (lanes.wt_vectors, T::LANES);
+    let (nv, n) = (lanes.wt_vectors, F32x16::LANES);
     let rows = lanes.order.len() + lanes.complex;
-    let wt = lanes.wt.as_ptr().cast::<T::S>();
+    let wt = lanes.wt.as_ptr().cast::<f32>();
     for v0 in (0..nv).step_by(2) {
         let b = OuterBlock {
             wt: wt.add(v0 * n),
@@ -642,9 +598,9 @@ unsafe fn outer_stresses<T: Simd, const M: usize>(
             y: y.add(v0 * n),
         };
         if nv - v0 == 1 {
-            b.run::<T, PRODUCT_STEPS, 1>();
+            b.run::<PRODUCT_STEPS, 1>();
         } else {
-            b.run::<T, PRODUCT_STEPS, 2>();
+            b.run::<PRODUCT_STEPS, 2>();
         }
     }
 }
@@ -652,52 +608,63 @@ unsafe fn outer_stresses<T: Simd, const M: usize>(
 /// One register block of [`outer_stresses`]: output vectors from `wt` (row 0; `nv`
 /// vectors a row) at the chunk's steps t.., their feedthrough and outputs at step t.
 #[cfg(target_arch = "x86_64")]
-struct OuterBlock<S, const M: usize> {
-    wt: *const S,
+struct OuterBlock<const M: usize> {
+    wt: *const f32,
     nv: usize,
     rows: usize,
-    x: *const S,
+    x: *const f32,
     t: usize,
     feed: Feed<M>,
     y: *mut f64,
 }
 
 #[cfg(target_arch = "x86_64")]
-impl<S: Scalar, const M: usize> OuterBlock<S, M> {
+impl<const M: usize> OuterBlock<M> {
     /// V output vectors at ST steps.
     ///
     /// # Safety
-    /// The features of `T`'s vectors; the rows' weights, the states of steps t + 1..=t +
-    /// ST, and the block's feedthrough and outputs in bounds.
+    /// AVX-512F; the rows' weights, the states of steps t + 1..=t + ST, and the block's
+    /// feedthrough and outputs in bounds.
     #[inline(always)]
-    unsafe fn run<T: Simd<S = S>, const ST: usize, const V: usize>(&self) {
-        let n = T::LANES;
-        let mut acc = [[T::zero(); V]; ST];
+    unsafe fn run<const ST: usize, const V: usize>(&self) {
+        use std::arch::x86_64::*;
+        let n = F32x16::LANES;
+        let mut acc = [[_mm512_setzero_ps(); V]; ST];
         for r in 0..self.rows {
             let (g, lane) = (r / n, r % n);
             let xr = self.x.add((g * (CHUNK + 1) + 1 + self.t) * n + lane);
             let wr = self.wt.add(r * self.nv * n);
-            let mut wv = [T::zero(); V];
+            let mut wv = [_mm512_setzero_ps(); V];
             for (j, w) in wv.iter_mut().enumerate() {
-                *w = T::load(wr.add(j * n));
+                *w = _mm512_loadu_ps(wr.add(j * n));
             }
             for (s, a) in acc.iter_mut().enumerate() {
-                let b = T::splat(xr.add(s * n));
+                let b = _mm512_set1_ps(*xr.add(s * n));
                 for (aj, &w) in a.iter_mut().zip(&wv) {
-                    *aj = T::fmadd(w, b, *aj);
+                    *aj = _mm512_fmadd_ps(w, b, *aj);
                 }
             }
         }
+        // Each vector's halves widened to eight f64 outputs (the high half through the
+        // f64 view: AVX-512F alone), each with its feedthrough.
         for (s, a) in acc.iter().enumerate() {
-            let ut = self.feed.u.add(s * INPUTS);
             for (j, &aj) in a.iter().enumerate() {
-                let f = Feed {
-                    d: self.feed.d.add(j * n),
-                    u: ut,
-                    inputs: self.feed.inputs,
-                    stride: self.feed.stride,
-                };
-                T::store_outputs(aj, &f, self.y.add(s * self.feed.stride + j * n));
+                let hi = _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(aj)));
+                let halves = [_mm512_castps512_ps256(aj), hi];
+                for (h, &half) in halves.iter().enumerate() {
+                    let at = j * n + 8 * h;
+                    let f = Feed {
+                        d: self.feed.d.add(at),
+                        u: self.feed.u.add(s * INPUTS),
+                        inputs: self.feed.inputs,
+                        stride: self.feed.stride,
+                    };
+                    store8(
+                        _mm512_cvtps_pd(half),
+                        &f,
+                        self.y.add(s * self.feed.stride + at),
+                    );
+                }
             }
         }
     }
