@@ -7,11 +7,17 @@
 //! coefficients and a fixed forcing: no inputs computed per step, no feedthrough. It
 //! prints ns per variant-step, the recursion alone, the product alone and both, in f64
 //! (eight lanes) and f32 (sixteen), built for AVX-512F where the CPU has it and for AVX2 +
-//! FMA otherwise; the floor of the n = 5 model at this core's peak, measured in the same
-//! run (`elevib::integrate::fma_peak`); then the hot part of the metrics across eight f64
+//! FMA otherwise, with the product's sums in three orders ([`Order`]): one chain per
+//! output in row order; the order of elevib's per-variant kernel today, so that a lane
+//! has its variant's bits (checked bit for bit against scalar sums in that order); and
+//! that order with the f64 stresses as outer products as the f32 ones are. Then the floor
+//! of the n = 5 model at this core's peak, measured in the same run
+//! (`elevib::integrate::fma_peak`); then the hot part of the metrics across eight f64
 //! lanes on a synthetic chunk (`lanes8::Metrics`, AVX-512 only: the Wk-like sections,
 //! the extremes, the mean square, the reversal tests; not the rainflow counting, the P-P
-//! half-cycles or the spectrum). See docs/performance.md, "The floor".
+//! half-cycles or the spectrum), alone and behind an 8 x 8 transpose from eight
+//! per-variant buffers (today's step loop run chunk by chunk for eight variants). See
+//! docs/performance.md, "The floor" and "The lockstep's order of sums".
 //!
 //! `cargo run --release --example lockstep_sketch`
 
@@ -34,7 +40,7 @@ const BLOCK_STEPS: usize = 6;
 const STEPS: usize = 36_000;
 const RUNS: usize = 5;
 
-trait Scalar: Copy + Default + std::ops::Mul<Output = Self> {
+trait Scalar: Copy + Default + std::ops::Mul<Output = Self> + std::ops::Add<Output = Self> {
     fn madd(a: Self, b: Self, c: Self) -> Self;
     fn of(x: f64) -> Self;
     fn to(self) -> f64;
@@ -74,6 +80,8 @@ struct Model<T> {
     a0: Vec<T>,
     ah: Vec<T>,
     w: Vec<T>,
+    /// `w` with its rows padded to ROWS_PADDED (zero weights).
+    wp: Vec<T>,
 }
 
 impl<T: Scalar> Model<T> {
@@ -81,20 +89,32 @@ impl<T: Scalar> Model<T> {
         let g = |i: usize| T::of(((i * 7919) % 1000) as f64 * 1e-3 - 0.5);
         // A rotation by 0.05 rad damped to 0.99 per step: stable, never subnormal.
         let pb = |r: usize| T::of(if r.is_multiple_of(2) { -0.05 } else { 0.05 });
+        let w: Vec<T> = (0..OUTPUTS_PADDED * ROWS)
+            .map(|i| {
+                if i < OUTPUTS * ROWS {
+                    g(i + 11)
+                } else {
+                    T::of(0.0)
+                }
+            })
+            .collect();
+        let wp = (0..OUTPUTS_PADDED * ROWS_PADDED)
+            .map(|i| {
+                let (k, r) = (i / ROWS_PADDED, i % ROWS_PADDED);
+                if r < ROWS {
+                    w[k * ROWS + r]
+                } else {
+                    T::of(0.0)
+                }
+            })
+            .collect();
         Model {
             pa: (0..ROWS).map(|r| T::of(0.99 - 1e-4 * r as f64)).collect(),
             pb: (0..ROWS).map(pb).collect(),
             a0: (0..ROWS).map(g).collect(),
             ah: (0..ROWS).map(|i| g(i + 3)).collect(),
-            w: (0..OUTPUTS_PADDED * ROWS)
-                .map(|i| {
-                    if i < OUTPUTS * ROWS {
-                        g(i + 11)
-                    } else {
-                        T::of(0.0)
-                    }
-                })
-                .collect(),
+            w,
+            wp,
         }
     }
 }
@@ -129,11 +149,31 @@ fn recursion<T: Scalar, const L: usize, const P: usize>(
     }
 }
 
-/// Which parts a chunk runs.
+/// Which parts a chunk runs, and in which order the product adds its terms.
 #[derive(Clone, Copy)]
 struct Parts {
     recursion: bool,
     product: bool,
+    order: Order,
+}
+
+/// The order of an output's sum over the state rows.
+#[derive(Clone, Copy, PartialEq)]
+enum Order {
+    /// One chain per output in row order (the cheapest in lockstep: one accumulator per
+    /// output and step; what elevib's sixteen-lane kernel already does for its stresses).
+    Rows,
+    /// The order of elevib's per-variant kernel today, so that a lane gives the bits its
+    /// variant gives alone: the rows in groups of the per-variant format's width W (8 in
+    /// f64: `F64x8`, 16 in f32: `F32x16`), W partial chains per output (partial i takes
+    /// rows i, W + i, 2W + i, ...), then `Lane::sum`'s tree over the partials. In f32 the
+    /// stresses that fill a whole vector take `Rows` (as `F32x16`'s outer products do),
+    /// the rest (the cabin and the leftover quad) the partials.
+    Today,
+    /// `Today` with `F64x8` computing its whole-vector stresses as outer products as
+    /// `F32x16` does: in f64 too, the 16 stresses of whole vectors in row order, the
+    /// cabin and the leftover quad in the eight partials.
+    Outer,
 }
 
 /// One chunk: the recursion of every pair, then every output of every step into `y`
@@ -156,16 +196,47 @@ fn chunk<T: Scalar, const L: usize>(
         }
         q0 += (ROWS / 2 - q0).min(PAIRS);
     }
+    if !parts.product {
+        return;
+    }
+    match (parts.order, L) {
+        (Order::Rows, _) => product_rows::<T, L>(m, x, y, 0..OUTPUTS_PADDED),
+        // f64: every output in the partials of `F64x8`, three outputs to a register block
+        // (24 accumulators).
+        (Order::Today, 8) => product_partials::<T, L, 8, 3>(m, x, y, 0..OUTPUTS_PADDED),
+        (Order::Outer, 8) => {
+            product_rows::<T, L>(m, x, y, 0..16);
+            product_partials::<T, L, 8, 3>(m, x, y, 16..OUTPUTS);
+        }
+        // f32: the 16 stresses of a whole vector in row order, the cabin and the four
+        // leftover stresses in the partials of `F32x16`, one output to a block.
+        _ => {
+            product_rows::<T, L>(m, x, y, 0..16);
+            product_partials::<T, L, 16, 1>(m, x, y, 16..OUTPUTS);
+        }
+    }
+}
+
+/// Rows padded to whole groups of the widest per-variant format (the padding has zero
+/// state and zero weights, as in elevib's lanes).
+const ROWS_PADDED: usize = ROWS.next_multiple_of(16);
+
+/// The outputs `outputs` (whole blocks of BLOCK_OUTPUTS) of every step of the chunk, each
+/// a chain over the rows in row order.
+#[inline(always)]
+fn product_rows<T: Scalar, const L: usize>(
+    m: &Model<T>,
+    x: &[[T; L]],
+    y: &mut [[T; L]],
+    outputs: std::ops::Range<usize>,
+) {
     // Output blocks of BLOCK_OUTPUTS (the last padded with zero weights), so every loop
     // below has constant bounds: LLVM unrolls them and keeps the accumulators in
     // registers (a runtime bound on `acc` would keep it in memory).
-    for k0 in (0..OUTPUTS_PADDED).step_by(BLOCK_OUTPUTS) {
+    for k0 in outputs.step_by(BLOCK_OUTPUTS) {
         let w: [&[T]; BLOCK_OUTPUTS] =
             std::array::from_fn(|k| &m.w[(k0 + k) * ROWS..(k0 + k + 1) * ROWS]);
         for t0 in (0..CHUNK).step_by(BLOCK_STEPS) {
-            if !parts.product {
-                break;
-            }
             let mut acc = [[[T::default(); L]; BLOCK_STEPS]; BLOCK_OUTPUTS];
             #[allow(clippy::needless_range_loop)]
             for r in 0..ROWS {
@@ -193,6 +264,95 @@ fn chunk<T: Scalar, const L: usize>(
     }
 }
 
+/// The outputs `outputs` of every step of the chunk in the order of a per-variant format
+/// W lanes wide ([`Order::Today`]): B outputs to a register block (B W accumulators), one
+/// step at a time.
+#[inline(always)]
+fn product_partials<T: Scalar, const L: usize, const W: usize, const B: usize>(
+    m: &Model<T>,
+    x: &[[T; L]],
+    y: &mut [[T; L]],
+    outputs: std::ops::Range<usize>,
+) {
+    let groups = ROWS.div_ceil(W);
+    // Step by step, every output block of the step: a step's states (a few KB) stay in
+    // L1 for all of them, where the chunk's (ROWS_PADDED x CHUNK lanes-wide vectors, some
+    // 175 KB in f64) would stream from L2 once per block.
+    for t in 0..CHUNK {
+        let mut k0 = outputs.start;
+        while k0 < outputs.end {
+            let w: [&[T]; B] = std::array::from_fn(|k| {
+                let o = (k0 + k).min(OUTPUTS_PADDED - 1);
+                &m.wp[o * ROWS_PADDED..(o + 1) * ROWS_PADDED]
+            });
+            let mut acc = [[[T::default(); L]; W]; B];
+            for g in 0..groups {
+                for i in 0..W {
+                    let r = g * W + i;
+                    let xs = &x[r * (CHUNK + 1) + 1 + t];
+                    for (a, wk) in acc.iter_mut().zip(&w) {
+                        let wr = wk[r];
+                        for l in 0..L {
+                            a[i][l] = T::madd(wr, xs[l], a[i][l]);
+                        }
+                    }
+                }
+            }
+            for (k, a) in acc.iter().enumerate() {
+                if k0 + k < outputs.end {
+                    y[t * OUTPUTS_PADDED + k0 + k] = tree::<T, L, W>(a);
+                }
+            }
+            k0 += B;
+        }
+    }
+}
+
+/// `Lane::sum`'s order over W partials, lane by lane: the halves first where W is wider
+/// than an AVX2 vector (4 f64 or 8 f32: W / 2 here), then pairs, then the pairs' sums.
+#[inline(always)]
+fn tree<T: Scalar, const L: usize, const W: usize>(a: &[[T; L]; W]) -> [T; L] {
+    // A loop, not `array::from_fn`: a closure that LLVM leaves out of line loses the
+    // caller's target features (docs/performance.md, "An intrinsic left out of line").
+    let mut sum = [T::default(); L];
+    for (l, s) in sum.iter_mut().enumerate() {
+        let lane = |i: usize| a[i][l] + a[i + W / 2][l];
+        let pair = |i: usize| lane(i) + lane(i + 1);
+        *s = if W == 8 {
+            pair(0) + pair(2)
+        } else {
+            (pair(0) + pair(2)) + (pair(4) + pair(6))
+        };
+    }
+    sum
+}
+
+/// Output `k` of step `t` of lane `l`, as elevib's per-variant kernel of width W adds it
+/// (scalar, for the check in `main`).
+fn today_scalar<T: Scalar, const L: usize, const W: usize>(
+    m: &Model<T>,
+    x: &[[T; L]],
+    k: usize,
+    t: usize,
+    l: usize,
+) -> T {
+    let mut p = [T::default(); W];
+    let rows = ROWS.div_ceil(W) * W;
+    for (r, &wr) in m.wp[k * ROWS_PADDED..k * ROWS_PADDED + rows]
+        .iter()
+        .enumerate()
+    {
+        p[r % W] = T::madd(wr, x[r * (CHUNK + 1) + 1 + t][l], p[r % W]);
+    }
+    let lane = |i: usize| p[i] + p[i + W / 2];
+    let pair = |i: usize| lane(i) + lane(i + 1);
+    if W == 8 {
+        pair(0) + pair(2)
+    } else {
+        (pair(0) + pair(2)) + (pair(4) + pair(6))
+    }
+}
+
 /// The per-step metrics of one chunk across eight f64 lanes (the metrics' scalar in every
 /// precision), in AVX-512 intrinsics (plain loops over lanes inside the loop over outputs
 /// were vectorised across the outputs instead, with gathers): the cabin acceleration
@@ -209,6 +369,59 @@ mod lanes8 {
 
     pub const L: usize = 8;
     const STRESSES: usize = OUTPUTS - 1;
+
+    /// Lane l of `y[i]` from `own[l][i]`, for every row i of a chunk: eight values of
+    /// eight variants at a time, an 8 x 8 transpose in 24 shuffles.
+    ///
+    /// # Safety
+    /// The CPU has AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub unsafe fn transpose(own: &[Vec<f64>], y: &mut [[f64; L]]) {
+        assert!(
+            own.len() == L && own.iter().all(|v| v.len() >= y.len()) && y.len().is_multiple_of(L)
+        );
+        for i in (0..y.len()).step_by(L) {
+            let r: [__m512d; L] = std::array::from_fn(|l| _mm512_loadu_pd(own[l].as_ptr().add(i)));
+            let lo = |a, b| _mm512_unpacklo_pd(a, b);
+            let hi = |a, b| _mm512_unpackhi_pd(a, b);
+            let t = [
+                lo(r[0], r[1]),
+                hi(r[0], r[1]),
+                lo(r[2], r[3]),
+                hi(r[2], r[3]),
+                lo(r[4], r[5]),
+                hi(r[4], r[5]),
+                lo(r[6], r[7]),
+                hi(r[6], r[7]),
+            ];
+            let even = |a, b| _mm512_shuffle_f64x2::<0x88>(a, b);
+            let odd = |a, b| _mm512_shuffle_f64x2::<0xDD>(a, b);
+            let u = [
+                even(t[0], t[2]),
+                odd(t[0], t[2]),
+                even(t[1], t[3]),
+                odd(t[1], t[3]),
+                even(t[4], t[6]),
+                odd(t[4], t[6]),
+                even(t[5], t[7]),
+                odd(t[5], t[7]),
+            ];
+            // Column j of the eight rows goes to y[i + j].
+            let cols = [
+                even(u[0], u[4]),
+                even(u[2], u[6]),
+                even(u[1], u[5]),
+                even(u[3], u[7]),
+                odd(u[0], u[4]),
+                odd(u[2], u[6]),
+                odd(u[1], u[5]),
+                odd(u[3], u[7]),
+            ];
+            for (j, c) in cols.into_iter().enumerate() {
+                _mm512_storeu_pd(y[i + j].as_mut_ptr(), c);
+            }
+        }
+    }
 
     pub struct Metrics {
         /// Per section: b0, b1, b2, a1, a2 (made-up, stable).
@@ -313,12 +526,15 @@ mod lanes8 {
     }
 }
 
-/// `STEPS` steps of L variants; returns one output, so nothing is optimised away.
-#[inline(always)]
-fn run<T: Scalar, const L: usize>(m: &Model<T>, parts: Parts) -> f64 {
-    let mut x = vec![[T::default(); L]; ROWS * (CHUNK + 1)];
+/// The buffers of a chunk: the states (step 0 of row r at `r * (CHUNK + 1)`, set by
+/// `x0(r, l)`; the padding rows zero), the forcing of every step and the outputs.
+#[allow(clippy::type_complexity)]
+fn buffers<T: Scalar, const L: usize>(
+    x0: impl Fn(usize, usize) -> f64,
+) -> (Vec<[T; L]>, Vec<[[T; L]; 2]>, Vec<[T; L]>) {
+    let mut x = vec![[T::default(); L]; ROWS_PADDED * (CHUNK + 1)];
     for r in 0..ROWS {
-        x[r * (CHUNK + 1)] = [T::of(1e-3 * r as f64); L];
+        x[r * (CHUNK + 1)] = std::array::from_fn(|l| T::of(x0(r, l)));
     }
     let f: Vec<[[T; L]; 2]> = (0..CHUNK)
         .map(|t| {
@@ -329,7 +545,13 @@ fn run<T: Scalar, const L: usize>(m: &Model<T>, parts: Parts) -> f64 {
             ]
         })
         .collect();
-    let mut y = vec![[T::default(); L]; CHUNK * OUTPUTS_PADDED];
+    (x, f, vec![[T::default(); L]; CHUNK * OUTPUTS_PADDED])
+}
+
+/// `STEPS` steps of L variants; returns one output, so nothing is optimised away.
+#[inline(always)]
+fn run<T: Scalar, const L: usize>(m: &Model<T>, parts: Parts) -> f64 {
+    let (mut x, f, mut y) = buffers::<T, L>(|r, _| 1e-3 * r as f64);
     let mut sink = 0.0;
     for _ in 0..STEPS / CHUNK {
         chunk::<T, L>(m, &mut x, &f, &mut y, parts);
@@ -339,6 +561,69 @@ fn run<T: Scalar, const L: usize>(m: &Model<T>, parts: Parts) -> f64 {
         sink += y[5][0].to();
     }
     sink
+}
+
+/// One chunk of the recursion and the product in `order` (built as `time` builds them),
+/// every output of every step and lane against the scalar sums of that order, bit for bit.
+fn check_order<T: Scalar, const L: usize>(order: Order) -> bool {
+    let m = Model::<T>::new();
+    let (mut x, f, mut y) = buffers::<T, L>(|r, l| 1e-3 * (r + l) as f64);
+    let parts = Parts {
+        recursion: true,
+        product: true,
+        order,
+    };
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has AVX-512F (and so AVX2 and FMA).
+        unsafe { chunk_avx512::<T, L>(&m, &mut x, &f, &mut y, parts) };
+    } else {
+        chunk::<T, L>(&m, &mut x, &f, &mut y, parts);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    chunk::<T, L>(&m, &mut x, &f, &mut y, parts);
+    let width = if L == 8 { 8 } else { 16 };
+    (0..CHUNK).all(|t| {
+        (0..OUTPUTS).all(|k| {
+            (0..L).all(|l| {
+                let want = if k < 16 && (width == 16 || order == Order::Outer) {
+                    rows_scalar(&m, &x, k, t, l)
+                } else if width == 8 {
+                    today_scalar::<T, L, 8>(&m, &x, k, t, l)
+                } else {
+                    today_scalar::<T, L, 16>(&m, &x, k, t, l)
+                };
+                want.to().to_bits() == y[t * OUTPUTS_PADDED + k][l].to().to_bits()
+            })
+        })
+    })
+}
+
+/// Output `k` of step `t` of lane `l` as one chain over the rows in row order.
+fn rows_scalar<T: Scalar, const L: usize>(
+    m: &Model<T>,
+    x: &[[T; L]],
+    k: usize,
+    t: usize,
+    l: usize,
+) -> T {
+    let mut a = T::default();
+    for r in 0..ROWS {
+        a = T::madd(m.w[k * ROWS + r], x[r * (CHUNK + 1) + 1 + t][l], a);
+    }
+    a
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,avx512f")]
+unsafe fn chunk_avx512<T: Scalar, const L: usize>(
+    m: &Model<T>,
+    x: &mut [[T; L]],
+    f: &[[[T; L]; 2]],
+    y: &mut [[T; L]],
+    parts: Parts,
+) {
+    chunk::<T, L>(m, x, f, y, parts);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -383,22 +668,49 @@ fn time<T: Scalar, const L: usize>(parts: Parts) -> f64 {
 
 /// The fastest of [`RUNS`] runs of the metrics over `STEPS` steps of eight f64 lanes, on
 /// one synthetic chunk (sines of about a hundred steps' period, a phase per output and
-/// lane), ns per variant-step; `None` without AVX-512F.
-fn time_metrics() -> Option<f64> {
+/// lane), ns per variant-step; `None` without AVX-512F. With `transpose`, each chunk's
+/// rows first come from eight per-variant buffers (`[step][output]` each, as elevib's
+/// kernel writes them today) into the lanes: what the metrics across lanes would cost
+/// behind today's per-variant step loop, run chunk by chunk for eight variants at once.
+fn time_metrics(transpose: bool) -> Option<f64> {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx512f") {
         use lanes8::{Metrics, L};
-        let y: Vec<[f64; L]> = (0..CHUNK * OUTPUTS_PADDED)
+        let value = |t: usize, k: usize, l: usize| {
+            (0.06 * t as f64 + k as f64 + 0.3 * l as f64).sin() * 1e6
+        };
+        let mut y: Vec<[f64; L]> = (0..CHUNK * OUTPUTS_PADDED)
             .map(|i| {
                 let (t, k) = (i / OUTPUTS_PADDED, i % OUTPUTS_PADDED);
-                std::array::from_fn(|l| (0.06 * t as f64 + k as f64 + 0.3 * l as f64).sin() * 1e6)
+                let mut v = [0.0; L];
+                for (l, x) in v.iter_mut().enumerate() {
+                    *x = value(t, k, l);
+                }
+                v
             })
             .collect();
+        let own: Vec<Vec<f64>> = (0..L)
+            .map(|l| {
+                (0..CHUNK * OUTPUTS_PADDED)
+                    .map(|i| value(i / OUTPUTS_PADDED, i % OUTPUTS_PADDED, l))
+                    .collect()
+            })
+            .collect();
+        if transpose {
+            let mut t = vec![[0.0; L]; y.len()];
+            // SAFETY: the CPU has AVX-512F (checked above).
+            unsafe { lanes8::transpose(&own, &mut t) };
+            assert!(t == y, "the transpose puts every value in its lane");
+        }
         let mut best = f64::MAX;
         for _ in 0..RUNS {
             let mut m = Metrics::new();
             let start = Instant::now();
             for _ in 0..STEPS / CHUNK {
+                if transpose {
+                    // SAFETY: the CPU has AVX-512F (checked above).
+                    unsafe { lanes8::transpose(std::hint::black_box(&own), &mut y) };
+                }
                 // SAFETY: the CPU has AVX-512F (checked above).
                 unsafe { m.observe(std::hint::black_box(&y)) };
             }
@@ -415,18 +727,31 @@ fn main() {
         "lockstep_sketch: {ROWS} rows, {OUTPUTS} outputs, {STEPS} steps, fastest of {RUNS}; ns per variant-step"
     );
     for (name, parts) in [
-        ("recursion", (true, false)),
-        ("product", (false, true)),
-        ("both", (true, true)),
+        ("recursion", (true, false, Order::Rows)),
+        ("product", (false, true, Order::Rows)),
+        ("both", (true, true, Order::Rows)),
+        ("product, today's order", (false, true, Order::Today)),
+        ("both, today's order", (true, true, Order::Today)),
+        ("product, outer order", (false, true, Order::Outer)),
+        ("both, outer order", (true, true, Order::Outer)),
     ] {
         let parts = Parts {
             recursion: parts.0,
             product: parts.1,
+            order: parts.2,
         };
         println!(
-            "{name:>9}: f64 x 8 lanes {:6.2}, f32 x 16 lanes {:6.2}",
+            "{name:>22}: f64 x 8 lanes {:6.2}, f32 x 16 lanes {:6.2}",
             time::<f64, 8>(parts),
             time::<f32, 16>(parts)
+        );
+    }
+    // The lanes of the today's-order product are the bits of a per-variant sum in that
+    // order (else its timing would prove nothing).
+    for (name, order) in [("today's", Order::Today), ("outer", Order::Outer)] {
+        let (b64, b32) = (check_order::<f64, 8>(order), check_order::<f32, 16>(order));
+        println!(
+            "  {name} order, every lane the bits of its variant's own sum: f64 {b64}, f32 {b32}"
         );
     }
     // The floor of the n = 5 model (integrate::multiply_adds_per_step: 1 250
@@ -442,10 +767,10 @@ fn main() {
         "    floor: f64 x 8 lanes {f64_floor:6.2}, f32 x 16 lanes {f32_floor:6.2} (the n = 5 model's 1 250 multiply-adds at the {} peak)",
         kernel.name()
     );
-    match time_metrics() {
-        Some(ns) => println!(
-            "  metrics: f64 x 8 lanes {ns:6.2} (f32 runs widen to f64: the same per variant)"
+    match (time_metrics(false), time_metrics(true)) {
+        (Some(ns), Some(tr)) => println!(
+            "  metrics: f64 x 8 lanes {ns:6.2} (f32 runs widen to f64: the same per variant); from eight per-variant buffers {tr:6.2}"
         ),
-        None => println!("  metrics: not timed (the sketch of them needs AVX-512F)"),
+        _ => println!("  metrics: not timed (the sketch of them needs AVX-512F)"),
     }
 }
