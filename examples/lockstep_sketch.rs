@@ -328,7 +328,7 @@ fn tree<T: Scalar, const L: usize, const W: usize>(a: &[[T; L]; W]) -> [T; L] {
 }
 
 /// Output `k` of step `t` of lane `l`, as elevib's per-variant kernel of width W adds it
-/// (scalar, for the check in `main`).
+/// (scalar, for [`check_order`]).
 fn today_scalar<T: Scalar, const L: usize, const W: usize>(
     m: &Model<T>,
     x: &[[T; L]],
@@ -381,7 +381,11 @@ mod lanes8 {
             own.len() == L && own.iter().all(|v| v.len() >= y.len()) && y.len().is_multiple_of(L)
         );
         for i in (0..y.len()).step_by(L) {
-            let r: [__m512d; L] = std::array::from_fn(|l| _mm512_loadu_pd(own[l].as_ptr().add(i)));
+            // A loop, not `array::from_fn`: see `tree`.
+            let mut r = [_mm512_setzero_pd(); L];
+            for (v, row) in r.iter_mut().zip(own) {
+                *v = _mm512_loadu_pd(row.as_ptr().add(i));
+            }
             let lo = |a, b| _mm512_unpacklo_pd(a, b);
             let hi = |a, b| _mm512_unpackhi_pd(a, b);
             let t = [
