@@ -316,15 +316,22 @@ fn tree<T: Scalar, const L: usize, const W: usize>(a: &[[T; L]; W]) -> [T; L] {
     // caller's target features (docs/performance.md, "An intrinsic left out of line").
     let mut sum = [T::default(); L];
     for (l, s) in sum.iter_mut().enumerate() {
-        let lane = |i: usize| a[i][l] + a[i + W / 2][l];
-        let pair = |i: usize| lane(i) + lane(i + 1);
-        *s = if W == 8 {
-            pair(0) + pair(2)
-        } else {
-            (pair(0) + pair(2)) + (pair(4) + pair(6))
-        };
+        *s = lane_sum::<T, W>(|i| a[i][l]);
     }
     sum
+}
+
+/// `Lane::sum`'s tree over W partials `p(0..W)`: the halves, then pairs, then the pairs'
+/// sums (W = 8 or 16).
+#[inline(always)]
+fn lane_sum<T: Scalar, const W: usize>(p: impl Fn(usize) -> T) -> T {
+    let lane = |i: usize| p(i) + p(i + W / 2);
+    let pair = |i: usize| lane(i) + lane(i + 1);
+    if W == 8 {
+        pair(0) + pair(2)
+    } else {
+        (pair(0) + pair(2)) + (pair(4) + pair(6))
+    }
 }
 
 /// Output `k` of step `t` of lane `l`, as elevib's per-variant kernel of width W adds it
@@ -344,12 +351,13 @@ fn today_scalar<T: Scalar, const L: usize, const W: usize>(
     {
         p[r % W] = T::madd(wr, x[r * (CHUNK + 1) + 1 + t][l], p[r % W]);
     }
-    let lane = |i: usize| p[i] + p[i + W / 2];
-    let pair = |i: usize| lane(i) + lane(i + 1);
+    // Written out again, not `lane_sum`: the reference of the check must not share the
+    // code it checks (a broken tree would pass against itself).
+    let half = |i: usize| p[i] + p[i + W / 2];
     if W == 8 {
-        pair(0) + pair(2)
+        (half(0) + half(1)) + (half(2) + half(3))
     } else {
-        (pair(0) + pair(2)) + (pair(4) + pair(6))
+        ((half(0) + half(1)) + (half(2) + half(3))) + ((half(4) + half(5)) + (half(6) + half(7)))
     }
 }
 
